@@ -177,8 +177,8 @@ typedef struct co_outputs {
 	double dq_ff_rad_s[PRIMO_MAX_AXES]; /* fd: velocity offset 0x60B1 (0 = none) */
 } co_outputs_t;
 
-/* Counters, saturating. */
-typedef struct co_master_stats {
+/* Counters, saturating. (The tag differs from co_master_stats(): C++ -Wshadow.) */
+typedef struct co_master_counters {
 	uint32_t cycles;
 	uint32_t tpdo_missing;     /* TPDOs expected but not received */
 	uint32_t tpdo_late;        /* received after cycle_end (counted, ignored) */
@@ -186,6 +186,8 @@ typedef struct co_master_stats {
 	uint32_t sdo_requests, sdo_aborts, sdo_timeouts;
 	uint32_t frames_rx, frames_tx, frames_ignored;
 	uint32_t events_dropped;   /* event queue full */
+	uint32_t bus_errors;       /* error frames received */
+	uint32_t setpoints_refused;/* cycle_outputs() calls refused (non-finite / out of limit) */
 } co_master_stats_t;
 
 /* The master's state; its members are private (include the implementation's

@@ -12,7 +12,9 @@
 #define CO_BOOT_MAX_SDO 64 /* SDO requests per node in the boot sequence */
 #define APP_MAX_MOVES 64   /* moves in a moves program */
 
-_Static_assert(CO_MAX_NODES >= PRIMO_MAX_AXES + 2, "room for the drives and both sensors");
-_Static_assert(CO_TXQ_LEN >= 2 * CO_MAX_NODES + 2, "a cycle's SYNC, heartbeat and RPDOs fit");
+/* Compile-time checks that C99 (-pedantic) and C++ both accept: an array of
+ * negative size when the relation fails. */
+typedef char primo_cfg_room_for_drives_and_sensors[(CO_MAX_NODES >= PRIMO_MAX_AXES + 2) ? 1 : -1];
+typedef char primo_cfg_cycle_frames_fit[(CO_TXQ_LEN >= 2 * CO_MAX_NODES + 2) ? 1 : -1];
 
 #endif /* PRIMO_CONFIG_H */
