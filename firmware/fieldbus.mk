@@ -11,3 +11,6 @@ $(TBIN)/test_co_plant: $(call objs,tests/fieldbus/test_co_plant.cpp $(FIELDBUS_S
 	@mkdir -p $(@D)
 	$(Q)$(CXX) $(LDFLAGS_ALL) $^ -o $@ -lcmocka $(PLANT_ALL_LIBS)
 CTESTS += $(TBIN)/test_co_plant
+
+# the master against scripted nodes (cmocka, native and -m32)
+$(eval $(call fw_test,test_co_master,tests/fieldbus/test_co_master.c $(FIELDBUS_SRC) firmware/common/err.c))

@@ -1,0 +1,1326 @@
+/*
+ * The CANopen master against scripted nodes: a small fake of each node's SDO
+ * server (an object table, writes stored, strings by segmented upload), its
+ * boot-up, heartbeat, a CiA 402 power state machine and its TPDOs, with
+ * faults injected per test (a node missing, wrong identity, SDO aborts and
+ * silence, toggle errors, EMCY, missing TPDOs, FAULT, following error,
+ * bus-off, absurd values). Only the public API of co_master.h is used,
+ * except for reading the device name the master kept (co_master_priv.h).
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fieldbus/co_master.h"
+
+#define FAKE_OBJS 96
+#define NNODES (PRIMO_MAX_AXES + 2)
+
+typedef struct fake_obj {
+	uint16_t idx;
+	uint8_t sub;
+	uint32_t val;
+} fake_obj_t;
+
+typedef struct fake_node {
+	uint8_t id;
+	bool absent;            /* never answers anything */
+	bool drive;
+	fake_obj_t obj[FAKE_OBJS];
+	int n_obj;
+	const char *name;       /* 0x1008 */
+	/* segmented upload in progress */
+	int seg_pos;
+	uint8_t seg_toggle;
+	bool seg_bad_toggle;    /* answer the first segment with the wrong toggle */
+	/* injected SDO behaviour */
+	uint16_t abort_idx;
+	uint8_t abort_sub;
+	uint32_t abort_code;
+	uint16_t drop_idx;
+	int drop_n;             /* requests of drop_idx ignored */
+	/* CiA 402 */
+	uint16_t sw;
+	int32_t pos, vel;
+	uint16_t last_cw;
+	bool fault;
+	bool follow_err;
+	bool silent_tpdo[4];    /* TPDO n+1 not sent */
+	bool no_heartbeat;
+	int16_t torque;
+	uint8_t nmt;
+} fake_node_t;
+
+typedef struct rig {
+	co_master_cfg_t cfg;
+	co_master_t m;
+	co_txq_t tx;
+	fake_node_t node[NNODES];
+	co_frame_t out[256]; /* from the nodes to the master */
+	int n_out;
+	co_frame_t sent[512]; /* everything the master sent, in order */
+	int n_sent;
+	co_event_t ev[64];
+	int n_ev;
+	uint64_t now;
+} rig_t;
+
+static rig_t R;
+
+/* ---- the fake nodes ---- */
+
+static fake_obj_t *obj_find(fake_node_t *n, uint16_t idx, uint8_t sub)
+{
+	for (int i = 0; i < n->n_obj; i++)
+		if (n->obj[i].idx == idx && n->obj[i].sub == sub)
+			return &n->obj[i];
+	return NULL;
+}
+
+static void obj_set(fake_node_t *n, uint16_t idx, uint8_t sub, uint32_t v)
+{
+	fake_obj_t *o = obj_find(n, idx, sub);
+	if (o == NULL) {
+		assert_true(n->n_obj < FAKE_OBJS);
+		o = &n->obj[n->n_obj++];
+		o->idx = idx;
+		o->sub = sub;
+	}
+	o->val = v;
+}
+
+static uint32_t obj_get(fake_node_t *n, uint16_t idx, uint8_t sub)
+{
+	fake_obj_t *o = obj_find(n, idx, sub);
+	if (o == NULL)
+		fail_msg("node %u: object 0x%04X:%u not written", n->id, idx, sub);
+	return o != NULL ? o->val : 0u;
+}
+
+static co_frame_t *emit(uint32_t id, uint8_t len)
+{
+	assert_true(R.n_out < 256);
+	co_frame_t *f = &R.out[R.n_out++];
+	memset(f, 0, sizeof *f);
+	f->id = id;
+	f->len = len;
+	return f;
+}
+
+static void put32(uint8_t *d, uint32_t v)
+{
+	for (int i = 0; i < 4; i++)
+		d[i] = (uint8_t)(v >> (8 * i));
+}
+
+static uint32_t get32(const uint8_t *d)
+{
+	return (uint32_t)d[0] | ((uint32_t)d[1] << 8) | ((uint32_t)d[2] << 16) | ((uint32_t)d[3] << 24);
+}
+
+static void sdo_abort(fake_node_t *n, const uint8_t *req, uint32_t code)
+{
+	co_frame_t *r = emit(0x580u + n->id, 8u);
+	r->data[0] = 0x80u;
+	memcpy(&r->data[1], &req[1], 3);
+	put32(&r->data[4], code);
+}
+
+static void fake_sdo(fake_node_t *n, const co_frame_t *f)
+{
+	const uint8_t *d = f->data;
+	const uint16_t idx = (uint16_t)(d[1] | (d[2] << 8));
+	const uint8_t sub = d[3];
+	const uint8_t ccs = d[0] >> 5;
+	assert_int_equal(f->len, 8);
+	if (ccs == 4u) /* client abort */
+		return;
+	if (ccs != 3u && n->drop_n > 0 && idx == n->drop_idx) {
+		n->drop_n--;
+		return;
+	}
+	if (ccs != 3u && n->abort_code != 0u && idx == n->abort_idx && sub == n->abort_sub) {
+		sdo_abort(n, d, n->abort_code);
+		return;
+	}
+	if (ccs == 1u) { /* expedited download */
+		assert_true((d[0] & 0x03u) == 0x03u);
+		const unsigned len = 4u - ((d[0] >> 2) & 3u);
+		uint32_t v = get32(&d[4]);
+		if (len < 4u)
+			v &= (1u << (8u * len)) - 1u;
+		obj_set(n, idx, sub, v);
+		co_frame_t *r = emit(0x580u + n->id, 8u);
+		r->data[0] = 0x60u;
+		memcpy(&r->data[1], &d[1], 3);
+	} else if (ccs == 2u) { /* upload initiate */
+		if (idx == 0x1008u) {
+			const size_t len = strlen(n->name);
+			co_frame_t *r = emit(0x580u + n->id, 8u);
+			memcpy(&r->data[1], &d[1], 3);
+			if (len <= 4u) {
+				r->data[0] = (uint8_t)(0x43u | ((4u - len) << 2));
+				memcpy(&r->data[4], n->name, len);
+			} else {
+				r->data[0] = 0x41u;
+				put32(&r->data[4], (uint32_t)len);
+				n->seg_pos = 0;
+				n->seg_toggle = 0u;
+			}
+			return;
+		}
+		fake_obj_t *o = obj_find(n, idx, sub);
+		co_frame_t *r = emit(0x580u + n->id, 8u);
+		r->data[0] = 0x43u;
+		memcpy(&r->data[1], &d[1], 3);
+		put32(&r->data[4], o != NULL ? o->val : 0u);
+	} else if (ccs == 3u) { /* upload segment */
+		const uint8_t t = (d[0] >> 4) & 1u;
+		assert_int_equal(t, n->seg_toggle);
+		const int len = (int)strlen(n->name);
+		const int k = len - n->seg_pos < 7 ? len - n->seg_pos : 7;
+		const bool last = n->seg_pos + k >= len;
+		co_frame_t *r = emit(0x580u + n->id, 8u);
+		uint8_t tt = t;
+		if (n->seg_bad_toggle)
+			tt ^= 1u;
+		r->data[0] = (uint8_t)((tt << 4) | ((unsigned)(7 - k) << 1) | (last ? 1u : 0u));
+		memcpy(&r->data[1], n->name + n->seg_pos, (size_t)k);
+		n->seg_pos += k;
+		n->seg_toggle ^= 1u;
+	} else {
+		sdo_abort(n, d, 0x05040001u);
+	}
+}
+
+static void fake_402(fake_node_t *n, uint16_t cw)
+{
+	if (n->fault) {
+		if ((cw & 0x80u) != 0u && (n->last_cw & 0x80u) == 0u) {
+			n->fault = false;
+			n->sw = 0x0250u;
+		} else {
+			n->sw = 0x0218u;
+		}
+		n->last_cw = cw;
+		return;
+	}
+	n->last_cw = cw;
+	const uint16_t s = n->sw & 0x6Fu;
+	if ((cw & 0x02u) == 0u) {
+		n->sw = 0x0250u; /* disable voltage */
+	} else if ((cw & 0x8Fu) == 0x06u) {
+		n->sw = 0x0231u;
+	} else if ((cw & 0x8Fu) == 0x07u && (s == 0x21u || s == 0x23u)) {
+		n->sw = 0x0233u;
+	} else if ((cw & 0x8Fu) == 0x0Fu && (s == 0x23u || s == 0x27u)) {
+		n->sw = 0x1237u;
+	}
+}
+
+static void fake_tpdos(fake_node_t *n, bool fd)
+{
+	if (n->absent || n->nmt != 0x05u)
+		return;
+	if (n->drive) {
+		if (n->fault)
+			n->sw = 0x0218u;
+		const uint16_t sw = (uint16_t)(n->sw | (n->follow_err ? 0x2000u : 0u));
+		if (fd) {
+			if (n->silent_tpdo[0])
+				return;
+			co_frame_t *f = emit(0x180u + n->id, 12u);
+			f->flags = CO_FRAME_FD | CO_FRAME_BRS;
+			f->data[0] = (uint8_t)sw;
+			f->data[1] = (uint8_t)(sw >> 8);
+			put32(&f->data[2], (uint32_t)n->pos);
+			put32(&f->data[6], (uint32_t)n->vel);
+			f->data[10] = (uint8_t)n->torque;
+			f->data[11] = (uint8_t)((uint16_t)n->torque >> 8);
+			return;
+		}
+		if (!n->silent_tpdo[0]) {
+			co_frame_t *f = emit(0x180u + n->id, 6u);
+			f->data[0] = (uint8_t)sw;
+			f->data[1] = (uint8_t)(sw >> 8);
+			put32(&f->data[2], (uint32_t)n->pos);
+		}
+		if (!n->silent_tpdo[1]) {
+			co_frame_t *f = emit(0x280u + n->id, 6u);
+			put32(&f->data[0], (uint32_t)n->vel);
+			f->data[4] = (uint8_t)n->torque;
+			f->data[5] = (uint8_t)((uint16_t)n->torque >> 8);
+		}
+	} else if (n->id == 16u) {
+		for (unsigned k = 0; k < 3u; k++) {
+			if (n->silent_tpdo[k])
+				continue;
+			co_frame_t *f = emit(0x180u + 0x100u * k + n->id, 8u);
+			put32(&f->data[0], (uint32_t)(int32_t)(1000 * (int)(2 * k + 1)));
+			put32(&f->data[4], (uint32_t)(int32_t)(-1000 * (int)(2 * k + 2)));
+		}
+	} else {
+		if (!n->silent_tpdo[0]) {
+			co_frame_t *f = emit(0x180u + n->id, 5u);
+			put32(&f->data[0], 123456u);
+			f->data[4] = 0x02u;
+		}
+	}
+}
+
+static void fake_heartbeats(void)
+{
+	for (int i = 0; i < NNODES; i++) {
+		fake_node_t *n = &R.node[i];
+		if (n->absent || n->no_heartbeat)
+			continue;
+		co_frame_t *f = emit(0x700u + n->id, 1u);
+		f->data[0] = n->nmt;
+	}
+}
+
+/* Every frame the master queued goes to the fakes. */
+static void fake_bus(void)
+{
+	const bool fd = R.cfg.profile == CO_PROFILE_FD;
+	for (uint16_t k = 0; k < R.tx.n; k++) {
+		const co_frame_t *f = &R.tx.f[k];
+		assert_true(R.n_sent < 512);
+		R.sent[R.n_sent++] = *f;
+		for (int i = 0; i < NNODES; i++) {
+			fake_node_t *n = &R.node[i];
+			if (n->absent)
+				continue;
+			if (f->id == 0x000u) {
+				assert_int_equal(f->len, 2);
+				if (f->data[1] != 0u && f->data[1] != n->id)
+					continue;
+				if (f->data[0] == 0x82u || f->data[0] == 0x81u) {
+					n->nmt = 0x7Fu;
+					co_frame_t *b = emit(0x700u + n->id, 1u);
+					b->data[0] = 0u;
+				} else if (f->data[0] == 0x01u) {
+					n->nmt = 0x05u;
+				}
+			} else if (f->id == 0x600u + n->id) {
+				fake_sdo(n, f);
+			} else if (f->id == 0x200u + n->id && n->drive) {
+				assert_int_equal(f->len, fd ? 12 : 6);
+				fake_402(n, (uint16_t)(f->data[0] | (f->data[1] << 8)));
+				if ((n->sw & 0x6Fu) == 0x27u)
+					n->pos = (int32_t)get32(&f->data[2]);
+			} else if (f->id == 0x080u) {
+				fake_tpdos(n, fd);
+			}
+		}
+	}
+	co_txq_clear(&R.tx);
+}
+
+static void deliver(void)
+{
+	for (int k = 0; k < R.n_out; k++)
+		co_master_rx(&R.m, &R.out[k], R.now);
+	R.n_out = 0;
+}
+
+static void pop_events(void)
+{
+	co_event_t e;
+	while (co_master_event_pop(&R.m, &e) == 0) {
+		assert_true(R.n_ev < 64);
+		R.ev[R.n_ev++] = e;
+	}
+}
+
+static void near_(double a, double b, double tol, int line)
+{
+	const double d = a > b ? a - b : b - a;
+	if (!(d <= tol))
+		fail_msg("line %d: %.17g and %.17g differ by more than %g", line, a, b, tol);
+}
+#define assert_double_equal(a, b, tol) near_((a), (b), (tol), __LINE__)
+
+static int count_ev(enum co_event_kind k)
+{
+	int c = 0;
+	for (int i = 0; i < R.n_ev; i++)
+		c += R.ev[i].kind == k;
+	return c;
+}
+
+static const co_event_t *find_ev(enum co_event_kind k)
+{
+	static const co_event_t none;
+	for (int i = 0; i < R.n_ev; i++)
+		if (R.ev[i].kind == k)
+			return &R.ev[i];
+	fail_msg("no %s event", co_event_kind_name(k));
+	return &none;
+}
+
+static void rig_setup(enum co_profile p, uint32_t cycle_us)
+{
+	memset(&R, 0, sizeof R);
+	co_master_cfg_default(&R.cfg, p, cycle_us);
+	for (int a = 0; a < PRIMO_MAX_AXES; a++) {
+		R.cfg.q_min_rad[a] = -2.0;
+		R.cfg.q_max_rad[a] = 2.0;
+	}
+	for (int i = 0; i < NNODES; i++) {
+		fake_node_t *n = &R.node[i];
+		const co_node_cfg_t *c = &R.cfg.node[i];
+		n->id = c->id;
+		n->drive = c->kind == CO_NODE_DRIVE;
+		obj_set(n, 0x1000u, 0u, c->device_type);
+		obj_set(n, 0x1018u, 1u, c->vendor_id);
+		obj_set(n, 0x1018u, 2u, c->product_code);
+		n->name = n->drive ? "primo servo drive" : "sensor";
+		n->sw = 0x0250u;
+		n->pos = 1000 * (i + 1);
+		n->nmt = 0x7Fu;
+	}
+}
+
+static int rig_init(void) { return co_master_init(&R.m, &R.cfg); }
+
+/* poll until OPERATIONAL or FAILED (1 ms per step); returns the phase */
+static enum co_phase boot(int max_ms)
+{
+	for (int i = 0; i < max_ms; i++) {
+		co_master_poll(&R.m, R.now, &R.tx);
+		fake_bus();
+		deliver();
+		pop_events();
+		const enum co_phase ph = co_master_phase(&R.m);
+		if (ph == CO_PHASE_OPERATIONAL || ph == CO_PHASE_FAILED)
+			return ph;
+		R.now += 1000u;
+	}
+	return co_master_phase(&R.m);
+}
+
+static void boot_ok(void)
+{
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(3000), CO_PHASE_OPERATIONAL);
+}
+
+/* one cycle; heartbeats from the nodes when hb */
+static int cycle(co_inputs_t *in, const co_outputs_t *out, bool hb)
+{
+	assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
+	fake_bus();
+	if (hb)
+		fake_heartbeats();
+	deliver();
+	assert_int_equal(co_master_cycle_end(&R.m, R.now, in), 0);
+	const int rc = co_master_cycle_outputs(&R.m, out, &R.tx);
+	R.n_sent = 0;
+	fake_bus();
+	deliver();
+	pop_events();
+	R.now += R.cfg.cycle_us;
+	return rc;
+}
+
+static const co_frame_t *sent_to(uint32_t id)
+{
+	static const co_frame_t none;
+	for (int k = 0; k < R.n_sent; k++)
+		if (R.sent[k].id == id)
+			return &R.sent[k];
+	fail_msg("nothing sent to 0x%03X", id);
+	return &none;
+}
+
+static int32_t sent_target(int axis)
+{
+	const co_frame_t *f = sent_to(0x200u + R.cfg.node[axis].id);
+	return (int32_t)get32(&f->data[2]);
+}
+
+static uint16_t sent_cw(int axis)
+{
+	const co_frame_t *f = sent_to(0x200u + R.cfg.node[axis].id);
+	return (uint16_t)(f->data[0] | (f->data[1] << 8));
+}
+
+static void enable_all(co_inputs_t *in)
+{
+	co_master_drive_cmd(&R.m, CO_DRIVE_CMD_ENABLE);
+	for (int k = 0; k < 10 && !in->all_enabled; k++)
+		cycle(in, NULL, false);
+	assert_true(in->all_enabled);
+}
+
+static void hold_outputs(const co_inputs_t *in, co_outputs_t *out)
+{
+	memset(out, 0, sizeof *out);
+	for (int a = 0; a < PRIMO_MAX_AXES; a++)
+		out->q_rad[a] = in->drive[a].q_rad;
+}
+
+/* ---- boot ---- */
+
+static void test_boot_happy_path(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(co_master_phase(&R.m), CO_PHASE_INIT);
+	/* the first poll: NMT reset communication to all */
+	co_master_poll(&R.m, R.now, &R.tx);
+	assert_true(R.tx.n >= 1);
+	assert_int_equal(R.tx.f[0].id, 0x000);
+	assert_int_equal(R.tx.f[0].data[0], 0x82);
+	assert_int_equal(R.tx.f[0].data[1], 0);
+	assert_int_equal(co_master_phase(&R.m), CO_PHASE_BOOT);
+	fake_bus();
+	deliver();
+	assert_int_equal(boot(3000), CO_PHASE_OPERATIONAL);
+	assert_int_equal(R.n_ev, 1);
+	assert_int_equal(R.ev[0].kind, CO_EV_BOOT_DONE);
+	assert_false(R.ev[0].fatal);
+	/* the NMT start went out after the configuration */
+	bool started = false;
+	for (int k = 0; k < R.n_sent; k++)
+		started = started || (R.sent[k].id == 0u && R.sent[k].data[0] == 0x01u);
+	assert_true(started);
+	/* what the drives were told (2 ms cycle, limits +-2 rad) */
+	for (int i = 0; i < PRIMO_MAX_AXES; i++) {
+		fake_node_t *n = &R.node[i];
+		const double u = R.cfg.units_per_rad[i];
+		assert_int_equal(obj_get(n, 0x1017u, 0u), 100u);
+		assert_int_equal(obj_get(n, 0x1016u, 1u), 0x007F012Cu); /* master 0x7F, 300 ms */
+		assert_int_equal(obj_get(n, 0x6007u, 0u), 1u);
+		assert_int_equal(obj_get(n, 0x60C2u, 1u), 2u);
+		assert_int_equal(obj_get(n, 0x60C2u, 2u), 0xFDu); /* -3 */
+		assert_int_equal(obj_get(n, 0x6060u, 0u), 8u);
+		assert_int_equal(obj_get(n, 0x6065u, 0u), (uint32_t)(0.01 * u + 0.5));
+		assert_int_equal(obj_get(n, 0x6066u, 0u), 10u);
+		assert_int_equal((int32_t)obj_get(n, 0x607Du, 1u), (int32_t)(-2.0 * u - 0.5));
+		assert_int_equal((int32_t)obj_get(n, 0x607Du, 2u), (int32_t)(2.0 * u + 0.5));
+		/* the fake had no mapping: the master wrote the classic one */
+		assert_int_equal(obj_get(n, 0x1400u, 1u), 0x200u + n->id);
+		assert_int_equal(obj_get(n, 0x1400u, 2u), 1u);
+		assert_int_equal(obj_get(n, 0x1600u, 0u), 2u);
+		assert_int_equal(obj_get(n, 0x1600u, 1u), 0x60400010u);
+		assert_int_equal(obj_get(n, 0x1600u, 2u), 0x607A0020u);
+		assert_int_equal(obj_get(n, 0x1800u, 1u), 0x180u + n->id);
+		assert_int_equal(obj_get(n, 0x1A00u, 0u), 2u);
+		assert_int_equal(obj_get(n, 0x1A00u, 1u), 0x60410010u);
+		assert_int_equal(obj_get(n, 0x1A00u, 2u), 0x60640020u);
+		assert_int_equal(obj_get(n, 0x1A01u, 1u), 0x606C0020u);
+		assert_int_equal(obj_get(n, 0x1A01u, 2u), 0x60770010u);
+		/* the name came by segmented upload (17 bytes), "sensor" expedited would be > 4 too */
+		assert_string_equal(R.m.node[i].name, "primo servo drive");
+	}
+	assert_int_equal(obj_get(&R.node[6], 0x1A02u, 2u), 0x20000620u);
+	assert_int_equal(obj_get(&R.node[7], 0x1A00u, 1u), 0x21000020u);
+	assert_string_equal(R.m.node[6].name, "sensor");
+	const co_master_stats_t *st = co_master_stats(&R.m);
+	assert_int_equal(st->sdo_aborts, 0);
+	assert_int_equal(st->sdo_timeouts, 0);
+}
+
+static void test_boot_verified_mapping_not_rewritten(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_FD, 1000u);
+	/* drive 1 already carries the fd mapping: it is read, not written */
+	fake_node_t *n = &R.node[0];
+	static const uint32_t rmap[] = {0x60400010u, 0x607A0020u, 0x60B10020u, 0x60B20010u};
+	static const uint32_t tmap[] = {0x60410010u, 0x60640020u, 0x606C0020u, 0x60770010u};
+	obj_set(n, 0x1400u, 1u, 0x201u);
+	obj_set(n, 0x1400u, 2u, 1u);
+	obj_set(n, 0x1600u, 0u, 4u);
+	obj_set(n, 0x1800u, 1u, 0x40000181u); /* bit 30 (no RTR) does not matter */
+	obj_set(n, 0x1800u, 2u, 1u);
+	obj_set(n, 0x1A00u, 0u, 4u);
+	for (uint8_t k = 0; k < 4u; k++) {
+		obj_set(n, 0x1600u, (uint8_t)(k + 1u), rmap[k]);
+		obj_set(n, 0x1A00u, (uint8_t)(k + 1u), tmap[k]);
+	}
+	boot_ok();
+	for (int k = 0; k < R.n_sent; k++) {
+		const co_frame_t *f = &R.sent[k];
+		if (f->id == 0x601u && (f->data[0] >> 5) == 1u) {
+			const uint16_t idx = (uint16_t)(f->data[1] | (f->data[2] << 8));
+			assert_true(idx != 0x1400u && idx != 0x1600u && idx != 0x1800u && idx != 0x1A00u);
+		}
+	}
+	assert_int_equal(obj_get(n, 0x1800u, 1u), 0x40000181u);
+	/* drive 2 had none: written */
+	assert_int_equal(obj_get(&R.node[1], 0x1600u, 4u), 0x60B20010u);
+	assert_int_equal(obj_get(&R.node[1], 0x1A00u, 0u), 4u);
+	/* fd F/T: one TPDO of the six values and the status */
+	assert_int_equal(obj_get(&R.node[6], 0x1A00u, 0u), 7u);
+	assert_int_equal(obj_get(&R.node[6], 0x1A00u, 7u), 0x20020008u);
+}
+
+static void test_boot_node_missing(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.node[7].absent = true; /* the distance sensor, id 17 */
+	R.cfg.boot_timeout_us = 500000u;
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(1000), CO_PHASE_FAILED);
+	assert_int_equal(count_ev(CO_EV_BOOT_TIMEOUT), 1);
+	const co_event_t *e = find_ev(CO_EV_BOOT_TIMEOUT);
+	assert_int_equal(e->node, 17);
+	assert_true(e->fatal);
+	assert_true(e->time_us >= 500000u && e->time_us <= 501000u);
+	/* failed: nothing more is sent */
+	R.n_sent = 0;
+	for (int i = 0; i < 10; i++) {
+		assert_int_equal(co_master_poll(&R.m, R.now, &R.tx), 0);
+		fake_bus();
+		R.now += 1000u;
+	}
+	assert_int_equal(R.n_sent, 0);
+	co_inputs_t in;
+	assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), PRIMO_ESTATE);
+	assert_int_equal(co_master_cycle_end(&R.m, R.now, &in), PRIMO_ESTATE);
+	assert_int_equal(co_master_cycle_outputs(&R.m, NULL, &R.tx), PRIMO_ESTATE);
+}
+
+static void test_boot_two_missing_named(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.node[2].absent = true;
+	R.node[6].absent = true;
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(3000), CO_PHASE_FAILED);
+	assert_int_equal(count_ev(CO_EV_BOOT_TIMEOUT), 2);
+	assert_int_equal(R.ev[0].node, 3);
+	assert_int_equal(R.ev[1].node, 16);
+}
+
+static void test_boot_wrong_device_type(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	obj_set(&R.node[4], 0x1000u, 0u, 0x00040192u); /* a stepper, not a servo */
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(3000), CO_PHASE_FAILED);
+	const co_event_t *e = find_ev(CO_EV_IDENTITY);
+	assert_int_equal(e->node, 5);
+	assert_int_equal(e->code, 0x1000);
+	assert_int_equal(e->detail, 0x00040192u);
+	assert_true(e->fatal);
+	assert_int_equal(count_ev(CO_EV_BOOT_DONE), 0);
+}
+
+static void test_boot_wrong_identity(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	obj_set(&R.node[6], 0x1018u, 2u, 0x404Du); /* the distance sensor's product at the F/T's ID */
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(3000), CO_PHASE_FAILED);
+	const co_event_t *e = find_ev(CO_EV_IDENTITY);
+	assert_int_equal(e->node, 16);
+	assert_int_equal(e->code, 0x1018);
+	assert_int_equal(e->sub, 2);
+	assert_int_equal(e->detail, 0x404Du);
+	/* identification comes before any configuration write */
+	for (int k = 0; k < R.n_sent; k++)
+		assert_false((R.sent[k].id & 0x780u) == 0x600u && (R.sent[k].data[0] >> 5) == 1u);
+}
+
+static void test_boot_sdo_abort(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.node[1].abort_idx = 0x6060u;
+	R.node[1].abort_sub = 0u;
+	R.node[1].abort_code = 0x06090030u;
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(3000), CO_PHASE_FAILED);
+	const co_event_t *e = find_ev(CO_EV_SDO_ABORT);
+	assert_int_equal(e->node, 2);
+	assert_int_equal(e->code, 0x6060);
+	assert_int_equal(e->sub, 0);
+	assert_int_equal(e->detail, 0x06090030u);
+	assert_string_equal(co_sdo_abort_text(e->detail), "value outside the permitted values");
+	assert_int_equal(co_master_stats(&R.m)->sdo_aborts, 1);
+}
+
+static void test_sdo_abort_texts(void **state)
+{
+	(void)state;
+	static const uint32_t codes[] = {
+		0x05030000u, 0x05040000u, 0x05040001u, 0x05040002u, 0x05040003u, 0x05040004u, 0x05040005u,
+		0x06010000u, 0x06010001u, 0x06010002u, 0x06020000u, 0x06040041u, 0x06040042u, 0x06040043u,
+		0x06040047u, 0x06060000u, 0x06070010u, 0x06070012u, 0x06070013u, 0x06090011u, 0x06090030u,
+		0x06090031u, 0x06090032u, 0x06090036u, 0x060A0023u, 0x08000000u, 0x08000020u, 0x08000021u,
+		0x08000022u, 0x08000023u, 0x08000024u};
+	const size_t n = sizeof codes / sizeof codes[0];
+	for (size_t i = 0; i < n; i++) {
+		assert_string_not_equal(co_sdo_abort_text(codes[i]), "unknown SDO abort code");
+		for (size_t j = 0; j < i; j++)
+			assert_string_not_equal(co_sdo_abort_text(codes[i]), co_sdo_abort_text(codes[j]));
+	}
+	assert_string_equal(co_sdo_abort_text(0x06020000u), "no such object in the object dictionary");
+	assert_string_equal(co_sdo_abort_text(0x05040000u), "SDO protocol timed out");
+	assert_string_equal(co_sdo_abort_text(0x06090011u), "no such sub-index");
+	assert_string_equal(co_sdo_abort_text(0x12345678u), "unknown SDO abort code");
+}
+
+static void test_boot_optional_name_abort(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	/* a node without 0x1008: the name stays empty, the boot goes on */
+	R.node[3].abort_idx = 0x1008u;
+	R.node[3].abort_sub = 0u;
+	R.node[3].abort_code = 0x06020000u;
+	boot_ok();
+	assert_string_equal(R.m.node[3].name, "");
+	assert_string_equal(R.m.node[2].name, "primo servo drive");
+}
+
+static void test_boot_sdo_timeout_retry(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.cfg.sdo_retries = 2u;
+	R.node[0].drop_idx = 0x6065u;
+	R.node[0].drop_n = 2; /* two requests lost, the third answered */
+	boot_ok();
+	const co_master_stats_t *st = co_master_stats(&R.m);
+	assert_int_equal(st->sdo_timeouts, 2);
+	assert_int_equal(count_ev(CO_EV_SDO_TIMEOUT), 0);
+	assert_int_equal(obj_get(&R.node[0], 0x6065u, 0u), (uint32_t)(0.01 * R.cfg.units_per_rad[0] + 0.5));
+	/* each retry came one SDO timeout (100 ms) after the one before */
+	int tries = 0;
+	for (int k = 0; k < R.n_sent; k++)
+		tries += R.sent[k].id == 0x601u && R.sent[k].data[1] == 0x65u && R.sent[k].data[2] == 0x60u;
+	assert_int_equal(tries, 3);
+}
+
+static void test_boot_sdo_timeout_gives_up(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.cfg.sdo_retries = 2u;
+	R.node[5].drop_idx = 0x60C2u;
+	R.node[5].drop_n = 3;
+	assert_int_equal(rig_init(), 0);
+	const uint64_t t0 = R.now;
+	assert_int_equal(boot(3000), CO_PHASE_FAILED);
+	const co_event_t *e = find_ev(CO_EV_SDO_TIMEOUT);
+	assert_int_equal(e->node, 6);
+	assert_int_equal(e->code, 0x60C2);
+	assert_int_equal(e->sub, 1);
+	assert_true(e->fatal);
+	assert_true(e->time_us - t0 >= 300000u);
+	assert_int_equal(co_master_stats(&R.m)->sdo_timeouts, 3);
+}
+
+static void test_segmented_upload_long_name(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.node[2].name = "a drive whose name is longer than the master keeps";
+	R.node[6].name = "1234567"; /* exactly one segment */
+	R.node[7].name = "abcd";    /* expedited */
+	boot_ok();
+	assert_string_equal(R.m.node[2].name, "a drive whose name is longer th");
+	assert_int_equal(strlen(R.m.node[2].name), CO_NAME_LEN - 1);
+	assert_string_equal(R.m.node[6].name, "1234567");
+	assert_string_equal(R.m.node[7].name, "abcd");
+}
+
+static void test_segmented_upload_toggle_error(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.node[1].seg_bad_toggle = true;
+	boot_ok(); /* the name is optional: aborted, the boot goes on */
+	assert_string_equal(R.m.node[1].name, "");
+	bool aborted = false;
+	for (int k = 0; k < R.n_sent; k++)
+		if (R.sent[k].id == 0x602u && R.sent[k].data[0] == 0x80u) {
+			aborted = true;
+			assert_int_equal(get32(&R.sent[k].data[4]), 0x05030000u);
+			assert_int_equal(R.sent[k].data[1], 0x08);
+			assert_int_equal(R.sent[k].data[2], 0x10);
+		}
+	assert_true(aborted);
+}
+
+/* ---- the cycle ---- */
+
+static void test_cycle_inputs_decoded(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	R.node[2].vel = 166885; /* 0.01 rad/s */
+	R.node[2].torque = -123;
+	co_inputs_t in;
+	cycle(&in, NULL, false);
+	assert_int_equal(in.wc, 16);
+	assert_int_equal(in.wc_expected, 16);
+	assert_true(co_master_stats(&R.m)->cycles == 1u);
+	for (int a = 0; a < PRIMO_MAX_AXES; a++) {
+		assert_true(in.drive[a].fresh);
+		assert_int_equal(in.drive[a].statusword, 0x0250);
+		assert_int_equal(in.drive[a].state, CO_402_SWITCH_ON_DISABLED);
+		assert_double_equal(in.drive[a].q_rad, 1000.0 * (a + 1) / R.cfg.units_per_rad[a], 1e-15);
+	}
+	assert_double_equal(in.drive[2].dq_rad_s, 166885.0 / R.cfg.units_per_rad[2], 1e-15);
+	assert_double_equal(in.drive[2].torque_permille, -123.0, 0.0);
+	assert_true(in.ft_fresh);
+	assert_double_equal(in.wrench[0], 1.0, 1e-12);
+	assert_double_equal(in.wrench[1], -2.0, 1e-12);
+	assert_double_equal(in.wrench[5], -6.0, 1e-12);
+	assert_true(in.dist_fresh);
+	assert_double_equal(in.dist_m, 0.123456, 1e-12);
+	assert_int_equal(in.dist_status, 2);
+	assert_false(in.all_enabled);
+	/* the SYNC: 0x080, no data */
+	co_master_cycle_begin(&R.m, R.now, &R.tx);
+	assert_int_equal(R.tx.f[0].id, 0x080);
+	assert_int_equal(R.tx.f[0].len, 0);
+	assert_false(co_master_cycle_complete(&R.m));
+	fake_bus();
+	deliver();
+	assert_true(co_master_cycle_complete(&R.m));
+	assert_int_equal(co_master_cycle_end(&R.m, R.now, &in), 0);
+	assert_false(co_master_cycle_complete(&R.m));
+	/* a TPDO after cycle_end is late: counted, ignored */
+	co_frame_t late = {0x181u, 0u, 6u, {0x37, 0x12, 0xFF, 0xFF, 0xFF, 0x7F}};
+	co_master_rx(&R.m, &late, R.now);
+	assert_int_equal(co_master_stats(&R.m)->tpdo_late, 1);
+	assert_int_equal(co_master_cycle_end(&R.m, R.now, &in), PRIMO_ESTATE);
+}
+
+static void test_enable_sequence_target_is_actual(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	co_inputs_t in;
+	co_outputs_t out;
+	cycle(&in, NULL, false);
+	/* DISABLE is the default: shutdown */
+	cycle(&in, NULL, false);
+	assert_int_equal(sent_cw(0), 0x0006);
+	co_master_drive_cmd(&R.m, CO_DRIVE_CMD_ENABLE);
+	/* the app asks for 0.5 rad everywhere while the drives are not enabled:
+	 * in range, but the drives get their actual positions */
+	memset(&out, 0, sizeof out);
+	for (int a = 0; a < PRIMO_MAX_AXES; a++)
+		out.q_rad[a] = 0.5;
+	static const uint16_t expect_cw[] = {0x0007, 0x000F};
+	for (int k = 0; k < 2; k++) {
+		assert_int_equal(cycle(&in, &out, false), 0);
+		for (int a = 0; a < PRIMO_MAX_AXES; a++) {
+			assert_int_equal(sent_cw(a), expect_cw[k]);
+			assert_int_equal(sent_target(a), 1000 * (a + 1));
+		}
+	}
+	cycle(&in, NULL, false);
+	assert_true(in.all_enabled);
+	/* now enabled: a set-point half a cycle's maximum step away is taken */
+	const double u = R.cfg.units_per_rad[0];
+	hold_outputs(&in, &out);
+	out.q_rad[0] += 0.5 * R.cfg.max_abs_velocity_rad_s * 2e-3;
+	assert_int_equal(cycle(&in, &out, false), 0);
+	assert_int_equal(sent_target(0), (int32_t)(out.q_rad[0] * u + 0.5));
+	assert_int_equal(sent_cw(0), 0x000F);
+	/* the jump to 0.5 rad is refused, the last valid set-point repeated */
+	const int32_t last = sent_target(0);
+	for (int a = 0; a < PRIMO_MAX_AXES; a++)
+		out.q_rad[a] = 0.5;
+	assert_int_equal(cycle(&in, &out, false), PRIMO_ERANGE);
+	assert_int_equal(sent_target(0), last);
+	assert_int_equal(sent_target(1), 2000);
+	assert_int_equal(co_master_stats(&R.m)->setpoints_refused, 1);
+}
+
+static void test_setpoints_never_bad(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_FD, 1000u);
+	boot_ok();
+	co_inputs_t in;
+	co_outputs_t out;
+	cycle(&in, NULL, false);
+	enable_all(&in);
+	hold_outputs(&in, &out);
+	assert_int_equal(cycle(&in, &out, false), 0);
+	int32_t last[PRIMO_MAX_AXES];
+	for (int a = 0; a < PRIMO_MAX_AXES; a++)
+		last[a] = sent_target(a);
+	const double nan = 0.0 / 0.0, inf = 1.0 / 0.0;
+	struct {
+		int axis;
+		double q_off, dq;
+		int rc;
+	} bad[] = {
+		{0, nan, 0.0, PRIMO_ENONFINITE},
+		{5, inf, 0.0, PRIMO_ENONFINITE},
+		{2, 0.0, nan, PRIMO_ENONFINITE},
+		{3, 5.0, 0.0, PRIMO_ERANGE},    /* beyond q_max */
+		{4, -5.0, 0.0, PRIMO_ERANGE},   /* below q_min */
+		{1, 0.02, 0.0, PRIMO_ERANGE},   /* 20 mrad in 1 ms: 20 rad/s > 10 */
+		{1, 0.0, 11.0, PRIMO_ERANGE},   /* velocity offset beyond the maximum */
+	};
+	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+		hold_outputs(&in, &out);
+		out.q_rad[bad[i].axis] += bad[i].q_off;
+		out.dq_ff_rad_s[bad[i].axis] = bad[i].dq;
+		assert_int_equal(cycle(&in, &out, false), bad[i].rc);
+		for (int a = 0; a < PRIMO_MAX_AXES; a++) {
+			assert_int_equal(sent_target(a), last[a]);
+			const co_frame_t *f = sent_to(0x200u + R.cfg.node[a].id);
+			assert_int_equal(f->len, 12);
+			assert_int_equal(f->flags, CO_FRAME_FD | CO_FRAME_BRS);
+			assert_int_equal(get32(&f->data[6]), 0u);
+		}
+	}
+	assert_int_equal(co_master_stats(&R.m)->setpoints_refused, 7);
+	/* a valid one with a velocity offset goes out */
+	hold_outputs(&in, &out);
+	out.dq_ff_rad_s[1] = 1.0;
+	assert_int_equal(cycle(&in, &out, false), 0);
+	assert_int_equal((int32_t)get32(&sent_to(0x202u)->data[6]), (int32_t)(R.cfg.units_per_rad[1] + 0.5));
+}
+
+static void test_fault_reset(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	co_inputs_t in;
+	cycle(&in, NULL, false);
+	enable_all(&in);
+	/* drive 4 faults: its EMCY first, then the statusword */
+	R.node[3].fault = true;
+	co_frame_t emcy = {0x084u, 0u, 8u, {0x11, 0x86, 0x20, 0, 0, 0, 0, 0}};
+	co_master_rx(&R.m, &emcy, R.now);
+	cycle(&in, NULL, false);
+	assert_int_equal(in.drive[3].state, CO_402_FAULT);
+	assert_false(in.all_enabled);
+	const co_event_t *e = find_ev(CO_EV_DRIVE_FAULT);
+	assert_int_equal(e->node, 4);
+	assert_int_equal(e->code, 0x8611);
+	assert_true(e->fatal);
+	/* the fault stays: reported once */
+	cycle(&in, NULL, false);
+	assert_int_equal(count_ev(CO_EV_DRIVE_FAULT), 1);
+	/* ENABLE does not reset a fault */
+	assert_int_equal(sent_cw(3), 0x0000);
+	co_master_drive_cmd(&R.m, CO_DRIVE_CMD_FAULT_RESET);
+	cycle(&in, NULL, false);
+	assert_int_equal(sent_cw(3), 0x0000); /* bit 7 low first ... */
+	cycle(&in, NULL, false);
+	assert_int_equal(sent_cw(3), 0x0080); /* ... then the rising edge */
+	/* then shutdown, switch on, enable: the others stay enabled throughout */
+	for (int k = 0; k < 6 && !in.all_enabled; k++) {
+		cycle(&in, NULL, false);
+		assert_int_equal(sent_cw(0), 0x000F);
+		if (in.drive[3].state != CO_402_OPERATION_ENABLED)
+			assert_int_equal(sent_target(3), 4000);
+	}
+	assert_true(in.all_enabled);
+	/* a second fault is reported again */
+	R.node[3].fault = true;
+	cycle(&in, NULL, false);
+	assert_int_equal(count_ev(CO_EV_DRIVE_FAULT), 2);
+}
+
+static void test_quick_stop_and_disable(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	co_inputs_t in;
+	cycle(&in, NULL, false);
+	enable_all(&in);
+	co_master_drive_cmd(&R.m, CO_DRIVE_CMD_QUICK_STOP);
+	cycle(&in, NULL, false);
+	assert_int_equal(sent_cw(0), 0x0002);
+	co_master_drive_cmd(&R.m, CO_DRIVE_CMD_DISABLE);
+	cycle(&in, NULL, false);
+	cycle(&in, NULL, false);
+	assert_int_equal(sent_cw(0), 0x0006);
+	assert_int_equal(in.drive[0].state, CO_402_READY_TO_SWITCH_ON);
+}
+
+static void test_emcy_decode(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	R.n_ev = 0;
+	co_frame_t f = {0x083u, 0u, 8u, {0x05, 0x73, 0x81, 0xAA, 0xBB, 0xCC, 0xDD, 0xEE}};
+	co_master_rx(&R.m, &f, 4242u);
+	co_frame_t reset = {0x083u, 0u, 8u, {0, 0, 0, 0, 0, 0, 0, 0}};
+	co_master_rx(&R.m, &reset, 4243u);
+	co_frame_t unknown = {0x0A0u, 0u, 8u, {0x11, 0x86, 0, 0, 0, 0, 0, 0}}; /* node 32: not ours */
+	co_master_rx(&R.m, &unknown, 4244u);
+	pop_events();
+	assert_int_equal(R.n_ev, 2);
+	assert_int_equal(R.ev[0].kind, CO_EV_EMCY);
+	assert_int_equal(R.ev[0].node, 3);
+	assert_int_equal(R.ev[0].code, 0x7305);
+	assert_int_equal(R.ev[0].detail, 0xCCBBAA81u);
+	assert_int_equal(R.ev[0].time_us, 4242u);
+	assert_true(R.ev[0].fatal);
+	assert_int_equal(R.ev[1].code, 0x0000);
+	assert_false(R.ev[1].fatal);
+	assert_int_equal(co_master_stats(&R.m)->emcy, 2);
+	assert_string_equal(co_emcy_text(0x7305), "incremental encoder 1 fault");
+	assert_string_equal(co_emcy_text(0x8611), "following error");
+	assert_string_equal(co_emcy_text(0x8130), "life guard or heartbeat error");
+	assert_string_equal(co_emcy_text(0x8250), "RPDO timeout");
+	assert_string_equal(co_emcy_text(0x8210), "PDO not processed: length error");
+	assert_string_equal(co_emcy_text(0x0000), "error reset or no error");
+	assert_string_equal(co_emcy_text(0x2345), "current");      /* class */
+	assert_string_equal(co_emcy_text(0x4321), "temperature");  /* class */
+	assert_string_equal(co_emcy_text(0x0123), "unknown error code");
+	assert_string_equal(co_event_kind_name(CO_EV_EMCY), "emergency");
+	assert_string_equal(co_phase_name(CO_PHASE_CONFIGURE), "configure");
+}
+
+static void test_heartbeat_loss(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	R.n_ev = 0;
+	co_inputs_t in;
+	/* heartbeats every 50 cycles (100 ms); node 5 stops after the first */
+	for (int k = 0; k < 400; k++) {
+		if (k == 1)
+			R.node[4].no_heartbeat = true;
+		cycle(&in, NULL, k % 50 == 0);
+	}
+	assert_int_equal(count_ev(CO_EV_HEARTBEAT_LOST), 1);
+	const co_event_t *e = find_ev(CO_EV_HEARTBEAT_LOST);
+	assert_int_equal(e->node, 5);
+	assert_true(e->fatal);
+	/* back: cleared, a second loss is reported again */
+	R.node[4].no_heartbeat = false;
+	cycle(&in, NULL, true);
+	R.node[4].no_heartbeat = true;
+	for (int k = 0; k < 200; k++)
+		cycle(&in, NULL, k % 50 == 49);
+	assert_int_equal(count_ev(CO_EV_HEARTBEAT_LOST), 2);
+	/* a boot-up in operation: the node reset */
+	co_frame_t boot_up = {0x702u, 0u, 1u, {0}};
+	co_master_rx(&R.m, &boot_up, R.now);
+	co_frame_t preop = {0x703u, 0u, 1u, {0x7F}};
+	co_master_rx(&R.m, &preop, R.now);
+	co_master_rx(&R.m, &preop, R.now); /* the same state again: once */
+	pop_events();
+	assert_int_equal(count_ev(CO_EV_NODE_STATE), 2);
+}
+
+static void test_tpdo_missing(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.cfg.max_missed_tpdo = 3u;
+	boot_ok();
+	R.n_ev = 0;
+	co_inputs_t in;
+	cycle(&in, NULL, false);
+	/* once: counted, no event; the values stay, not fresh */
+	R.node[1].silent_tpdo[1] = true;
+	R.node[1].vel = 777;
+	cycle(&in, NULL, false);
+	assert_int_equal(in.wc, 15);
+	assert_false(in.drive[1].fresh);
+	assert_true(in.drive[0].fresh);
+	assert_double_equal(in.drive[1].dq_rad_s, 0.0, 0.0);
+	assert_int_equal(co_master_stats(&R.m)->tpdo_missing, 1);
+	R.node[1].silent_tpdo[1] = false;
+	cycle(&in, NULL, false);
+	assert_true(in.drive[1].fresh);
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 0);
+	/* three in a row: the fault event, once, at the third */
+	R.node[6].silent_tpdo[2] = true; /* F/T TPDO3 0x390 */
+	cycle(&in, NULL, false);
+	cycle(&in, NULL, false);
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 0);
+	assert_false(in.ft_fresh);
+	cycle(&in, NULL, false);
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 1);
+	const co_event_t *e = find_ev(CO_EV_TPDO_MISSING);
+	assert_int_equal(e->node, 16);
+	assert_int_equal(e->code, 0x390);
+	assert_true(e->fatal);
+	for (int k = 0; k < 5; k++)
+		cycle(&in, NULL, false);
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 1);
+	assert_int_equal(co_master_stats(&R.m)->tpdo_missing, 9);
+}
+
+static void test_following_error(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_FD, 1000u);
+	boot_ok();
+	co_inputs_t in;
+	cycle(&in, NULL, false);
+	enable_all(&in);
+	R.node[5].follow_err = true;
+	cycle(&in, NULL, false);
+	cycle(&in, NULL, false);
+	assert_int_equal(count_ev(CO_EV_FOLLOWING_ERROR), 1);
+	const co_event_t *e = find_ev(CO_EV_FOLLOWING_ERROR);
+	assert_int_equal(e->node, 6);
+	assert_true(e->fatal);
+	assert_int_equal(e->detail & 0x2000u, 0x2000u);
+}
+
+static void test_bus_off_and_errors(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	R.n_ev = 0;
+	co_frame_t passive = {CO_ERR_CRTL, CO_FRAME_ERR, 8u, {0, 0x20, 0, 0, 0, 0, 0, 0}};
+	co_master_rx(&R.m, &passive, 10u);
+	co_frame_t off = {CO_ERR_BUSOFF, CO_FRAME_ERR, 8u, {0}};
+	co_master_rx(&R.m, &off, 11u);
+	co_master_rx(&R.m, &off, 12u); /* still bus-off: once */
+	co_master_bus_state(&R.m, 0, 13u);
+	co_master_bus_state(&R.m, 3, 14u); /* the board's status says it again */
+	pop_events();
+	assert_int_equal(R.n_ev, 3);
+	assert_int_equal(R.ev[0].kind, CO_EV_BUS_ERROR);
+	assert_false(R.ev[0].fatal);
+	assert_int_equal(R.ev[0].detail, 2);
+	assert_int_equal(R.ev[1].kind, CO_EV_BUS_OFF);
+	assert_true(R.ev[1].fatal);
+	assert_int_equal(R.ev[1].node, 0);
+	assert_int_equal(R.ev[1].time_us, 11u);
+	assert_int_equal(R.ev[2].kind, CO_EV_BUS_OFF);
+	assert_int_equal(co_master_stats(&R.m)->bus_errors, 3);
+}
+
+static void test_absurd_inputs(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	co_inputs_t in;
+	cycle(&in, NULL, false);
+	R.n_ev = 0;
+	/* a velocity beyond the configured maximum (10 rad/s) */
+	R.node[0].vel = (int32_t)(11.0 * R.cfg.units_per_rad[0]);
+	cycle(&in, NULL, false);
+	cycle(&in, NULL, false);
+	assert_int_equal(count_ev(CO_EV_BAD_INPUT), 1);
+	assert_int_equal(R.ev[0].node, 1);
+	assert_int_equal(R.ev[0].code, 0x281);
+	assert_true(R.ev[0].fatal);
+	R.node[0].vel = 0;
+	/* a position jump of 1 rad in one cycle */
+	R.node[2].pos += (int32_t)R.cfg.units_per_rad[2];
+	cycle(&in, NULL, false);
+	assert_int_equal(count_ev(CO_EV_BAD_INPUT), 2);
+	assert_int_equal(R.ev[1].node, 3);
+	assert_int_equal(R.ev[1].code, 0x183);
+	/* a TPDO too short: ignored, reported, counted as missing */
+	co_master_cycle_begin(&R.m, R.now, &R.tx);
+	co_txq_clear(&R.tx);
+	co_frame_t shortf = {0x185u, 0u, 3u, {0x37, 0x12, 0}};
+	co_master_rx(&R.m, &shortf, R.now);
+	co_master_cycle_end(&R.m, R.now, &in);
+	pop_events();
+	assert_int_equal(count_ev(CO_EV_BAD_INPUT), 3);
+	assert_int_equal(R.ev[2].code, 0x185);
+	assert_int_equal(in.wc, 0);
+	/* a negative distance */
+	co_master_cycle_outputs(&R.m, NULL, &R.tx);
+	co_txq_clear(&R.tx);
+	co_master_cycle_begin(&R.m, R.now, &R.tx);
+	co_txq_clear(&R.tx);
+	co_frame_t dist = {0x191u, 0u, 5u, {0xFF, 0xFF, 0xFF, 0xFF, 0}};
+	co_master_rx(&R.m, &dist, R.now);
+	co_master_cycle_end(&R.m, R.now, &in);
+	pop_events();
+	assert_int_equal(count_ev(CO_EV_BAD_INPUT), 4);
+	assert_int_equal(R.ev[3].node, 17);
+}
+
+static void test_garbage_frames_ignored(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	co_inputs_t in;
+	cycle(&in, NULL, false);
+	R.n_ev = 0;
+	const uint32_t before = co_master_stats(&R.m)->frames_ignored;
+	co_frame_t g[] = {
+		{0x181u, CO_FRAME_RTR, 0u, {0}},
+		{0x1ABCDEu, CO_FRAME_EFF, 8u, {0}},
+		{0x581u, 0u, 3u, {0x60, 0, 0}},      /* SDO of the wrong length, none pending */
+		{0x701u, 0u, 2u, {5, 5}},            /* heartbeat of the wrong length */
+		{0x7FFu, 0u, 1u, {5}},               /* a node we do not manage */
+		{0x123u, 0u, 8u, {0}},
+		{0x081u, 0u, 1u, {0}},               /* EMCY too short */
+	};
+	for (size_t i = 0; i < sizeof g / sizeof g[0]; i++)
+		co_master_rx(&R.m, &g[i], R.now);
+	pop_events();
+	assert_int_equal(R.n_ev, 0);
+	assert_int_equal(co_master_stats(&R.m)->frames_ignored - before, sizeof g / sizeof g[0]);
+	cycle(&in, NULL, false);
+	assert_int_equal(in.wc, 16);
+}
+
+static void test_event_queue_overflow(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	co_frame_t f = {0x081u, 0u, 8u, {0x00, 0x10, 0x01, 0, 0, 0, 0, 0}};
+	for (int k = 0; k < CO_EVQ_LEN + 5; k++)
+		co_master_rx(&R.m, &f, (uint64_t)k);
+	assert_int_equal(co_master_stats(&R.m)->events_dropped, 5);
+	co_event_t e;
+	assert_int_equal(co_master_event_pop(&R.m, &e), 0);
+	assert_int_equal(e.time_us, 0u); /* the oldest kept */
+	int n = 1;
+	while (co_master_event_pop(&R.m, &e) == 0)
+		n++;
+	assert_int_equal(n, CO_EVQ_LEN);
+	assert_int_equal(co_master_event_pop(&R.m, &e), PRIMO_EAGAIN);
+}
+
+static void test_master_heartbeat(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	co_inputs_t in;
+	int hb = 0;
+	/* 100 cycles of 2 ms: the master's heartbeat (100 ms) twice, with the SYNC */
+	for (int k = 0; k < 100; k++) {
+		R.n_sent = 0;
+		assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
+		for (uint16_t i = 0; i < R.tx.n; i++)
+			if (R.tx.f[i].id == 0x77Fu) {
+				hb++;
+				assert_int_equal(R.tx.f[i].len, 1);
+				assert_int_equal(R.tx.f[i].data[0], 0x05);
+			}
+		fake_bus();
+		deliver();
+		co_master_cycle_end(&R.m, R.now, &in);
+		co_master_cycle_outputs(&R.m, NULL, &R.tx);
+		fake_bus();
+		deliver();
+		R.now += 2000u;
+	}
+	assert_int_equal(hb, 2);
+}
+
+static void test_init_rejects_bad_config(void **state)
+{
+	(void)state;
+	co_master_cfg_t c;
+	co_master_t m;
+	co_master_cfg_default(&c, CO_PROFILE_CLASSIC, 1000u);
+	assert_int_equal(co_master_init(&m, &c), 0);
+	assert_int_equal(co_master_init(&m, NULL), PRIMO_EINVAL);
+#define BAD(stmt)                                                      \
+	do {                                                           \
+		co_master_cfg_default(&c, CO_PROFILE_CLASSIC, 1000u);  \
+		stmt;                                                  \
+		assert_int_equal(co_master_init(&m, &c), PRIMO_EINVAL); \
+	} while (0)
+	BAD(c.cycle_us = 1234u);          /* not value x 10^index with value <= 255 */
+	BAD(c.cycle_us = 50u);
+	BAD(c.q_min_rad[2] = 0.0 / 0.0);
+	BAD(c.q_max_rad[2] = c.q_min_rad[2]);
+	BAD(c.units_per_rad[0] = 0.0);
+	BAD(c.units_per_rad[0] = 1e12);   /* the limits overflow 32 bits */
+	BAD(c.node[3].id = 2u);           /* duplicate */
+	BAD(c.node[3].id = 0u);
+	BAD(c.node[3].id = 0x7Fu);        /* the master's own */
+	BAD(c.node[3].axis = 2u);         /* axis twice, axis 3 missing */
+	BAD(c.n_nodes = 0u);
+	BAD(c.n_nodes = CO_MAX_NODES + 1u);
+	BAD(c.profile = (enum co_profile)7);
+	BAD(c.max_abs_velocity_rad_s = 0.0);
+	BAD(c.following_window_rad = -1.0);
+	BAD(c.abort_connection = 4);
+	BAD(c.node[7].kind = CO_NODE_FT); /* two F/T sensors */
+#undef BAD
+	/* 0x60C2 of some cycles */
+	co_master_cfg_default(&c, CO_PROFILE_CLASSIC, 250u);
+	assert_int_equal(co_master_init(&m, &c), 0);
+	co_master_cfg_default(&c, CO_PROFILE_CLASSIC, 100000u);
+	assert_int_equal(co_master_init(&m, &c), 0);
+}
+
+static void test_402_decode(void **state)
+{
+	(void)state;
+	/* the statuswords of primo-plant's drive (plant/drive/README.md) */
+	assert_int_equal(co_402_decode(0x0250), CO_402_SWITCH_ON_DISABLED);
+	assert_int_equal(co_402_decode(0x0231), CO_402_READY_TO_SWITCH_ON);
+	assert_int_equal(co_402_decode(0x0233), CO_402_SWITCHED_ON);
+	assert_int_equal(co_402_decode(0x1237), CO_402_OPERATION_ENABLED);
+	assert_int_equal(co_402_decode(0x3237), CO_402_OPERATION_ENABLED); /* + following error */
+	assert_int_equal(co_402_decode(0x0217), CO_402_QUICK_STOP_ACTIVE);
+	assert_int_equal(co_402_decode(0x021F), CO_402_FAULT_REACTION_ACTIVE);
+	assert_int_equal(co_402_decode(0x0218), CO_402_FAULT);
+	assert_int_equal(co_402_decode(0x0000), CO_402_NOT_READY);
+	assert_int_equal(co_402_decode(0x0001), CO_402_UNKNOWN);
+	assert_string_equal(co_402_state_name(CO_402_OPERATION_ENABLED), "operation enabled");
+	assert_string_equal(co_402_state_name((enum co_402_state)99), "unknown");
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(test_boot_happy_path),
+		cmocka_unit_test(test_boot_verified_mapping_not_rewritten),
+		cmocka_unit_test(test_boot_node_missing),
+		cmocka_unit_test(test_boot_two_missing_named),
+		cmocka_unit_test(test_boot_wrong_device_type),
+		cmocka_unit_test(test_boot_wrong_identity),
+		cmocka_unit_test(test_boot_sdo_abort),
+		cmocka_unit_test(test_sdo_abort_texts),
+		cmocka_unit_test(test_boot_optional_name_abort),
+		cmocka_unit_test(test_boot_sdo_timeout_retry),
+		cmocka_unit_test(test_boot_sdo_timeout_gives_up),
+		cmocka_unit_test(test_segmented_upload_long_name),
+		cmocka_unit_test(test_segmented_upload_toggle_error),
+		cmocka_unit_test(test_cycle_inputs_decoded),
+		cmocka_unit_test(test_enable_sequence_target_is_actual),
+		cmocka_unit_test(test_setpoints_never_bad),
+		cmocka_unit_test(test_fault_reset),
+		cmocka_unit_test(test_quick_stop_and_disable),
+		cmocka_unit_test(test_emcy_decode),
+		cmocka_unit_test(test_heartbeat_loss),
+		cmocka_unit_test(test_tpdo_missing),
+		cmocka_unit_test(test_following_error),
+		cmocka_unit_test(test_bus_off_and_errors),
+		cmocka_unit_test(test_absurd_inputs),
+		cmocka_unit_test(test_garbage_frames_ignored),
+		cmocka_unit_test(test_event_queue_overflow),
+		cmocka_unit_test(test_master_heartbeat),
+		cmocka_unit_test(test_init_rejects_bad_config),
+		cmocka_unit_test(test_402_decode),
+	};
+	return cmocka_run_group_tests_name("co_master", tests, NULL, NULL);
+}
