@@ -61,6 +61,22 @@ typedef struct kin_joint {
 	double velocity_rad_s, effort_nm;
 } kin_joint_t;
 
+/*
+ * The closed form's geometry, derived from the joint frames (kin_model_setup).
+ * The arm plane is frame 1 turned by q1; in it joints 2 and 3 (both about y)
+ * move the wrist centre in the x-z plane, at the constant lateral offset y.
+ */
+typedef struct kin_arm_geom {
+	double base_m[3];      /* joint 1's origin in the base frame */
+	double lateral_m;      /* y of the wrist centre in the arm plane (shoulder offset) */
+	double shoulder_m[2];  /* joint 2's origin in the arm plane: x, z */
+	double upper_m[2];     /* joint 2 -> joint 3 at q2 = 0: x, z */
+	double fore_m[2];      /* joint 3 -> wrist centre at q3 = 0: x, z */
+	double upper_len_m, fore_len_m;
+	double elbow_rad;      /* angle from the upper arm to the forearm at q3 = 0 */
+	double weight[KIN_NJ]; /* IK distance weights: 1 / velocity limit^2 */
+} kin_arm_geom_t;
+
 typedef struct kin_model {
 	kin_joint_t joint[KIN_NJ];
 	kin_frame_t tool; /* tool frame (TCP) in the last joint's frame */
@@ -68,11 +84,24 @@ typedef struct kin_model {
 	bool has_ft;
 	/* derived by kin_model_init() for the closed-form IK (spherical wrist) */
 	double wrist_offset_m[3]; /* wrist centre -> TCP, in the last joint's frame */
+	kin_arm_geom_t geom;
 } kin_model_t;
 
 /* The arm of the generated table (rx60.urdf). @retval 0, PRIMO_EINVAL when the
  * table is not a 6R arm with a spherical wrist of the expected kind */
 int kin_model_init(kin_model_t *m);
+/*
+ * Derives wrist_offset_m and geom from joint[], tool and ft (called by
+ * kin_model_init; call it again after changing them, e.g. another tool).
+ * The kind the closed form solves: every joint frame unrotated; axes z, y, y,
+ * z, y, z; joints 5 and 6 on the axis of joint 4 (x = y = 0: axes 4, 5, 6
+ * meet in joint 5's origin, the wrist centre); non-zero upper arm and
+ * forearm; limits finite (or +-1e300) with lower < upper, velocity limits
+ * > 0; tool and ft rotations orthonormal. Any shoulder, elbow and lateral
+ * offsets. @retval 0, PRIMO_EINVAL (the model is left as it was but for
+ * wrist_offset_m and geom, which are zeroed)
+ */
+int kin_model_setup(kin_model_t *m);
 
 /* Tool frame at joint angles q. @retval 0, PRIMO_ENONFINITE */
 int kin_fk(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *tool);
@@ -83,8 +112,13 @@ int kin_fk_ft(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *ft);
 int kin_jacobian(const kin_model_t *m, const double q[KIN_NJ], double jac[6 * KIN_NJ]);
 
 /* ---- inverse kinematics ---- */
+/* a configuration counts as near a singularity (KIN_IK_*_SINGULAR) when
+ * |sin q5|, |sin(elbow angle)| or the wrist centre's distance from the
+ * shoulder singularity over the reach is below this */
+#define KIN_SINGULAR_TOL 1e-3
+
 enum kin_ik_flags {
-	KIN_IK_WRIST_SINGULAR = 1u << 0,    /* q5 near 0: q4 + q6 kept from q_near */
+	KIN_IK_WRIST_SINGULAR = 1u << 0,    /* q5 near 0 (at 0: q4 - q6 kept from q_near) */
 	KIN_IK_ELBOW_SINGULAR = 1u << 1,    /* arm stretched or folded */
 	KIN_IK_SHOULDER_SINGULAR = 1u << 2, /* wrist centre near the axis of joint 1 */
 	KIN_IK_UNREACHABLE = 1u << 3,       /* pose out of reach: nearest reachable taken */
@@ -96,17 +130,22 @@ typedef struct kin_ik_info {
 	uint32_t flags;     /* KIN_IK_* */
 	double pos_err_m;   /* |p(q) - p_target| of the returned q */
 	double rot_err_rad; /* angle of R(q)^T R_target */
-	double sigma_min;   /* smallest singular value (estimate) of the Jacobian at q */
+	double sigma_min;   /* smallest singular value of the Jacobian: kin_ik at q_out,
+			       kin_ik_step at q_prev (the one that chose the step) */
 } kin_ik_info_t;
 
 /*
  * Closed-form IK for the spherical wrist: of the (up to 8) configurations
  * (shoulder, elbow, wrist) within the joint limits, the one nearest to
- * q_near (weighted joint distance; q4/q6 taken modulo 2 pi nearest q_near).
+ * q_near (weighted joint distance, geom.weight; every joint taken modulo
+ * 2 pi nearest q_near within its limits). info may be NULL.
  * @retval 0 a solution within limits reaching the pose (info->flags may
  *         report singularities), PRIMO_ERANGE out of reach or no
  *         configuration within the limits (q_out = the nearest admissible
- *         attempt, finite, within limits), PRIMO_ENONFINITE
+ *         attempt, finite, within limits), PRIMO_ENONFINITE (NaN or infinity
+ *         in target or q_near), PRIMO_EINVAL (target rotation not orthonormal
+ *         within 1e-6); on these two q_out = q_near clamped into the limits
+ *         (its non-finite entries 0 clamped)
  */
 int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[KIN_NJ],
 	   double q_out[KIN_NJ], kin_ik_info_t *info);
@@ -119,7 +158,13 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
  * pose error (damping rising smoothly as sigma_min falls) — so the joint
  * velocity stays bounded: each |q_out[i] - q_prev[i]| <= dq_max[i]
  * (the step is scaled uniformly to respect it), and q_out stays within the
- * joint limits. @retval 0, PRIMO_ENONFINITE
+ * joint limits (when q_prev is outside them, it moves toward them by at
+ * most dq_max). info may be NULL.
+ * @retval 0, PRIMO_ERANGE (a step was made, toward an unreachable or
+ *         limit-cut target: info->flags say which), PRIMO_ENONFINITE,
+ *         PRIMO_EINVAL (a dq_max not > 0, sigma_dls < 0, target rotation not
+ *         orthonormal); on these two q_out = q_prev clamped into the limits
+ *         (its non-finite entries 0 clamped)
  */
 int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_prev[KIN_NJ],
 		const double dq_max[KIN_NJ], double sigma_dls, double q_out[KIN_NJ],

@@ -1,0 +1,504 @@
+/*
+ * kin_ik.c — inverse kinematics: the closed form of the spherical-wrist arm
+ * (8 configurations, nearest to the current joint state within the limits)
+ * and the control cycle's step (closed form where it is well-conditioned,
+ * damped least squares near singularities, velocity-bounded, in limits).
+ */
+#include <math.h>
+#include <stddef.h>
+
+#include "kin/kin.h"
+#include "kin_priv.h"
+
+#define KIN_PI 3.14159265358979323846
+#define KIN_2PI (2.0 * KIN_PI)
+
+/* |sin q5| below which q4 and q6 are not separable: q4 - q6 kept from q_near */
+#define KIN_WRIST_EPS 1e-10
+/* a target this far (m) beyond the reach counts as unreachable */
+#define KIN_REACH_TOL 1e-9
+/* joint angles this far (rad) beyond a limit are rounding: clamped, admissible */
+#define KIN_LIMIT_TOL 1e-12
+/* one-sided Jacobi SVD: sweeps (converges quadratically: 6 x 6 needs 5 to 7) */
+#define KIN_SVD_SWEEPS 12
+/* target rotation orthonormality accepted */
+#define KIN_ROT_TOL 1e-6
+/* DLS tracks a target up to this many cycles' worth of motion away (at the
+ * smallest dq_max over the reach); farther, the closed form leads */
+#define KIN_TRACK_CYCLES 10.0
+/* closed-form configurations */
+#define KIN_NCONF 8
+
+typedef struct ik_cand {
+	double q[KIN_NJ];
+	uint32_t flags;
+	double viol; /* squared limit violation before clamping */
+	double cost; /* weighted squared distance to q_near */
+} ik_cand_t;
+
+static double clampd(double x, double lo, double hi)
+{
+	return x < lo ? lo : (x > hi ? hi : x);
+}
+
+/* the angle t = a + 2 pi k nearest n within [lo, hi] (or, when no turn is
+ * within, the one nearest the limits); returns the squared violation */
+static double nearest_turn(double a, double n, double lo, double hi, double *t)
+{
+	double best = 0.0, best_v = -1.0, best_d = 0.0;
+	const double base = a + KIN_2PI * round((n - a) / KIN_2PI);
+	for (int k = -1; k <= 1; k++) {
+		const double c = base + KIN_2PI * (double)k;
+		const double ex = c < lo - KIN_LIMIT_TOL ? lo - c : (c > hi + KIN_LIMIT_TOL ? c - hi : 0.0);
+		const double v = ex * ex, d = fabs(c - n);
+		if (best_v < 0.0 || v < best_v || (v == best_v && d < best_d)) {
+			best = c;
+			best_v = v;
+			best_d = d;
+		}
+	}
+	*t = clampd(best, lo, hi);
+	return best_v;
+}
+
+static bool finite_n(const double *x, int n)
+{
+	for (int i = 0; i < n; i++)
+		if (!isfinite(x[i]))
+			return false;
+	return true;
+}
+
+static bool frame_ok(const kin_frame_t *t)
+{
+	return finite_n(t->p, 3) && finite_n(t->r, 9);
+}
+
+/* q clamped into the limits, non-finite entries taken as 0 */
+static void safe_hold(const kin_model_t *m, const double *q, double *q_out)
+{
+	for (int k = 0; k < KIN_NJ; k++) {
+		const double x = isfinite(q[k]) ? q[k] : 0.0;
+		q_out[k] = clampd(x, m->joint[k].lower_rad, m->joint[k].upper_rad);
+	}
+}
+
+/* where q stands: the wrist centre's x in the arm plane (shoulder), the
+ * sine of the elbow angle, sin q5 */
+static void config_of(const kin_model_t *m, const double *q, double *xp, double *se, double *sw)
+{
+	const kin_arm_geom_t *g = &m->geom;
+	const double s3 = sin(q[2]), c3 = cos(q[2]), s2 = sin(q[1]), c2 = cos(q[1]);
+	/* v = upper + e^(i q3) fore, in the arm plane's z + i x */
+	const double vz = g->upper_m[1] + c3 * g->fore_m[1] - s3 * g->fore_m[0];
+	const double vx = g->upper_m[0] + s3 * g->fore_m[1] + c3 * g->fore_m[0];
+	*xp = g->shoulder_m[0] + s2 * vz + c2 * vx;
+	*se = sin(q[2] + g->elbow_rad);
+	*sw = sin(q[4]);
+}
+
+static uint32_t singular_flags(const kin_model_t *m, const double *q)
+{
+	double xp, se, sw;
+	uint32_t f = 0;
+	config_of(m, q, &xp, &se, &sw);
+	if (fabs(sw) < KIN_SINGULAR_TOL)
+		f |= KIN_IK_WRIST_SINGULAR;
+	if (fabs(se) < KIN_SINGULAR_TOL)
+		f |= KIN_IK_ELBOW_SINGULAR;
+	if (fabs(xp) < KIN_SINGULAR_TOL * (m->geom.upper_len_m + m->geom.fore_len_m))
+		f |= KIN_IK_SHOULDER_SINGULAR;
+	return f;
+}
+
+/* q4, q6 (and q5 given) from the wrist matrix M = Rz(q4) Ry(q5) Rz(q6) */
+static void wrist_angles(const double mw[9], double sg, const double *q_near, double *q4, double *q6)
+{
+	const double s5 = sqrt(mw[2] * mw[2] + mw[5] * mw[5]);
+	if (s5 > KIN_WRIST_EPS) {
+		/* q4 and q6 alone are poorly defined at small s5 (but move R only by
+		 * s5 times their error); their sum (difference, for q5 beyond pi/2)
+		 * is exact: q6 is corrected to it */
+		const double q6r = atan2(sg * mw[7], -sg * mw[6]);
+		*q4 = atan2(sg * mw[5], sg * mw[2]);
+		if (mw[8] > 0.0)
+			*q6 = q6r + kin_wrap_pi(atan2(mw[3] - mw[1], mw[0] + mw[4]) - *q4 - q6r);
+		else
+			*q6 = q6r + kin_wrap_pi(*q4 - atan2(-(mw[1] + mw[3]), mw[4] - mw[0]) - q6r);
+	} else if (mw[8] > 0.0) {
+		/* q5 = 0: only q4 + q6 = atan2(M10 - M01, M00 + M11) is defined */
+		const double d = kin_wrap_pi(atan2(mw[3] - mw[1], mw[0] + mw[4]) - q_near[3] - q_near[5]);
+		*q4 = q_near[3] + 0.5 * d;
+		*q6 = q_near[5] + 0.5 * d;
+	} else {
+		/* q5 = pi: only q4 - q6 = atan2(-(M01 + M10), M11 - M00) */
+		const double d =
+			kin_wrap_pi(atan2(-(mw[1] + mw[3]), mw[4] - mw[0]) - q_near[3] + q_near[5]);
+		*q4 = q_near[3] + 0.5 * d;
+		*q6 = q_near[5] - 0.5 * d;
+	}
+}
+
+/*
+ * The closed form. Fills q_out with the chosen configuration (finite, within
+ * limits) and *flags; returns 0 or PRIMO_ERANGE. Inputs already checked.
+ */
+static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q_near, double *q_out,
+		     uint32_t *flags)
+{
+	const kin_arm_geom_t *g = &m->geom;
+	double r6[9], wc[3];
+	ik_cand_t cand[KIN_NCONF];
+
+	/* flange orientation and the wrist centre */
+	kin_m3_transpose(m->tool.r, r6);
+	kin_m3_mul(t->r, r6, r6);
+	kin_rot_apply(r6, m->wrist_offset_m, wc);
+	for (int i = 0; i < 3; i++)
+		wc[i] = t->p[i] - wc[i] - g->base_m[i];
+
+	const double d = g->lateral_m, rr = hypot(wc[0], wc[1]);
+	const double l2 = g->upper_len_m, l3 = g->fore_len_m;
+	uint32_t reach = 0;
+	double xp2 = (rr - d) * (rr + d);
+	if (rr < fabs(d) - KIN_REACH_TOL)
+		reach |= KIN_IK_UNREACHABLE;
+	if (xp2 < 0.0)
+		xp2 = 0.0;
+
+	int nc = 0;
+	for (int s = 0; s < 2; s++) {
+		const double xp = (s == 0 ? 1.0 : -1.0) * sqrt(xp2);
+		const double q1 = rr > 1e-12 ? atan2(wc[1], wc[0]) - atan2(d, xp) : q_near[0];
+		/* the wrist centre in the arm plane relative to joint 2: z + i x */
+		const double uz = wc[2] - g->shoulder_m[1], ux = xp - g->shoulder_m[0];
+		const double lw = hypot(uz, ux);
+		uint32_t rf = reach;
+		/* elbow angle b: cos b = (lw^2 - l2^2 - l3^2) / (2 l2 l3), by its
+		 * half angle from the two factored distances (exact near 0 and pi) */
+		double out = (l2 + l3 - lw) * (l2 + l3 + lw), in = (lw - fabs(l2 - l3)) * (lw + fabs(l2 - l3));
+		if (lw > l2 + l3 + KIN_REACH_TOL || lw < fabs(l2 - l3) - KIN_REACH_TOL)
+			rf |= KIN_IK_UNREACHABLE;
+		if (out < 0.0)
+			out = 0.0;
+		if (in < 0.0)
+			in = 0.0;
+		const double b = (out == 0.0 && in == 0.0) ? 0.0 : 2.0 * atan2(sqrt(out), sqrt(in));
+		for (int e = 0; e < 2; e++) {
+			const double q3 = (e == 0 ? b : -b) - g->elbow_rad;
+			const double s3 = sin(q3), c3 = cos(q3);
+			const double vz = g->upper_m[1] + c3 * g->fore_m[1] - s3 * g->fore_m[0];
+			const double vx = g->upper_m[0] + s3 * g->fore_m[1] + c3 * g->fore_m[0];
+			const double q2 = (hypot(vz, vx) > 1e-12 && lw > 1e-12) ? atan2(ux, uz) - atan2(vx, vz)
+										 : q_near[1];
+			/* M = Ry(q2 + q3)^T Rz(q1)^T R6 */
+			const double c1 = cos(q1), s1 = sin(q1), c23 = cos(q2 + q3), s23 = sin(q2 + q3);
+			const double r03[9] = {c1 * c23, -s1, c1 * s23, s1 * c23, c1, s1 * s23, -s23, 0.0, c23};
+			double mw[9];
+			kin_m3_tmul(r03, r6, mw);
+			for (int w = 0; w < 2; w++) {
+				const double sg = w == 0 ? 1.0 : -1.0;
+				ik_cand_t *c = &cand[nc++];
+				double raw[KIN_NJ];
+				raw[0] = q1;
+				raw[1] = q2;
+				raw[2] = q3;
+				raw[4] = atan2(sg * sqrt(mw[2] * mw[2] + mw[5] * mw[5]), mw[8]);
+				wrist_angles(mw, sg, q_near, &raw[3], &raw[5]);
+				c->viol = 0.0;
+				c->cost = 0.0;
+				c->flags = rf;
+				for (int k = 0; k < KIN_NJ; k++) {
+					const double dv = nearest_turn(raw[k], q_near[k], m->joint[k].lower_rad,
+								       m->joint[k].upper_rad, &c->q[k]);
+					const double dq = c->q[k] - q_near[k];
+					c->viol += dv;
+					c->cost += g->weight[k] * dq * dq;
+				}
+			}
+		}
+	}
+
+	int best = 0;
+	for (int i = 1; i < nc; i++) {
+		const ik_cand_t *a = &cand[i], *b = &cand[best];
+		const bool a_ok = a->viol == 0.0, b_ok = b->viol == 0.0;
+		if ((a_ok && !b_ok) || (a_ok && b_ok && a->cost < b->cost) ||
+		    (!a_ok && !b_ok && a->viol < b->viol))
+			best = i;
+	}
+	for (int k = 0; k < KIN_NJ; k++)
+		q_out[k] = cand[best].q[k];
+	*flags = cand[best].flags | (cand[best].viol > 0.0 ? (uint32_t)KIN_IK_LIMITED : 0u) |
+		 singular_flags(m, q_out);
+	return (*flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED)) ? PRIMO_ERANGE : 0;
+}
+
+/*
+ * One-sided Jacobi SVD of the 6 x 6 matrix whose columns are a[0..5]:
+ * afterwards a[k] = sigma_k u_k, v[k] the right singular vectors (columns),
+ * sigma[k] = |a[k]|. Bounded sweeps.
+ */
+static void svd6(double a[KIN_NJ][6], double v[KIN_NJ][KIN_NJ], double sigma[KIN_NJ])
+{
+	for (int i = 0; i < KIN_NJ; i++)
+		for (int j = 0; j < KIN_NJ; j++)
+			v[i][j] = i == j ? 1.0 : 0.0;
+	for (int sweep = 0; sweep < KIN_SVD_SWEEPS; sweep++) {
+		int rotated = 0;
+		for (int i = 0; i < KIN_NJ - 1; i++) {
+			for (int j = i + 1; j < KIN_NJ; j++) {
+				double al = 0.0, be = 0.0, ga = 0.0;
+				for (int r = 0; r < 6; r++) {
+					al += a[i][r] * a[i][r];
+					be += a[j][r] * a[j][r];
+					ga += a[i][r] * a[j][r];
+				}
+				if (fabs(ga) <= 1e-15 * sqrt(al * be) || ga == 0.0)
+					continue;
+				rotated = 1;
+				const double zeta = (be - al) / (2.0 * ga);
+				const double tt = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+				const double c = 1.0 / sqrt(1.0 + tt * tt), s = c * tt;
+				for (int r = 0; r < 6; r++) {
+					const double x = a[i][r], y = a[j][r];
+					a[i][r] = c * x - s * y;
+					a[j][r] = s * x + c * y;
+				}
+				for (int r = 0; r < KIN_NJ; r++) {
+					const double x = v[i][r], y = v[j][r];
+					v[i][r] = c * x - s * y;
+					v[j][r] = s * x + c * y;
+				}
+			}
+		}
+		if (!rotated)
+			break;
+	}
+	for (int k = 0; k < KIN_NJ; k++) {
+		double n = 0.0;
+		for (int r = 0; r < 6; r++)
+			n += a[k][r] * a[k][r];
+		sigma[k] = sqrt(n);
+	}
+}
+
+/* the Jacobian's columns at q (q finite) and the tool frame there */
+static void jac_columns(const kin_model_t *m, const double *q, double a[KIN_NJ][6], kin_frame_t *tool)
+{
+	double jac[6 * KIN_NJ];
+	(void)kin_jacobian(m, q, jac);
+	(void)kin_fk(m, q, tool);
+	for (int k = 0; k < KIN_NJ; k++)
+		for (int r = 0; r < 6; r++)
+			a[k][r] = jac[r * KIN_NJ + k];
+}
+
+static double sigma_min_of(const double sigma[KIN_NJ])
+{
+	double s = sigma[0];
+	for (int k = 1; k < KIN_NJ; k++)
+		if (sigma[k] < s)
+			s = sigma[k];
+	return s;
+}
+
+/* the pose error of frame f toward t: position (m), rotation vector (rad) */
+static void pose_error(const kin_frame_t *f, const kin_frame_t *t, double e[6])
+{
+	double rt[9];
+	kin_m3_transpose(f->r, rt);
+	kin_m3_mul(t->r, rt, rt);
+	for (int i = 0; i < 3; i++)
+		e[i] = t->p[i] - f->p[i];
+	kin_rot_to_rotvec(rt, &e[3]);
+}
+
+static void fill_errors(const kin_model_t *m, const double *q, const kin_frame_t *t, kin_ik_info_t *info)
+{
+	kin_frame_t f;
+	double e[6];
+	(void)kin_fk(m, q, &f);
+	pose_error(&f, t, e);
+	info->pos_err_m = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+	info->rot_err_rad = sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]);
+}
+
+static int check_target(const kin_frame_t *t)
+{
+	if (!frame_ok(t))
+		return PRIMO_ENONFINITE;
+	if (!kin_rot_valid(t->r, KIN_ROT_TOL))
+		return PRIMO_EINVAL;
+	return 0;
+}
+
+static void info_clear(kin_ik_info_t *info)
+{
+	info->flags = 0;
+	info->pos_err_m = 0.0;
+	info->rot_err_rad = 0.0;
+	info->sigma_min = 0.0;
+}
+
+int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[KIN_NJ],
+	   double q_out[KIN_NJ], kin_ik_info_t *info)
+{
+	kin_ik_info_t local;
+	if (!info)
+		info = &local;
+	info_clear(info);
+	int rc = finite_n(q_near, KIN_NJ) ? check_target(target) : PRIMO_ENONFINITE;
+	if (rc) {
+		safe_hold(m, q_near, q_out);
+		return rc;
+	}
+	rc = ik_closed(m, target, q_near, q_out, &info->flags);
+	double a[KIN_NJ][6], v[KIN_NJ][KIN_NJ], sigma[KIN_NJ];
+	kin_frame_t f;
+	jac_columns(m, q_out, a, &f);
+	svd6(a, v, sigma);
+	info->sigma_min = sigma_min_of(sigma);
+	fill_errors(m, q_out, target, info);
+	return rc;
+}
+
+
+/* the damped least-squares step toward the target from the frame f at the
+ * Jacobian's SVD: dq = V diag(sigma / (sigma^2 + lambda^2)) U^T e, with
+ * a[k] = sigma_k u_k; lambda rises smoothly from 0 at sigma_dls to
+ * sigma_dls at sigma_min = 0 */
+static void dls_step(double a[KIN_NJ][6], double v[KIN_NJ][KIN_NJ], const double sigma[KIN_NJ],
+		     double smin, double sigma_dls, const kin_frame_t *f, const kin_frame_t *target,
+		     double dq[KIN_NJ])
+{
+	double e[6], smax = 0.0;
+	const double r = sigma_dls > 0.0 ? smin / sigma_dls : 1.0;
+	const double lam2 = smin < sigma_dls ? sigma_dls * sigma_dls * (1.0 - r * r) : 0.0;
+	pose_error(f, target, e);
+	for (int k = 0; k < KIN_NJ; k++) {
+		dq[k] = 0.0;
+		if (sigma[k] > smax)
+			smax = sigma[k];
+	}
+	for (int k = 0; k < KIN_NJ; k++) {
+		const double den = sigma[k] * sigma[k] + lam2;
+		/* without damping, directions at rounding level are left out */
+		if (!(den > 1e-18 * smax * smax) || !(den > 0.0))
+			continue;
+		double ue = 0.0;
+		for (int i = 0; i < 6; i++)
+			ue += a[k][i] * e[i];
+		for (int i = 0; i < KIN_NJ; i++)
+			dq[i] += v[k][i] * ue / den;
+	}
+}
+
+/* q_out = q_prev + dq scaled uniformly to |dq_i| <= dq_max_i, clamped into
+ * the limits (from outside them: toward them by at most dq_max); returns
+ * KIN_IK_LIMITED when a limit cut it */
+static uint32_t bounded_step(const kin_model_t *m, const double *q_prev, const double *dq, const double *dq_max,
+			     double *q_out)
+{
+	uint32_t flags = 0;
+	double s = 1.0;
+	for (int k = 0; k < KIN_NJ; k++)
+		if (fabs(dq[k]) * s > dq_max[k])
+			s = dq_max[k] / fabs(dq[k]);
+	for (int k = 0; k < KIN_NJ; k++) {
+		const double want = q_prev[k] + s * dq[k];
+		const double qk = clampd(want, m->joint[k].lower_rad, m->joint[k].upper_rad);
+		if (qk != want)
+			flags |= KIN_IK_LIMITED;
+		q_out[k] = clampd(qk, q_prev[k] - dq_max[k], q_prev[k] + dq_max[k]);
+	}
+	return flags;
+}
+
+/* |position error| + reach * |rotation error| of q toward t */
+static double weighted_error(const kin_model_t *m, const double *q, const kin_frame_t *t, double reach)
+{
+	kin_frame_t f;
+	double e[6];
+	(void)kin_fk(m, q, &f);
+	pose_error(&f, t, e);
+	return sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) + reach * sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]);
+}
+
+int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_prev[KIN_NJ],
+		const double dq_max[KIN_NJ], double sigma_dls, double q_out[KIN_NJ],
+		kin_ik_info_t *info)
+{
+	kin_ik_info_t local;
+	if (!info)
+		info = &local;
+	info_clear(info);
+	int rc = 0;
+	if (!finite_n(q_prev, KIN_NJ) || !finite_n(dq_max, KIN_NJ) || !isfinite(sigma_dls))
+		rc = PRIMO_ENONFINITE;
+	else
+		rc = check_target(target);
+	for (int k = 0; rc == 0 && k < KIN_NJ; k++)
+		if (!(dq_max[k] > 0.0))
+			rc = PRIMO_EINVAL;
+	if (rc == 0 && !(sigma_dls >= 0.0))
+		rc = PRIMO_EINVAL;
+	if (rc) {
+		safe_hold(m, q_prev, q_out);
+		return rc;
+	}
+
+	double q_cf[KIN_NJ], dq[KIN_NJ];
+	uint32_t cf_flags = 0;
+	const int rc_cf = ik_closed(m, target, q_prev, q_cf, &cf_flags);
+
+	double a[KIN_NJ][6], v[KIN_NJ][KIN_NJ], sigma[KIN_NJ];
+	kin_frame_t f;
+	jac_columns(m, q_prev, a, &f);
+	svd6(a, v, sigma);
+	const double smin = sigma_min_of(sigma);
+	info->sigma_min = smin;
+
+	uint32_t flags = cf_flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED);
+	for (int k = 0; k < KIN_NJ; k++)
+		dq[k] = q_cf[k] - q_prev[k];
+	uint32_t lim = bounded_step(m, q_prev, dq, dq_max, q_out);
+	if (rc_cf != 0 || smin < sigma_dls) {
+		/*
+		 * Near a singularity or out of reach: the closed form's step where
+		 * it is small (at most half of dq_max), the damped least-squares
+		 * step where the closed form's rate blows up (beyond dq_max), and a
+		 * smooth blend between. Not DLS when the arm is far from a reachable
+		 * target (after passing an unreachable region: the closed form's
+		 * joint move gets there), nor when DLS is stuck (less than 1 % of
+		 * the error: a joint limit, or the error along the singular
+		 * direction, as for the stretched arm asked to bend).
+		 */
+		const double reach = m->geom.upper_len_m + m->geom.fore_len_m;
+		double dq_min = dq_max[0], ratio = 0.0;
+		for (int k = 0; k < KIN_NJ; k++) {
+			dq_min = fmin(dq_min, dq_max[k]);
+			ratio = fmax(ratio, fabs(dq[k]) / dq_max[k]);
+		}
+		const double t = rc_cf == 0 ? clampd(2.0 * (1.0 - ratio), 0.0, 1.0) : 0.0;
+		const double alpha = t * t * (3.0 - 2.0 * t);
+		const double e0 = weighted_error(m, q_prev, target, reach);
+		if (alpha < 1.0 && !(rc_cf == 0 && e0 > KIN_TRACK_CYCLES * reach * dq_min)) {
+			double q_dls[KIN_NJ], d[KIN_NJ];
+			dls_step(a, v, sigma, smin, sigma_dls, &f, target, d);
+			for (int k = 0; k < KIN_NJ; k++)
+				d[k] = alpha * dq[k] + (1.0 - alpha) * d[k];
+			const uint32_t lim_dls = bounded_step(m, q_prev, d, dq_max, q_dls);
+			if (!(e0 - weighted_error(m, q_dls, target, reach) < 0.01 * e0)) {
+				for (int k = 0; k < KIN_NJ; k++)
+					q_out[k] = q_dls[k];
+				lim = lim_dls;
+				flags |= KIN_IK_DLS;
+			}
+		}
+	}
+	flags |= lim;
+	info->flags = flags | singular_flags(m, q_out);
+	fill_errors(m, q_out, target, info);
+	return (flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED)) ? PRIMO_ERANGE : 0;
+}
