@@ -13,4 +13,4 @@ $(TBIN)/test_co_plant: $(call objs,tests/fieldbus/test_co_plant.cpp $(FIELDBUS_S
 CTESTS += $(TBIN)/test_co_plant
 
 # the master against scripted nodes (cmocka, native and -m32)
-$(eval $(call fw_test,test_co_master,tests/fieldbus/test_co_master.c $(FIELDBUS_SRC) firmware/common/err.c))
+$(eval $(call fw_test,test_co_master,tests/fieldbus/test_co_master.c $(FIELDBUS_SRC) firmware/common/err.c,-lm))

@@ -383,8 +383,16 @@ int co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
 		const co_node_cfg_t *n = &cfg->node[i];
 		build_node(m, i);
 		if (n->kind == CO_NODE_DRIVE) {
-			m->axis[n->axis].node = i;
-			m->axis[n->axis].state = CO_402_UNKNOWN;
+			co_axis_state_t *ax = &m->axis[n->axis];
+			const double u = cfg->units_per_rad[n->axis];
+			ax->node = i;
+			ax->state = CO_402_UNKNOWN;
+			ax->lim_lo = round_i32(cfg->q_min_rad[n->axis] * u);
+			if ((double)ax->lim_lo < cfg->q_min_rad[n->axis] * u)
+				ax->lim_lo++;
+			ax->lim_hi = round_i32(cfg->q_max_rad[n->axis] * u);
+			if ((double)ax->lim_hi > cfg->q_max_rad[n->axis] * u)
+				ax->lim_hi--;
 		} else if (n->kind == CO_NODE_FT) {
 			m->ft_node = (int8_t)i;
 		} else {
@@ -1171,6 +1179,12 @@ int co_master_cycle_outputs(co_master_t *m, const co_outputs_t *out, co_txq_t *t
 			ax->vel_off = 0;
 			ax->target_valid = true;
 		}
+		/* never a target beyond the limits, not even the actual position of a
+		 * drive that stands outside them (its 0x607D brings it back slowly) */
+		if (ax->target < ax->lim_lo)
+			ax->target = ax->lim_lo;
+		if (ax->target > ax->lim_hi)
+			ax->target = ax->lim_hi;
 		ax->controlword = controlword(m, ax);
 		co_frame_t *f = tx_slot(m, tx);
 		f->id = 0x200u + m->cfg.node[ax->node].id;

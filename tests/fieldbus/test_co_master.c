@@ -11,9 +11,14 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
+
+#include "../otg/test_rng.h"
 
 #include "fieldbus/co_master.h"
 
@@ -1289,6 +1294,180 @@ static void test_402_decode(void **state)
 	assert_string_equal(co_402_state_name((enum co_402_state)99), "unknown");
 }
 
+
+/* ---- seeded random hunt ---- */
+
+static uint64_t env_u64(const char *name, uint64_t dflt)
+{
+	const char *v = getenv(name);
+	return v != NULL && *v != '\0' ? strtoull(v, NULL, 0) : dflt;
+}
+
+/* a frame of random content with an identifier the master listens to */
+static void noise_frame(uint64_t *rs, co_frame_t *f)
+{
+	static const uint32_t base[] = {0x080u, 0x180u, 0x280u, 0x380u, 0x580u, 0x700u, 0x000u};
+	memset(f, 0, sizeof *f);
+	const uint32_t pick = (uint32_t)(rng_next(rs) % 8u);
+	const uint32_t node = (uint32_t)(rng_next(rs) % 20u);
+	f->id = pick < 7u ? base[pick] + node : (uint32_t)(rng_next(rs) % 0x800u);
+	const uint64_t fl = rng_next(rs) % 16u;
+	f->flags = fl == 0u ? CO_FRAME_ERR : fl == 1u ? CO_FRAME_FD : fl == 2u ? CO_FRAME_RTR : 0u;
+	if (f->flags == CO_FRAME_ERR)
+		f->id = (uint32_t)(rng_next(rs) % 0x200u);
+	f->len = (uint8_t)(rng_next(rs) % (f->flags == CO_FRAME_FD ? 65u : 9u));
+	for (unsigned i = 0; i < f->len; i++)
+		f->data[i] = (uint8_t)rng_next(rs);
+}
+
+/* Random noise frames during boot and cycles, TPDOs dropped, drives faulted,
+ * random set-points (smooth, or NaN, inf, huge, jumps): the master never
+ * sends a set-point that is non-finite, outside the limits or a jump beyond
+ * the maximum velocity to an enabled drive, nor a target other than the
+ * actual position to a drive that is not enabled; a failed boot says why. */
+static void test_random_hunt(void **state)
+{
+	(void)state;
+	const uint64_t seed = env_u64("CO_RANDOM_SEED", 1u);
+	const uint64_t cases = env_u64("CO_RANDOM_CASES", 300u);
+	uint64_t rs = seed;
+	unsigned booted = 0, failed = 0, refused = 0;
+	for (uint64_t c = 0; c < cases; c++) {
+		const uint64_t case_seed = rng_next(&rs);
+		uint64_t r = case_seed;
+		const bool fd = rng_next(&r) % 2u == 0u;
+		rig_setup(fd ? CO_PROFILE_FD : CO_PROFILE_CLASSIC, fd ? 1000u : 2000u);
+		R.cfg.boot_timeout_us = 200000u;
+		R.cfg.sdo_timeout_us = 20000u;
+		const double noise_p = uni(&r, 0.0, 0.3);
+		if (rng_next(&r) % 4u == 0u) {
+			fake_node_t *n = &R.node[rng_next(&r) % NNODES];
+			n->drop_idx = (uint16_t)(rng_next(&r) % 2u == 0u ? 0x6065u : 0x1000u);
+			n->drop_n = (int)(rng_next(&r) % 4u);
+		}
+		assert_int_equal(rig_init(), 0);
+		bool why = false;
+		for (int i = 0; i < 2000; i++) {
+			co_master_poll(&R.m, R.now, &R.tx);
+			fake_bus();
+			if (uni(&r, 0.0, 1.0) < noise_p) {
+				assert_true(R.n_out < 256);
+				noise_frame(&r, &R.out[R.n_out++]);
+			}
+			deliver();
+			pop_events();
+			for (int e = 0; e < R.n_ev; e++)
+				why = why || R.ev[e].fatal;
+			R.n_ev = 0;
+			R.n_sent = 0;
+			const enum co_phase ph = co_master_phase(&R.m);
+			if (ph == CO_PHASE_OPERATIONAL || ph == CO_PHASE_FAILED)
+				break;
+			R.now += 1000u;
+		}
+		if (co_master_phase(&R.m) != CO_PHASE_OPERATIONAL) {
+			assert_int_equal(co_master_phase(&R.m), CO_PHASE_FAILED);
+			assert_true(why);
+			failed++;
+			continue;
+		}
+		booted++;
+		co_master_drive_cmd(&R.m, CO_DRIVE_CMD_ENABLE);
+		co_inputs_t in;
+		memset(&in, 0, sizeof in);
+		double q[PRIMO_MAX_AXES] = {0}, q_ok[PRIMO_MAX_AXES] = {0};
+		int32_t last[PRIMO_MAX_AXES] = {0};
+		bool have_last[PRIMO_MAX_AXES] = {false};
+		for (int k = 0; k < 150; k++) {
+			assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
+			if (rng_next(&r) % 50u == 0u)
+				R.node[rng_next(&r) % PRIMO_MAX_AXES].fault = true;
+			for (int i = 0; i < NNODES; i++)
+				for (int t = 0; t < 3; t++)
+					R.node[i].silent_tpdo[t] = uni(&r, 0.0, 1.0) < 0.02;
+			fake_bus();
+			while (uni(&r, 0.0, 1.0) < noise_p && R.n_out < 256)
+				noise_frame(&r, &R.out[R.n_out++]);
+			deliver();
+			assert_int_equal(co_master_cycle_end(&R.m, R.now, &in), 0);
+			assert_true(in.wc <= in.wc_expected);
+			if (k % 40 == 39)
+				co_master_drive_cmd(&R.m, (enum co_drive_cmd)(rng_next(&r) % 4u));
+			co_outputs_t out;
+			memset(&out, 0, sizeof out);
+			for (int a = 0; a < PRIMO_MAX_AXES; a++) {
+				if (k == 0 || in.drive[a].state != CO_402_OPERATION_ENABLED)
+					q[a] = in.drive[a].q_rad;
+				/* up to 0.9 of the maximum velocity */
+				q[a] += uni(&r, -0.9, 0.9) * R.cfg.max_abs_velocity_rad_s * R.cfg.cycle_us * 1e-6;
+				out.q_rad[a] = q[a];
+				out.dq_ff_rad_s[a] = uni(&r, -1.0, 1.0);
+				const uint64_t bad = rng_next(&r) % 150u;
+				if (bad == 0u)
+					out.q_rad[a] = 0.0 / 0.0;
+				else if (bad == 1u)
+					out.q_rad[a] = (rng_next(&r) % 2u ? 1.0 : -1.0) / 0.0;
+				else if (bad == 2u)
+					out.q_rad[a] = uni(&r, -1e12, 1e12);
+				else if (bad == 3u)
+					out.q_rad[a] += uni(&r, -1.0, 1.0);
+				else if (bad == 4u)
+					out.dq_ff_rad_s[a] = uni(&r, -1e3, 1e3);
+			}
+			const int rc = co_master_cycle_outputs(&R.m, rng_next(&r) % 20u == 0u ? NULL : &out, &R.tx);
+			assert_true(rc == 0 || rc == PRIMO_ENONFINITE || rc == PRIMO_ERANGE);
+			refused += rc != 0;
+			for (int a = 0; a < PRIMO_MAX_AXES; a++) /* the app goes on from what was accepted */
+				q[a] = rc == 0 ? q[a] : q_ok[a];
+			if (rc == 0)
+				memcpy(q_ok, q, sizeof q);
+			for (uint16_t i = 0; i < R.tx.n; i++) {
+				const co_frame_t *f = &R.tx.f[i];
+				if ((f->id & 0x780u) != 0x200u)
+					continue;
+				int a = -1;
+				for (int j = 0; j < PRIMO_MAX_AXES; j++)
+					if (R.cfg.node[j].id == (f->id & 0x7Fu))
+						a = j;
+				assert_true(a >= 0);
+				const double u = R.cfg.units_per_rad[a];
+				const int32_t tgt = (int32_t)get32(&f->data[2]);
+				if (in.drive[a].state == CO_402_OPERATION_ENABLED) {
+					if (!(tgt >= R.cfg.q_min_rad[a] * u - 1.0 && tgt <= R.cfg.q_max_rad[a] * u + 1.0) ||
+					    (have_last[a] &&
+					     fabs((double)tgt - (double)last[a]) >
+						     R.cfg.max_abs_velocity_rad_s * R.cfg.cycle_us * 1e-6 * u + 1.0))
+						fail_msg("seed %llu case %llu (case seed 0x%llx) cycle %d axis %d: target %d, last %d",
+							 (unsigned long long)seed, (unsigned long long)c,
+							 (unsigned long long)case_seed, k, a, tgt, last[a]);
+					if (fd) {
+						const int32_t v = (int32_t)get32(&f->data[6]);
+						assert_true(fabs((double)v) <= R.cfg.max_abs_velocity_rad_s * u + 1.0);
+					}
+				} else {
+					/* the actual position, clamped into the limits */
+					double act = in.drive[a].q_rad * u;
+					act = act < R.cfg.q_min_rad[a] * u ? R.cfg.q_min_rad[a] * u : act;
+					act = act > R.cfg.q_max_rad[a] * u ? R.cfg.q_max_rad[a] * u : act;
+					assert_true(fabs((double)tgt - act) <= 1.0);
+				}
+				assert_true(tgt >= R.cfg.q_min_rad[a] * u && tgt <= R.cfg.q_max_rad[a] * u);
+				last[a] = tgt;
+				have_last[a] = true;
+			}
+			fake_bus();
+			deliver();
+			pop_events();
+			R.n_ev = 0;
+			R.n_sent = 0;
+			R.now += R.cfg.cycle_us;
+		}
+	}
+	printf("  seed %llu: %llu cases, %u booted, %u boots failed (with their events), %u set-point sets refused\n",
+	       (unsigned long long)seed, (unsigned long long)cases, booted, failed, refused);
+	assert_true(booted > cases / 4u);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -1321,6 +1500,7 @@ int main(void)
 		cmocka_unit_test(test_master_heartbeat),
 		cmocka_unit_test(test_init_rejects_bad_config),
 		cmocka_unit_test(test_402_decode),
+		cmocka_unit_test(test_random_hunt),
 	};
 	return cmocka_run_group_tests_name("co_master", tests, NULL, NULL);
 }

@@ -86,6 +86,7 @@ typedef struct co_axis_state {
 	bool enabled_prev;     /* OPERATION ENABLED at the last cycle_end */
 	uint8_t reset_phase;   /* fault reset: 0 bit 7 low, 1 bit 7 high */
 	uint16_t controlword;
+	int32_t lim_lo, lim_hi;/* the software limits in units, rounded inwards */
 } co_axis_state_t;
 
 typedef struct co_master {
