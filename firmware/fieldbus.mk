@@ -14,3 +14,8 @@ CTESTS += $(TBIN)/test_co_plant
 
 # the master against scripted nodes (cmocka, native and -m32)
 $(eval $(call fw_test,test_co_master,tests/fieldbus/test_co_master.c $(FIELDBUS_SRC) firmware/common/err.c,-lm))
+
+# benchmark (tests/bench/46-fieldbus.sh): the master's cost per cycle
+$(OBJ)/tests/fieldbus/bench_co_master.o: EXTRA_CPPFLAGS := $(HOST_CPPFLAGS)
+$(eval $(call c_program,$(TBIN)/bench/co_master_bench,tests/fieldbus/bench_co_master.c $(FIELDBUS_SRC)))
+CTESTS += $(TBIN)/bench/co_master_bench
