@@ -744,7 +744,7 @@ int co_master_poll(co_master_t *m, uint64_t now_us, co_txq_t *tx)
 			all = all && m->node[i].booted;
 		if (all) {
 			m->phase = CO_PHASE_IDENTIFY;
-		} else if (now_us - m->phase_start_us >= m->cfg.boot_timeout_us) {
+		} else if (now_us >= m->phase_start_us && now_us - m->phase_start_us >= m->cfg.boot_timeout_us) {
 			for (int i = 0; i < m->cfg.n_nodes; i++)
 				if (!m->node[i].booted)
 					event(m, CO_EV_BOOT_TIMEOUT, true, m->cfg.node[i].id, 0u, 0u,
@@ -832,8 +832,23 @@ static void rx_heartbeat(co_master_t *m, int i, const co_frame_t *f, uint64_t no
 		break;
 	case CO_PHASE_IDENTIFY:
 	case CO_PHASE_CONFIGURE:
+		if (st != 0u)
+			break;
+		/* it reset while being configured (e.g. it powered up just after our
+		 * reset communication): its sequence starts again, a few times */
+		if (ns->restarts < CO_BOOT_RESTARTS) {
+			ns->restarts++;
+			ns->step = 0u;
+			ns->remap = 0u;
+			memset(&ns->sdo, 0, sizeof ns->sdo);
+			event(m, CO_EV_NODE_STATE, false, id, 0u, 0u, st, now_us);
+		} else {
+			event(m, CO_EV_NODE_STATE, true, id, 0u, 0u, st, now_us);
+			fail(m);
+		}
+		break;
 	case CO_PHASE_START:
-		if (st == 0u) { /* it reset while being configured */
+		if (st == 0u) { /* reset after its configuration: it lost it */
 			event(m, CO_EV_NODE_STATE, true, id, 0u, 0u, st, now_us);
 			fail(m);
 		}

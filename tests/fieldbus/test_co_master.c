@@ -608,6 +608,59 @@ static void test_boot_two_missing_named(void **state)
 	assert_int_equal(R.ev[1].node, 16);
 }
 
+static void test_boot_node_resets_during_configuration(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	assert_int_equal(rig_init(), 0);
+	int boot_ups = 0;
+	for (int i = 0; i < 3000 && co_master_phase(&R.m) != CO_PHASE_OPERATIONAL &&
+			co_master_phase(&R.m) != CO_PHASE_FAILED;
+	     i++) {
+		co_master_poll(&R.m, R.now, &R.tx);
+		fake_bus();
+		/* node 3 boots again twice while it is configured */
+		if (co_master_phase(&R.m) == CO_PHASE_CONFIGURE && boot_ups < 2 && i % 5 == 0) {
+			co_frame_t *b = emit(0x703u, 1u);
+			b->data[0] = 0u;
+			boot_ups++;
+		}
+		deliver();
+		pop_events();
+		R.now += 1000u;
+	}
+	assert_int_equal(co_master_phase(&R.m), CO_PHASE_OPERATIONAL);
+	assert_int_equal(count_ev(CO_EV_NODE_STATE), 2);
+	assert_false(find_ev(CO_EV_NODE_STATE)->fatal);
+	assert_int_equal(find_ev(CO_EV_NODE_STATE)->node, 3);
+	/* its identity was read again: three times in all */
+	int reads = 0;
+	for (int k = 0; k < R.n_sent; k++)
+		reads += R.sent[k].id == 0x603u && R.sent[k].data[0] == 0x40u && R.sent[k].data[1] == 0x00u &&
+			 R.sent[k].data[2] == 0x10u;
+	assert_int_equal(reads, 3);
+	assert_int_equal(obj_get(&R.node[2], 0x6060u, 0u), 8u);
+
+	/* one that keeps rebooting fails the boot */
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	assert_int_equal(rig_init(), 0);
+	for (int i = 0; i < 3000 && co_master_phase(&R.m) != CO_PHASE_FAILED; i++) {
+		co_master_poll(&R.m, R.now, &R.tx);
+		fake_bus();
+		if (co_master_phase(&R.m) == CO_PHASE_IDENTIFY || co_master_phase(&R.m) == CO_PHASE_CONFIGURE) {
+			co_frame_t *b = emit(0x705u, 1u);
+			b->data[0] = 0u;
+		}
+		deliver();
+		pop_events();
+		R.now += 1000u;
+	}
+	assert_int_equal(co_master_phase(&R.m), CO_PHASE_FAILED);
+	assert_int_equal(count_ev(CO_EV_NODE_STATE), CO_BOOT_RESTARTS + 1);
+	assert_true(R.ev[R.n_ev - 1].fatal);
+	assert_int_equal(R.ev[R.n_ev - 1].node, 5);
+}
+
 static void test_boot_wrong_device_type(void **state)
 {
 	(void)state;
@@ -1475,6 +1528,7 @@ int main(void)
 		cmocka_unit_test(test_boot_verified_mapping_not_rewritten),
 		cmocka_unit_test(test_boot_node_missing),
 		cmocka_unit_test(test_boot_two_missing_named),
+		cmocka_unit_test(test_boot_node_resets_during_configuration),
 		cmocka_unit_test(test_boot_wrong_device_type),
 		cmocka_unit_test(test_boot_wrong_identity),
 		cmocka_unit_test(test_boot_sdo_abort),

@@ -15,6 +15,9 @@
 #define CO_MAX_TPDO (4 * CO_MAX_NODES)
 /* The longest device name 0x1008 kept (a longer one is read to its end and cut). */
 #define CO_NAME_LEN 32
+/* Boot-ups of one node during its configuration that restart its sequence
+ * (more: the boot fails). */
+#define CO_BOOT_RESTARTS 3
 /* Segments of one segmented upload before the master gives up on it. */
 #define CO_SDO_MAX_SEGMENTS 64
 
@@ -57,6 +60,7 @@ typedef struct co_node_state {
 	uint8_t n_steps;
 	uint8_t step;          /* next step of the boot sequence */
 	uint8_t remap;         /* bit p: PDO slot p must be remapped */
+	uint8_t restarts;      /* boot-ups seen during its configuration */
 	bool booted;           /* boot-up or heartbeat seen in BOOT */
 	bool hb_seen;
 	uint8_t nmt_state;     /* last heartbeat state byte */
