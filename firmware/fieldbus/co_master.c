@@ -803,6 +803,8 @@ static void rx_error_frame(co_master_t *m, const co_frame_t *f, uint64_t now_us)
 	inc(&m->stats.bus_errors);
 	if ((f->id & CO_ERR_BUSOFF) != 0u) {
 		co_master_bus_state(m, 3, now_us);
+	} else if ((f->id & CO_ERR_RESTARTED) != 0u) {
+		co_master_bus_state(m, 0, now_us);
 	} else if ((f->id & CO_ERR_CRTL) != 0u && f->len >= 2u) {
 		const uint8_t c = f->data[1];
 		int st = 0;

@@ -1155,10 +1155,13 @@ static void test_bus_off_and_errors(void **state)
 	co_frame_t off = {CO_ERR_BUSOFF, CO_FRAME_ERR, 8u, {0}};
 	co_master_rx(&R.m, &off, 11u);
 	co_master_rx(&R.m, &off, 12u); /* still bus-off: once */
+	co_frame_t restarted = {CO_ERR_RESTARTED, CO_FRAME_ERR, 8u, {0}};
+	co_master_rx(&R.m, &restarted, 13u);
+	co_master_rx(&R.m, &off, 13u); /* bus-off again after the restart */
 	co_master_bus_state(&R.m, 0, 13u);
 	co_master_bus_state(&R.m, 3, 14u); /* the board's status says it again */
 	pop_events();
-	assert_int_equal(R.n_ev, 3);
+	assert_int_equal(R.n_ev, 4);
 	assert_int_equal(R.ev[0].kind, CO_EV_BUS_ERROR);
 	assert_false(R.ev[0].fatal);
 	assert_int_equal(R.ev[0].detail, 2);
@@ -1167,7 +1170,10 @@ static void test_bus_off_and_errors(void **state)
 	assert_int_equal(R.ev[1].node, 0);
 	assert_int_equal(R.ev[1].time_us, 11u);
 	assert_int_equal(R.ev[2].kind, CO_EV_BUS_OFF);
-	assert_int_equal(co_master_stats(&R.m)->bus_errors, 3);
+	assert_int_equal(R.ev[2].time_us, 13u);
+	assert_int_equal(R.ev[3].kind, CO_EV_BUS_OFF);
+	assert_int_equal(R.ev[3].time_us, 14u);
+	assert_int_equal(co_master_stats(&R.m)->bus_errors, 5);
 }
 
 static void test_absurd_inputs(void **state)

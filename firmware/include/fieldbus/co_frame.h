@@ -24,6 +24,7 @@ extern "C" {
 /* error-frame classes the master reacts to (values of hal/can.h) */
 #define CO_ERR_CRTL 0x004u   /* controller state change, data[1] */
 #define CO_ERR_BUSOFF 0x040u
+#define CO_ERR_RESTARTED 0x100u /* the controller left bus-off */
 
 typedef struct co_frame {
 	uint32_t id;
