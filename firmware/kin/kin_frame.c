@@ -195,12 +195,14 @@ void kin_m3_identity(double r[9])
 
 void kin_m3_mul(const double a[9], const double b[9], double c[9])
 {
-	double o[9];
-	for (int i = 0; i < 3; i++)
-		for (int j = 0; j < 3; j++)
-			o[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
-	for (int i = 0; i < 9; i++)
-		c[i] = o[i];
+	const double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3], b4 = b[4], b5 = b[5];
+	const double b6 = b[6], b7 = b[7], b8 = b[8];
+	for (int i = 0; i < 3; i++) {
+		const double x = a[3 * i], y = a[3 * i + 1], z = a[3 * i + 2];
+		c[3 * i] = x * b0 + y * b3 + z * b6;
+		c[3 * i + 1] = x * b1 + y * b4 + z * b7;
+		c[3 * i + 2] = x * b2 + y * b5 + z * b8;
+	}
 }
 
 void kin_m3_tmul(const double a[9], const double b[9], double c[9])

@@ -47,6 +47,10 @@ static double nearest_turn(double a, double n, double lo, double hi, double *t)
 {
 	double best = 0.0, best_v = -1.0, best_d = 0.0;
 	const double base = a + KIN_2PI * round((n - a) / KIN_2PI);
+	if (base >= lo && base <= hi) {
+		*t = base; /* the turn nearest n, within the limits */
+		return 0.0;
+	}
 	for (int k = -1; k <= 1; k++) {
 		const double c = base + KIN_2PI * (double)k;
 		const double ex = c < lo - KIN_LIMIT_TOL ? lo - c : (c > hi + KIN_LIMIT_TOL ? c - hi : 0.0);
@@ -111,32 +115,39 @@ static uint32_t singular_flags(const kin_model_t *m, const double *q)
 	return f;
 }
 
-/* q4, q6 (and q5 given) from the wrist matrix M = Rz(q4) Ry(q5) Rz(q6) */
-static void wrist_angles(const double mw[9], double sg, const double *q_near, double *q4, double *q6)
+/* q4, q5, q6 of the wrist matrix M = Rz(q4) Ry(q5) Rz(q6) with q5 >= 0; the
+ * other wrist is (q4 + pi, -q5, q6 + pi). Returns false at q5 = 0 or pi,
+ * where q4 and q6 are split as near q_near as the pose allows (then both
+ * wrists are the same). */
+static bool wrist_angles(const double mw[9], const double *q_near, double w[3])
 {
 	const double s5 = sqrt(mw[2] * mw[2] + mw[5] * mw[5]);
+	w[1] = atan2(s5, mw[8]);
 	if (s5 > KIN_WRIST_EPS) {
 		/* q4 and q6 alone are poorly defined at small s5 (but move R only by
 		 * s5 times their error); their sum (difference, for q5 beyond pi/2)
 		 * is exact: q6 is corrected to it */
-		const double q6r = atan2(sg * mw[7], -sg * mw[6]);
-		*q4 = atan2(sg * mw[5], sg * mw[2]);
+		const double q6 = atan2(mw[7], -mw[6]);
+		w[0] = atan2(mw[5], mw[2]);
 		if (mw[8] > 0.0)
-			*q6 = q6r + kin_wrap_pi(atan2(mw[3] - mw[1], mw[0] + mw[4]) - *q4 - q6r);
+			w[2] = q6 + kin_wrap_pi(atan2(mw[3] - mw[1], mw[0] + mw[4]) - w[0] - q6);
 		else
-			*q6 = q6r + kin_wrap_pi(*q4 - atan2(-(mw[1] + mw[3]), mw[4] - mw[0]) - q6r);
-	} else if (mw[8] > 0.0) {
+			w[2] = q6 + kin_wrap_pi(w[0] - atan2(-(mw[1] + mw[3]), mw[4] - mw[0]) - q6);
+		return true;
+	}
+	if (mw[8] > 0.0) {
 		/* q5 = 0: only q4 + q6 = atan2(M10 - M01, M00 + M11) is defined */
 		const double d = kin_wrap_pi(atan2(mw[3] - mw[1], mw[0] + mw[4]) - q_near[3] - q_near[5]);
-		*q4 = q_near[3] + 0.5 * d;
-		*q6 = q_near[5] + 0.5 * d;
+		w[0] = q_near[3] + 0.5 * d;
+		w[2] = q_near[5] + 0.5 * d;
 	} else {
 		/* q5 = pi: only q4 - q6 = atan2(-(M01 + M10), M11 - M00) */
 		const double d =
 			kin_wrap_pi(atan2(-(mw[1] + mw[3]), mw[4] - mw[0]) - q_near[3] + q_near[5]);
-		*q4 = q_near[3] + 0.5 * d;
-		*q6 = q_near[5] - 0.5 * d;
+		w[0] = q_near[3] + 0.5 * d;
+		w[2] = q_near[5] - 0.5 * d;
 	}
+	return false;
 }
 
 /*
@@ -194,17 +205,19 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 			/* M = Ry(q2 + q3)^T Rz(q1)^T R6 */
 			const double c1 = cos(q1), s1 = sin(q1), c23 = cos(q2 + q3), s23 = sin(q2 + q3);
 			const double r03[9] = {c1 * c23, -s1, c1 * s23, s1 * c23, c1, s1 * s23, -s23, 0.0, c23};
-			double mw[9];
+			double mw[9], wr[3];
 			kin_m3_tmul(r03, r6, mw);
+			const bool separable = wrist_angles(mw, q_near, wr);
 			for (int w = 0; w < 2; w++) {
-				const double sg = w == 0 ? 1.0 : -1.0;
 				ik_cand_t *c = &cand[nc++];
+				const double turn = (w == 1 && separable) ? KIN_PI : 0.0;
 				double raw[KIN_NJ];
 				raw[0] = q1;
 				raw[1] = q2;
 				raw[2] = q3;
-				raw[4] = atan2(sg * sqrt(mw[2] * mw[2] + mw[5] * mw[5]), mw[8]);
-				wrist_angles(mw, sg, q_near, &raw[3], &raw[5]);
+				raw[3] = wr[0] + turn;
+				raw[4] = w == 0 ? wr[1] : -wr[1];
+				raw[5] = wr[2] + turn;
 				c->viol = 0.0;
 				c->cost = 0.0;
 				c->flags = rf;
@@ -219,12 +232,15 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 		}
 	}
 
+	/* reachable before unreachable (near a singularity a configuration
+	 * beside the reachable one may miss by rounding), within limits before
+	 * cut by them; then the least violation, or the nearest */
 	int best = 0;
 	for (int i = 1; i < nc; i++) {
 		const ik_cand_t *a = &cand[i], *b = &cand[best];
-		const bool a_ok = a->viol == 0.0, b_ok = b->viol == 0.0;
-		if ((a_ok && !b_ok) || (a_ok && b_ok && a->cost < b->cost) ||
-		    (!a_ok && !b_ok && a->viol < b->viol))
+		const int ra = ((a->flags & KIN_IK_UNREACHABLE) ? 2 : 0) + (a->viol > 0.0 ? 1 : 0);
+		const int rb = ((b->flags & KIN_IK_UNREACHABLE) ? 2 : 0) + (b->viol > 0.0 ? 1 : 0);
+		if (ra < rb || (ra == rb && (a->viol > 0.0 ? a->viol < b->viol : a->cost < b->cost)))
 			best = i;
 	}
 	for (int k = 0; k < KIN_NJ; k++)
@@ -236,25 +252,32 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 
 /*
  * One-sided Jacobi SVD of the 6 x 6 matrix whose columns are a[0..5]:
- * afterwards a[k] = sigma_k u_k, v[k] the right singular vectors (columns),
- * sigma[k] = |a[k]|. Bounded sweeps.
+ * afterwards a[k] = sigma_k u_k, sigma[k] = |a[k]| and, when v is not
+ * NULL, v[k] the right singular vectors (columns). Columns count as
+ * orthogonal at a cosine of 1e-10 (the singular values are then exact to
+ * rounding, the vectors to 1e-10). Bounded sweeps.
  */
 static void svd6(double a[KIN_NJ][6], double v[KIN_NJ][KIN_NJ], double sigma[KIN_NJ])
 {
-	for (int i = 0; i < KIN_NJ; i++)
-		for (int j = 0; j < KIN_NJ; j++)
-			v[i][j] = i == j ? 1.0 : 0.0;
+	double n2[KIN_NJ];
+	for (int k = 0; k < KIN_NJ; k++) {
+		n2[k] = 0.0;
+		for (int r = 0; r < 6; r++)
+			n2[k] += a[k][r] * a[k][r];
+	}
+	if (v)
+		for (int i = 0; i < KIN_NJ; i++)
+			for (int j = 0; j < KIN_NJ; j++)
+				v[i][j] = i == j ? 1.0 : 0.0;
 	for (int sweep = 0; sweep < KIN_SVD_SWEEPS; sweep++) {
 		int rotated = 0;
 		for (int i = 0; i < KIN_NJ - 1; i++) {
 			for (int j = i + 1; j < KIN_NJ; j++) {
-				double al = 0.0, be = 0.0, ga = 0.0;
-				for (int r = 0; r < 6; r++) {
-					al += a[i][r] * a[i][r];
-					be += a[j][r] * a[j][r];
+				const double al = n2[i], be = n2[j];
+				double ga = 0.0;
+				for (int r = 0; r < 6; r++)
 					ga += a[i][r] * a[j][r];
-				}
-				if (fabs(ga) <= 1e-15 * sqrt(al * be) || ga == 0.0)
+				if (!(fabs(ga) > 1e-10 * sqrt(al * be)))
 					continue;
 				rotated = 1;
 				const double zeta = (be - al) / (2.0 * ga);
@@ -265,10 +288,14 @@ static void svd6(double a[KIN_NJ][6], double v[KIN_NJ][KIN_NJ], double sigma[KIN
 					a[i][r] = c * x - s * y;
 					a[j][r] = s * x + c * y;
 				}
-				for (int r = 0; r < KIN_NJ; r++) {
-					const double x = v[i][r], y = v[j][r];
-					v[i][r] = c * x - s * y;
-					v[j][r] = s * x + c * y;
+				n2[i] = al - tt * ga;
+				n2[j] = be + tt * ga;
+				if (v) {
+					for (int r = 0; r < KIN_NJ; r++) {
+						const double x = v[i][r], y = v[j][r];
+						v[i][r] = c * x - s * y;
+						v[j][r] = s * x + c * y;
+					}
 				}
 			}
 		}
@@ -287,8 +314,7 @@ static void svd6(double a[KIN_NJ][6], double v[KIN_NJ][KIN_NJ], double sigma[KIN
 static void jac_columns(const kin_model_t *m, const double *q, double a[KIN_NJ][6], kin_frame_t *tool)
 {
 	double jac[6 * KIN_NJ];
-	(void)kin_jacobian(m, q, jac);
-	(void)kin_fk(m, q, tool);
+	kin_jacobian_tool(m, q, jac, tool);
 	for (int k = 0; k < KIN_NJ; k++)
 		for (int r = 0; r < 6; r++)
 			a[k][r] = jac[r * KIN_NJ + k];
@@ -354,10 +380,10 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
 		return rc;
 	}
 	rc = ik_closed(m, target, q_near, q_out, &info->flags);
-	double a[KIN_NJ][6], v[KIN_NJ][KIN_NJ], sigma[KIN_NJ];
+	double a[KIN_NJ][6], sigma[KIN_NJ];
 	kin_frame_t f;
 	jac_columns(m, q_out, a, &f);
-	svd6(a, v, sigma);
+	svd6(a, NULL, sigma);
 	info->sigma_min = sigma_min_of(sigma);
 	fill_errors(m, q_out, target, info);
 	return rc;

@@ -135,6 +135,36 @@ int kin_model_setup(kin_model_t *m)
 	return 0;
 }
 
+/* r = r * Rot(axis, q): about a coordinate axis only two columns change */
+static void turn(double r[9], const double axis[3], double q)
+{
+	const double c = cos(q), s = sin(q);
+	int i0, i1;
+	if (axis[0] == 0.0 && axis[1] == 0.0 && axis[2] == 1.0) {
+		i0 = 0, i1 = 1; /* Rz: x' = c x + s y, y' = -s x + c y */
+	} else if (axis[0] == 0.0 && axis[1] == 1.0 && axis[2] == 0.0) {
+		i0 = 2, i1 = 0; /* Ry: z' = c z + s x, x' = -s z + c x */
+	} else if (axis[0] == 1.0 && axis[1] == 0.0 && axis[2] == 0.0) {
+		i0 = 1, i1 = 2; /* Rx */
+	} else {
+		double rq[9];
+		kin_rot_axis_angle(axis, q, rq);
+		kin_m3_mul(r, rq, r);
+		return;
+	}
+	for (int i = 0; i < 3; i++) {
+		const double a = r[3 * i + i0], b = r[3 * i + i1];
+		r[3 * i + i0] = c * a + s * b;
+		r[3 * i + i1] = c * b - s * a;
+	}
+}
+
+static bool rot_is_identity(const double r[9])
+{
+	return r[0] == 1.0 && r[4] == 1.0 && r[8] == 1.0 && r[1] == 0.0 && r[2] == 0.0 && r[3] == 0.0 &&
+	       r[5] == 0.0 && r[6] == 0.0 && r[7] == 0.0;
+}
+
 void kin_chain(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
 	       double axes[KIN_NJ][3], double origins[KIN_NJ][3])
 {
@@ -142,18 +172,18 @@ void kin_chain(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
 	kin_m3_identity(r);
 	for (int k = 0; k < KIN_NJ; k++) {
 		const kin_joint_t *j = &m->joint[k];
-		double d[3], rq[9];
+		double d[3];
 		kin_rot_apply(r, j->frame.p, d);
 		for (int i = 0; i < 3; i++)
 			p[i] += d[i];
-		kin_m3_mul(r, j->frame.r, r);
+		if (!rot_is_identity(j->frame.r))
+			kin_m3_mul(r, j->frame.r, r);
 		if (axes) {
 			kin_rot_apply(r, j->axis, axes[k]);
 			for (int i = 0; i < 3; i++)
 				origins[k][i] = p[i];
 		}
-		kin_rot_axis_angle(j->axis, q[k], rq);
-		kin_m3_mul(r, rq, r);
+		turn(r, j->axis, q[k]);
 	}
 	for (int i = 0; i < 3; i++)
 		last->p[i] = p[i];
@@ -193,21 +223,16 @@ int kin_fk_ft(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *ft)
 	return 0;
 }
 
-int kin_jacobian(const kin_model_t *m, const double q[KIN_NJ], double jac[6 * KIN_NJ])
+void kin_jacobian_tool(const kin_model_t *m, const double q[KIN_NJ], double jac[6 * KIN_NJ], kin_frame_t *tool)
 {
-	kin_frame_t last, tool;
+	kin_frame_t last;
 	double axes[KIN_NJ][3], origins[KIN_NJ][3];
-	if (!q_finite(q)) {
-		for (int i = 0; i < 6 * KIN_NJ; i++)
-			jac[i] = 0.0;
-		return PRIMO_ENONFINITE;
-	}
 	kin_chain(m, q, &last, axes, origins);
-	kin_frame_mul(&last, &m->tool, &tool);
+	kin_frame_mul(&last, &m->tool, tool);
 	for (int k = 0; k < KIN_NJ; k++) {
 		const double *z = axes[k];
-		const double d[3] = {tool.p[0] - origins[k][0], tool.p[1] - origins[k][1],
-				     tool.p[2] - origins[k][2]};
+		const double d[3] = {tool->p[0] - origins[k][0], tool->p[1] - origins[k][1],
+				     tool->p[2] - origins[k][2]};
 		jac[0 * KIN_NJ + k] = z[1] * d[2] - z[2] * d[1];
 		jac[1 * KIN_NJ + k] = z[2] * d[0] - z[0] * d[2];
 		jac[2 * KIN_NJ + k] = z[0] * d[1] - z[1] * d[0];
@@ -215,5 +240,16 @@ int kin_jacobian(const kin_model_t *m, const double q[KIN_NJ], double jac[6 * KI
 		jac[4 * KIN_NJ + k] = z[1];
 		jac[5 * KIN_NJ + k] = z[2];
 	}
+}
+
+int kin_jacobian(const kin_model_t *m, const double q[KIN_NJ], double jac[6 * KIN_NJ])
+{
+	kin_frame_t tool;
+	if (!q_finite(q)) {
+		for (int i = 0; i < 6 * KIN_NJ; i++)
+			jac[i] = 0.0;
+		return PRIMO_ENONFINITE;
+	}
+	kin_jacobian_tool(m, q, jac, &tool);
 	return 0;
 }

@@ -20,4 +20,7 @@ double kin_wrap_pi(double a);
 void kin_chain(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
 	       double axes[KIN_NJ][3], double origins[KIN_NJ][3]);
 
+/* the Jacobian and the tool frame at q in one pass (q finite) */
+void kin_jacobian_tool(const kin_model_t *m, const double q[KIN_NJ], double jac[6 * KIN_NJ], kin_frame_t *tool);
+
 #endif /* KIN_PRIV_H */

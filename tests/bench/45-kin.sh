@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Benchmark of the kinematics (firmware/kin): ns per call of kin_fk,
+# kin_jacobian, kin_ik (closed form, 8 configurations, with the info's SVD)
+# and kin_ik_step (the cycle IK) on random joint states within the limits —
+# the median and minimum of repeated passes; and instructions per call
+# counted by valgrind (callgrind, collecting only inside the function: the
+# stable figure on a shared machine). KIN_BENCH_INPUTS / KIN_BENCH_REPEAT /
+# KIN_BENCH_CALLS override the sizes.
+set -u
+BUILD=${BUILD:-build}
+bench="$BUILD/tests/bench/kin_bench"
+[ -x "$bench" ] || { echo "45-kin: $bench is missing (run make tests)" >&2; exit 1; }
+inputs=${KIN_BENCH_INPUTS:-2000}
+repeat=${KIN_BENCH_REPEAT:-21}
+calls=${KIN_BENCH_CALLS:-2000}
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/primo-kin-bench.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+
+field() { # line key
+	printf '%s\n' "$1" | tr ' ' '\n' | sed -n "s/^$2=//p"
+}
+
+instr_per_call() { # function
+	command -v valgrind >/dev/null || { echo "n/a"; return; }
+	local out="$tmp/cg.$1"
+	local line
+	if ! line=$(valgrind --tool=callgrind --toggle-collect="$1" --callgrind-out-file="$out" \
+		"$bench" --inputs "$inputs" --only "$1" --count "$calls" 2>"$tmp/vg.log"); then
+		echo "error"
+		return
+	fi
+	local n
+	n=$(field "$line" counted_calls)
+	[ -n "$n" ] || { echo "error"; return; }
+	local ir
+	ir=$(sed -n 's/^totals: *\([0-9]*\).*/\1/p' "$out" | head -1)
+	[ -n "$ir" ] || ir=$(sed -n 's/^summary: *\([0-9]*\).*/\1/p' "$out" | head -1)
+	[ -n "$ir" ] || { echo "error"; return; }
+	echo $((ir / n))
+}
+
+out=$("$bench" --inputs "$inputs" --repeat "$repeat") || exit 1
+echo "firmware/kin: $inputs random joint states, median (min) of $repeat passes; instr/call: valgrind callgrind over $calls calls"
+printf '%-13s %10s %10s %11s\n' function "median ns" "min ns" instr/call
+for f in kin_fk kin_jacobian kin_ik kin_ik_step; do
+	line=$(printf '%s\n' "$out" | grep "^fn=$f ")
+	printf '%-13s %10s %10s %11s\n' "$f" "$(field "$line" median_ns)" "$(field "$line" min_ns)" "$(instr_per_call "$f")"
+done
