@@ -202,6 +202,19 @@ void co_master_rx(co_master_t *m, const co_frame_t *f, uint64_t now_us);
 
 /* Boot and background work: NMT, SDO, timers (heartbeat consumer, SDO and
  * boot timeouts), the master's heartbeat. Queues frames into tx.
+ * Boot: NMT reset communication to all; every node's boot-up (or heartbeat)
+ * within boot_timeout_us (else one BOOT_TIMEOUT event per missing node);
+ * IDENTIFY: 0x1000, 0x1018:1/2 (when given), 0x1008 (segmented upload,
+ * optional; kept in co_master_t); CONFIGURE: 0x1017, 0x1016:1, and for the
+ * drives 0x6007, 0x60C2:1/2, 0x6060 = 8, 0x6065, 0x6066, 0x607D:1/2; then
+ * each PDO of the profile is read back (COB-ID, type 1, mapping) and
+ * rewritten only when it differs. The nodes are served in parallel (one SDO
+ * each at a time); a boot-up during the configuration restarts that node's
+ * sequence (CO_BOOT_RESTARTS times). Then NMT start (phase START), and at
+ * the next call OPERATIONAL with a BOOT_DONE event. Heartbeats are
+ * monitored from then on. Conditions (heartbeat lost, drive fault,
+ * following error, bad input, TPDO missing) are reported once when they
+ * begin and again only after they have cleared.
  * @retval 0, PRIMO_ENOSPC (tx full: the rest follows at the next call) */
 int co_master_poll(co_master_t *m, uint64_t now_us, co_txq_t *tx);
 
@@ -220,7 +233,14 @@ int co_master_cycle_end(co_master_t *m, uint64_t now_us, co_inputs_t *in);
  * sequencing. While a drive is not OPERATION ENABLED its target is its
  * actual position (an enable never jumps). Non-finite or out-of-limit
  * set-points are never sent: they are refused with PRIMO_ENONFINITE /
- * PRIMO_ERANGE and the last valid set-point is repeated. */
+ * PRIMO_ERANGE and the last valid set-point is repeated. Out of limit:
+ * outside q_min_rad..q_max_rad, a step from the last target of an enabled
+ * drive beyond max_abs_velocity_rad_s x cycle, or (fd) |dq_ff_rad_s| beyond
+ * max_abs_velocity_rad_s. One bad axis refuses the whole set (the axes stay
+ * coordinated; stats.setpoints_refused counts it). Every target sent is
+ * clamped into the limits, also the actual position of a drive standing
+ * outside them. out == NULL: hold (the last targets). Drives of which no
+ * TPDO has come yet get no RPDO. */
 int co_master_cycle_outputs(co_master_t *m, const co_outputs_t *out, co_txq_t *tx);
 
 /* What the drives are driven toward (all drives). */
