@@ -1,41 +1,33 @@
 #!/usr/bin/env bash
-# make demo — the cell end to end over the userspace CAN bus: a stand-in
-# CANopen master (python-can; the controller firmware takes its place in
-# later issues) powers up the six emulated CiA 402 drives of primo-plant
-# (RX60-like arm in ODE, lockstep), streams an OTG trajectory in CSP that is
-# re-targeted mid-motion from its current state of motion, and checks the
-# limits of the set-points, the working counter and the tracking. Outputs in
-# $BUILD/demo: trajectory.csv, plant.log (candump -L), demo.png; the hub's
-# bus-load report at the end.
-set -euo pipefail
+# make demo — the controller firmware drives the cell: for each bus profile
+# (fd at 1 kHz, classic at the 4 ms the 1 Mbit/s bus can carry) tools/cell.sh
+# starts the userspace bus, the plant (six CiA 402 drives moving the RX60-like
+# arm in ODE, F/T and distance sensors; lockstep) and primo-ctrl running
+# tools/moves/demo.moves: joint and Cartesian moves, each kind also
+# re-targeted mid-motion, and a switch from task space to joint space
+# mid-motion. Then primo_tools.demo checks and plots the runs. Outputs in
+# $BUILD/demo/: fd/ and classic/ (ctrl.log, bus.log, plant.log, trace.csv,
+# ...), demo-fd.png, demo-classic.png, path-fd.png, path-classic.png.
+set -uo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${BUILD:-build}
+case $BUILD in /*) ;; *) BUILD=$ROOT/$BUILD ;; esac
+export BUILD
 cd "$ROOT"
-BIN=$BUILD/bin
 PY=.venv/bin/python
-tmp=$(mktemp -d /tmp/primo-demo.XXXXXX)
-sock=$tmp/bus.sock
-hub=
-cleanup() { [ -n "$hub" ] && kill "$hub" 2>/dev/null; wait 2>/dev/null || true; rm -rf "$tmp"; }
-trap cleanup EXIT
-
-"$BIN/primo-bus" --socket "$sock" --clock virtual --stats --quiet 2>"$tmp/hub.err" &
-hub=$!
-for _ in $(seq 100); do [ -S "$sock" ] && break; sleep 0.05; done
-[ -S "$sock" ] || { echo "demo: primo-bus did not start:"; cat "$tmp/hub.err"; exit 1; }
+MOVES=${MOVES:-tools/moves/demo.moves}
+out=$BUILD/demo
+mkdir -p "$out"
+trap 'echo; echo "demo: interrupted"; exit 130' INT TERM
 
 rc=0
-"$PY" -m primo_tools.demo --bus "$sock" --plant "$BIN/primo-plant" --otg-solve "$BIN/otg-solve" \
-	--out "$BUILD/demo" || rc=$?
-kill -INT "$hub"; wait "$hub" 2>/dev/null || true; hub=
+for run in fd:1000 classic:4000; do
+	profile=${run%%:*} cycle=${run##*:}
+	echo "=== $profile profile, ${cycle} us cycle: tools/cell.sh --moves $MOVES"
+	tools/cell.sh --moves "$MOVES" --profile "$profile" --cycle-us "$cycle" --out "$out/$profile" || rc=1
+done
+"$PY" -m primo_tools.demo --moves "$MOVES" --out "$out" "$out/fd" "$out/classic" || rc=1
 echo
-echo "--- bus-load report of primo-bus (virtual clock, 1 Mbit/s):"
-cat "$tmp/hub.err"
-# the virtual clock only runs while frames are on the bus: the load at the
-# cycle is the bus time over the simulated time
-bus_s=$(sed -n 's/.*bus time \([0-9.]*\) s.*/\1/p' "$tmp/hub.err" | head -1)
-sim_s=$(sed -n 's/.*simulated \([0-9.]*\) s.*/\1/p' "$BUILD/demo/plant-stats.txt" 2>/dev/null | head -1)
-if [ -n "$bus_s" ] && [ -n "$sim_s" ]; then
-	awk -v b="$bus_s" -v s="$sim_s" 'BEGIN { printf "bus load at the demo cycle: %.1f %% (%.3f s of frames in %.3f s simulated)\n", 100 * b / s, b, s }'
-fi
+echo "demo: files in $out/ (fd/ and classic/: ctrl.log = the controller's candump -L log, replay with"
+echo "      build/bin/primo-ctrl --replay $out/fd/ctrl.log --moves $MOVES --profile fd)"
 exit $rc

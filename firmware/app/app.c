@@ -9,6 +9,12 @@
 /* the step of the central differences that convert a plan's state of
  * motion into the other space at a switch, as a fraction of the cycle */
 #define SWITCH_H_FRACTION 0.25
+/* the joint-limit check of a Cartesian plan: instants sampled, the share of
+ * a joint limit it may use, and the slow-down passes */
+#define APP_CART_SAMPLES 32
+#define APP_CART_MARGIN 0.95
+#define APP_CART_SCALE_ITER 3
+#define APP_CART_MIN_SCALE 0.25
 
 static bool finite6(const double *v, int n)
 {
@@ -118,6 +124,8 @@ int app_init(app_t *a, const app_cfg_t *cfg, const kin_model_t *km, const app_pr
 		a->rref[i] = (i % 4 == 0) ? 1.0 : 0.0;
 	a->space = APP_SPACE_JOINT;
 	a->have_plan = false;
+	a->plan_k = 0;
+	a->cart_scale = 1.0;
 	a->move = -1;
 	a->move_cycles = 0;
 	a->arrived = true;
@@ -194,6 +202,7 @@ static void fault(app_t *a, enum app_fault_cause cause, const co_event_t *ev, ui
 	case APP_RUN:
 	case APP_DONE:
 		plan_to_joint(a);
+		a->have_plan = false; /* the stop is a new plan from the commanded state */
 		set_state(a, APP_STOPPING);
 		break;
 	case APP_STOPPING:
@@ -245,7 +254,13 @@ static void task_pose(const app_t *a, const double *x, kin_frame_t *pose)
 	}
 }
 
-/* The commanded tool pose at time t of the last plan (t = dt: now). */
+/* the time of the commanded state in the active plan */
+static double plan_now(const app_t *a)
+{
+	return (double)a->plan_k * a->cfg.cycle_s;
+}
+
+/* The commanded tool pose at time t of the active plan. */
 static int plan_pose_at(const app_t *a, double t, kin_frame_t *pose)
 {
 	otg_state_t s;
@@ -275,20 +290,28 @@ static void rel_rotvec(const double *r, const double *ref, double v[3])
  * velocity and acceleration), from central differences of the last plan. */
 static int plan_to_cart(app_t *a)
 {
-	const double dt = a->cfg.cycle_s, h = SWITCH_H_FRACTION * dt;
+	const double h = SWITCH_H_FRACTION * a->cfg.cycle_s, tn = plan_now(a);
 	kin_frame_t pm, p0, pp;
 	int rc;
-	if (a->have_plan) {
-		rc = plan_pose_at(a, dt - h, &pm);
-		rc = rc ? rc : plan_pose_at(a, dt, &p0);
-		rc = rc ? rc : plan_pose_at(a, dt + h, &pp);
+	/* at rest the task state is at rest exactly (differences of equal poses
+	 * would carry rounding into v0 and a0, and a straight line from rest —
+	 * phase synchronization — needs them zero) */
+	bool rest = true;
+	for (int i = 0; i < 6; i++)
+		rest = rest && (a->space == APP_SPACE_CART ? a->dx[i] == 0.0 && a->ddx[i] == 0.0
+							    : a->dq[i] == 0.0 && a->ddq[i] == 0.0);
+	rest = rest || a->arrived; /* the commanded motion reached its target: at rest */
+	if (a->have_plan && !rest) {
+		rc = plan_pose_at(a, tn - h, &pm);
+		rc = rc ? rc : plan_pose_at(a, tn, &p0);
+		rc = rc ? rc : plan_pose_at(a, tn + h, &pp);
 	} else {
 		rc = kin_fk(a->km, a->q, &p0);
 		pm = pp = p0;
 	}
 	if (rc)
 		return rc;
-	if (a->space == APP_SPACE_JOINT && a->have_plan) {
+	if (a->space == APP_SPACE_JOINT && a->have_plan && !rest) {
 		/* the plan's state at dt is the commanded state: take its pose exactly */
 		rc = kin_fk(a->km, a->q, &p0);
 		if (rc)
@@ -320,13 +343,18 @@ static int plan_to_cart(app_t *a)
  * or, where the IK fails there, from the commanded sequence itself. */
 static void plan_to_joint(app_t *a)
 {
+	if (a->arrived) {
+		/* the commanded motion reached its target: at rest exactly */
+		for (int i = 0; i < NJ; i++)
+			a->dq[i] = a->ddq[i] = 0.0;
+	}
 	if (a->space == APP_SPACE_JOINT)
 		return;
-	const double dt = a->cfg.cycle_s, h = SWITCH_H_FRACTION * dt;
+	const double h = SWITCH_H_FRACTION * a->cfg.cycle_s, tn = plan_now(a);
 	double qm[NJ], qp[NJ];
 	kin_frame_t pm, pp;
 	kin_ik_info_t info;
-	bool ok = a->have_plan && plan_pose_at(a, dt - h, &pm) == 0 && plan_pose_at(a, dt + h, &pp) == 0 &&
+	bool ok = a->have_plan && !a->arrived && plan_pose_at(a, tn - h, &pm) == 0 && plan_pose_at(a, tn + h, &pp) == 0 &&
 		  kin_ik(a->km, &pm, a->q, qm, &info) == 0 && !(info.flags & KIN_IK_WRIST_SINGULAR) &&
 		  kin_ik(a->km, &pp, a->q, qp, &info) == 0 && !(info.flags & KIN_IK_WRIST_SINGULAR);
 	if (ok) {
@@ -356,37 +384,39 @@ static void plan_to_joint(app_t *a)
 static int start_move(app_t *a, int16_t k, uint64_t now_us)
 {
 	const app_move_t *mv = &a->prog->move[k];
-	const bool mid = !a->arrived;
+	if (!a->arrived)
+		a->stats.switches++; /* a switch mid-motion */
+	a->trace.switched = true;
+	int rc = 0;
+	if (mv->kind == APP_MOVE_JOINT) {
+		/* (the conversion sees whether the previous move had arrived) */
+		plan_to_joint(a);
+		for (int i = 0; i < NJ; i++)
+			a->q_target[i] = mv->q_rad[i];
+	} else {
+		/* Cartesian: reachable from here? */
+		double qt[NJ];
+		kin_ik_info_t info;
+		rc = kin_ik(a->km, &mv->pose, a->q, qt, &info);
+		if (rc == 0)
+			rc = plan_to_cart(a);
+		if (rc == 0) {
+			double v[3];
+			rel_rotvec(mv->pose.r, a->rref, v);
+			for (int i = 0; i < 3; i++) {
+				a->x_target[i] = mv->pose.p[i];
+				a->x_target[3 + i] = v[i];
+			}
+		}
+	}
 	a->move = k;
 	a->move_cycles = 0;
 	a->arrived = false;
 	a->dwell_cycles = 0;
-	a->trace.switched = true;
-	if (mid)
-		a->stats.switches++;
-	if (mv->kind == APP_MOVE_JOINT) {
-		plan_to_joint(a);
-		for (int i = 0; i < NJ; i++)
-			a->q_target[i] = mv->q_rad[i];
-		return 0;
-	}
-	/* Cartesian: reachable from here? */
-	double qt[NJ];
-	kin_ik_info_t info;
-	if (kin_ik(a->km, &mv->pose, a->q, qt, &info) != 0) {
-		fault(a, APP_CAUSE_IK, (const co_event_t *)0, 0, now_us);
-		return PRIMO_ERANGE;
-	}
-	int rc = plan_to_cart(a);
+	a->have_plan = false;
 	if (rc) {
 		fault(a, APP_CAUSE_IK, (const co_event_t *)0, 0, now_us);
 		return rc;
-	}
-	double v[3];
-	rel_rotvec(mv->pose.r, a->rref, v);
-	for (int i = 0; i < 3; i++) {
-		a->x_target[i] = mv->pose.p[i];
-		a->x_target[3 + i] = v[i];
 	}
 	return 0;
 }
@@ -429,15 +459,20 @@ static void set_otg(app_t *a, bool stop)
 			in->jmax[i] = (stop ? a->cfg.stop_jmax[i] : a->cfg.jmax[i]) * sp;
 		}
 	} else {
+		/* from rest a straight line in (position, rotation vector): the
+		 * tool moves along a line turning about one axis; mid-motion the
+		 * OTG falls back to time synchronization */
+		in->sync = OTG_SYNC_PHASE;
 		for (int i = 0; i < 6; i++) {
 			const int g = i < 3 ? 0 : 1;
 			in->p0[i] = a->x[i];
 			in->v0[i] = a->dx[i];
 			in->a0[i] = a->ddx[i];
 			in->pt[i] = a->x_target[i];
-			in->vmax[i] = a->cfg.cart_vmax[g] * sp;
-			in->amax[i] = a->cfg.cart_amax[g] * sp;
-			in->jmax[i] = a->cfg.cart_jmax[g] * sp;
+			const double c = a->cart_scale;
+			in->vmax[i] = a->cfg.cart_vmax[g] * sp * c;
+			in->amax[i] = a->cfg.cart_amax[g] * sp * c * c;
+			in->jmax[i] = a->cfg.cart_jmax[g] * sp * c * c * c;
 		}
 	}
 	if (stop) {
@@ -452,24 +487,99 @@ static void set_otg(app_t *a, bool stop)
 	}
 }
 
+/* The joint motion of the Cartesian plan from its start: the largest of
+ * |v|/vmax, sqrt(|a|/amax), cbrt(|j|/jmax) over the joints, at
+ * APP_CART_SAMPLES + 1 instants (derivatives by central differences of the
+ * closed-form IK; the configuration followed from the commanded one). */
+static double cart_joint_ratio(const app_t *a)
+{
+	const double T = a->tr.duration_s, h = 2e-3;
+	double qn[NJ], ratio = 0.0;
+	for (int i = 0; i < NJ; i++)
+		qn[i] = a->q[i];
+	for (int k = 0; k <= APP_CART_SAMPLES; k++) {
+		const double t = T * (double)k / (double)APP_CART_SAMPLES;
+		double q[5][NJ];
+		for (int m = 0; m < 5; m++) {
+			otg_state_t s;
+			kin_frame_t pose;
+			kin_ik_info_t info;
+			otg_traj_at(&a->tr, t + (double)(m - 2) * h, &s);
+			task_pose(a, s.p, &pose);
+			if (kin_ik(a->km, &pose, qn, q[m], &info) != 0)
+				return 1e9; /* unreachable on the way: refuse (slowing cannot help) */
+		}
+		/* a configuration change between the five (a wrist flip at a
+		 * singularity) is no joint motion: that instant is skipped */
+		bool flip = false;
+		for (int m = 0; m < 4; m++)
+			for (int i = 0; i < NJ; i++)
+				flip = flip || fabs(q[m + 1][i] - q[m][i]) > 10.0 * a->cfg.vmax[i] * h;
+		for (int i = 0; i < NJ && !flip; i++) {
+			qn[i] = q[2][i];
+			const double v = (q[3][i] - q[1][i]) / (2 * h);
+			const double ac = (q[3][i] - 2 * q[2][i] + q[1][i]) / (h * h);
+			const double jk = (q[4][i] - 2 * q[3][i] + 2 * q[1][i] - q[0][i]) / (2 * h * h * h);
+			const double rv = fabs(v) / a->cfg.vmax[i];
+			const double ra = sqrt(fabs(ac) / a->cfg.amax[i]);
+			const double rj = cbrt(fabs(jk) / a->cfg.jmax[i]);
+			const double r = rv > ra ? (rv > rj ? rv : rj) : (ra > rj ? ra : rj);
+			if (r > ratio)
+				ratio = r;
+		}
+	}
+	return ratio;
+}
+
 /* one cycle of the OTG in the active space; commanded joint state updated */
 static int advance(app_t *a, bool stop, uint64_t now_us, bool *done)
 {
 	const double dt = a->cfg.cycle_s;
-	set_otg(a, stop);
+	int rc = 0;
+	if (!a->have_plan) {
+		/* a new plan from the commanded state of motion, then sampled: the
+		 * OTG's trajectory from any state is the one it would compute again
+		 * from any later state on it */
+		a->cart_scale = 1.0;
+		set_otg(a, stop);
+		rc = otg_calculate(&a->oin, &a->tr);
+		a->have_plan = true;
+		a->plan_k = 0;
+		/* a Cartesian plan from rest whose joint motion would exceed a joint
+		 * limit is slowed down: time scaling by c scales the joints' v, a, j
+		 * by c, c^2, c^3 (exact for the straight line from rest; mid-motion
+		 * the start velocity cannot be scaled, so plans there are not) */
+		bool from_rest = true;
+		for (int i = 0; i < 6; i++)
+			from_rest = from_rest && a->oin.v0[i] == 0.0 && a->oin.a0[i] == 0.0;
+		for (int it = 0; it < APP_CART_SCALE_ITER && a->space == APP_SPACE_CART && from_rest && rc == 0; it++) {
+			const double r = cart_joint_ratio(a);
+			/* within the limits; or the IK fails on the way (slowing down
+			 * cannot help: the cycle IK reports it); or slowed down enough */
+			if (r <= APP_CART_MARGIN || r >= 1e8 || a->cart_scale <= APP_CART_MIN_SCALE)
+				break;
+			a->cart_scale *= APP_CART_MARGIN / r;
+			if (a->cart_scale < APP_CART_MIN_SCALE)
+				a->cart_scale = APP_CART_MIN_SCALE;
+			a->stats.cart_slowed++;
+			set_otg(a, stop);
+			rc = otg_calculate(&a->oin, &a->tr);
+		}
+		if (rc == PRIMO_EINTERNAL) {
+			a->stats.otg_errors++;
+			rc = 0; /* the fallback is a valid jerk-limited motion */
+		}
+		if (rc) {
+			a->stats.otg_errors++;
+			fault(a, APP_CAUSE_OTG, (const co_event_t *)0, 0, now_us);
+			/* the hold-still trajectory otg_calculate filled is still valid */
+		}
+	}
+	a->plan_k++;
+	const double t = plan_now(a);
 	otg_state_t s;
-	int rc = otg_cycle(&a->oin, dt, &a->tr, &s);
-	a->have_plan = true;
-	if (rc == PRIMO_EINTERNAL) {
-		a->stats.otg_errors++;
-		rc = 0; /* the fallback is a valid jerk-limited motion */
-	}
-	if (rc) {
-		a->stats.otg_errors++;
-		fault(a, APP_CAUSE_OTG, (const co_event_t *)0, 0, now_us);
-		/* the hold-still trajectory otg_calculate filled is still valid */
-	}
-	*done = a->tr.duration_s <= dt;
+	otg_traj_at(&a->tr, t, &s);
+	*done = t >= a->tr.duration_s - 1e-12;
 	double qn[NJ];
 	if (a->space == APP_SPACE_JOINT) {
 		for (int i = 0; i < NJ; i++)
@@ -643,10 +753,15 @@ static void run_cycle(app_t *a, uint64_t now_us)
 		t->ddq[i] = a->ddq[i];
 		t->q_act[i] = a->inb.drive[i].q_rad;
 	}
-	if (a->space == APP_SPACE_CART) {
-		for (int i = 0; i < 6; i++)
-			t->x[i] = a->x[i];
-	}
+	/* the commanded tool pose: position and rotation vector (base frame) */
+	kin_frame_t pose;
+	if (a->space == APP_SPACE_CART)
+		task_pose(a, a->x, &pose);
+	else if (kin_fk(a->km, a->q, &pose) != 0)
+		kin_frame_identity(&pose);
+	for (int i = 0; i < 3; i++)
+		t->x[i] = pose.p[i];
+	kin_rot_to_rotvec(pose.r, t->x + 3);
 }
 
 static void drain_events(app_t *a, uint64_t now_us)

@@ -8,8 +8,8 @@
  *   primo-ctrl --replay LOG --moves FILE [same options as the run]
  *
  * Time passed to the firmware (and written into the log): lockstep — during
- * boot 1 µs per step (plus the wall time of waits longer than 20 ms, so that
- * timeouts still fire), then exactly one cycle per SYNC: deterministic;
+ * boot 1 µs per frame, and 100 ms for a wait of 100 ms without one (so that
+ * the boot's timeouts fire), then exactly one cycle per SYNC: deterministic;
  * realtime — the monotonic clock since the start.
  */
 #include "app/app.h"
@@ -27,7 +27,7 @@
 
 #define PROG "primo-ctrl"
 #define MAX_RX 256
-#define IDLE_JUMP_US 20000 /* lockstep boot: waits longer than this advance time */
+#define IDLE_JUMP_US 100000 /* lockstep boot: a wait this long without a frame advances time by it */
 
 static volatile sig_atomic_t g_sig;
 
@@ -43,6 +43,7 @@ typedef struct opts {
 	bool realtime, quiet, stats;
 	uint32_t rx_timeout_ms;
 	uint32_t max_cycles;
+	uint32_t max_missed; /* 0 = the master's default */
 	int rt_prio;
 	double q_check_tol;
 } opts_t;
@@ -61,8 +62,11 @@ static void usage(FILE *f)
 		"  --log FILE          candump -L log of every frame received (rx) and sent (tx),\n"
 		"                      stamped with the controller's time (the input of --replay)\n"
 		"  --trace FILE        CSV of the commanded and measured joint state per cycle\n"
-		"  --rx-timeout-ms N   lockstep: wait at most N ms for a cycle's TPDOs (default 200)\n"
+		"  --rx-timeout-ms N   lockstep: wait at most N ms (wall clock) for a cycle's TPDOs (default\n"
+		"                      5000: a loaded host never makes a healthy cycle miss; after 3 cycles\n"
+		"                      in a row in which nothing came at all, 2 ms until frames come again)\n"
 		"  --max-cycles N      stop (through the OTG) after N cycles (0 = no limit)\n"
+		"  --max-missed N      a TPDO missing N cycles in a row is a fault (default 3)\n"
 		"  --rt-prio N         realtime: SCHED_FIFO priority (default 80)\n"
 		"  --stats             counters at exit\n"
 		"  --quiet             only faults and the summary\n"
@@ -96,7 +100,7 @@ static int parse_args(int argc, char **argv, opts_t *o)
 	memset(o, 0, sizeof *o);
 	o->profile = CO_PROFILE_CLASSIC;
 	o->cycle_us = 1000;
-	o->rx_timeout_ms = 200;
+	o->rx_timeout_ms = 5000;
 	o->rt_prio = 80;
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i];
@@ -153,6 +157,10 @@ static int parse_args(int argc, char **argv, opts_t *o)
 			NEED_ARG();
 			if (!parse_u32(v, 0, 0xFFFFFFFFu, &o->max_cycles))
 				return bad("--max-cycles: expected a non-negative integer, got", v);
+		} else if (!strcmp(a, "--max-missed")) {
+			NEED_ARG();
+			if (!parse_u32(v, 1, 255, &o->max_missed))
+				return bad("--max-missed: expected an integer 1..255, got", v);
 		} else if (!strcmp(a, "--rt-prio")) {
 			NEED_ARG();
 			uint32_t p;
@@ -422,11 +430,12 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 	static co_txq_t tx;
 	uint64_t now = 0, t_boot_end = 0;
 	const uint64_t t0 = hal_board_now_us();
-	uint64_t last_wall = t0, next_wake = 0;
+	uint64_t next_wake = 0;
 	uint32_t cycles = 0, finish_cycles = 0;
 	uint64_t lat_max = 0, lat_sum = 0, late = 0, lat_n = 0;
 	static uint32_t lat_hist[1001]; /* µs buckets, the last one is ">= 1000" */
-	bool stop_sent = false, incomplete_prev = false, fault_printed = false;
+	bool stop_sent = false, fault_printed = false, max_reached = false;
+	uint32_t empty_run = 0;
 	int exit_rc = 0;
 	size_t nrx = 0;
 	for (;;) {
@@ -443,6 +452,7 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 		if (o->max_cycles && cycles >= o->max_cycles && !stop_sent) {
 			app_request_stop(&g_app, now);
 			stop_sent = true;
+			max_reached = true;
 		}
 		hal_can_status_t st;
 		if (hal_can_get_status(&io.ch, &st) == 0)
@@ -477,12 +487,19 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 			fflush(io.log);
 		if (s == APP_FAULT || s == APP_DONE) {
 			/* a few cycles more so that the drives take the last command */
-			if (++finish_cycles > (s == APP_DONE ? cfg->settle_cycles + 20u : 20u) || !app_cyclic(&g_app)) {
-				exit_rc = s == APP_DONE ? 0 : (app_fault(&g_app)->cause == APP_CAUSE_COMMAND ? 1 : 1);
+			const bool over = s == APP_DONE ? app_finished(&g_app) : ++finish_cycles > 20u;
+			if (over || !app_cyclic(&g_app)) {
+				exit_rc = s == APP_DONE ? 0 : 1;
 				if (s == APP_DONE && !o->quiet)
 					printf(PROG ": program done: %u moves, %" PRIu32 " cycles\n", g_prog.n, cycles);
-				if (s == APP_FAULT && app_fault(&g_app)->cause == APP_CAUSE_COMMAND)
+				if (s == APP_FAULT && app_fault(&g_app)->cause == APP_CAUSE_COMMAND && max_reached) {
+					printf(PROG ": stopped after --max-cycles %" PRIu32 "; arm at rest, drives quick-stopped\n",
+					       o->max_cycles);
+					exit_rc = 0;
+				} else if (s == APP_FAULT && app_fault(&g_app)->cause == APP_CAUSE_COMMAND)
 					fprintf(stderr, PROG ": stopped on request; arm at rest, drives quick-stopped\n");
+				else if (s == APP_FAULT && app_fault(&g_app)->cause == APP_CAUSE_BOOT)
+					fprintf(stderr, PROG ": the boot failed: no drive was enabled\n");
 				else if (s == APP_FAULT)
 					fprintf(stderr, PROG ": arm at rest, drives quick-stopped\n");
 				break;
@@ -494,7 +511,10 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 			if (t_boot_end == 0)
 				t_boot_end = now;
 			if (!o->realtime) {
-				const int32_t tmo_us = (int32_t)(incomplete_prev ? 2000 : o->rx_timeout_ms * 1000u);
+				/* after cycles in a row without any frame (the plant is gone:
+				 * the fault is raised by then), 2 ms: the stop runs on */
+				const int32_t tmo_us = (int32_t)(empty_run >= 3u ? 2000u : o->rx_timeout_ms * 1000u);
+				const size_t nlog0 = nlog;
 				const uint64_t deadline = hal_board_now_us() + (uint64_t)tmo_us;
 				/* the time of the next step: exactly one cycle per SYNC */
 				const uint64_t next_now = t_boot_end + (uint64_t)(++lock_cycles) * cfg->bus.cycle_us;
@@ -521,7 +541,7 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 						break;
 					}
 				}
-				incomplete_prev = !app_inputs_complete(&g_app);
+				empty_run = nlog == nlog0 ? empty_run + 1u : 0u;
 				if (closed) {
 					fprintf(stderr, PROG ": the bus is gone (the hub closed the connection)\n");
 					exit_rc = 1;
@@ -555,7 +575,7 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 		} else {
 			/* boot: one frame per step */
 			hal_can_frame_t h;
-			int r = hal_can_recv(&io.ch, &h, o->realtime ? 1000 : 5000);
+			int r = hal_can_recv(&io.ch, &h, o->realtime ? 1000 : IDLE_JUMP_US);
 			const uint64_t wnow = hal_board_now_us();
 			if (r == 0) {
 				to_co(&h, &rx[nrx++]);
@@ -568,8 +588,7 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 			if (o->realtime)
 				now = wnow - t0 > now ? wnow - t0 : now + 1;
 			else
-				now += (wnow - last_wall > IDLE_JUMP_US) ? wnow - last_wall : 1u;
-			last_wall = wnow;
+				now += r == 0 ? 1u : (uint64_t)IDLE_JUMP_US;
 		}
 	}
 	if (o->realtime && lat_n) {
@@ -590,9 +609,11 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 	if (o->stats || !o->quiet) {
 		printf(PROG ": %" PRIu32 " cycles, TPDOs missing %" PRIu32 ", late %" PRIu32 ", EMCY %" PRIu32
 		       ", SDO %" PRIu32 " (aborts %" PRIu32 ", timeouts %" PRIu32 "), frames rx %" PRIu64 " tx %" PRIu64
-		       ", send failures %" PRIu64 ", switches %" PRIu32 ", IK damped %" PRIu32 "\n",
+		       ", send failures %" PRIu64 ", switches %" PRIu32 ", IK damped %" PRIu32
+		       ", Cartesian plans slowed for the joint limits %" PRIu32 "\n",
 		       ms->cycles, ms->tpdo_missing, ms->tpdo_late, ms->emcy, ms->sdo_requests, ms->sdo_aborts,
-		       ms->sdo_timeouts, io.frames_rx, io.frames_tx, io.send_fail, as->switches, as->ik_dls_cycles);
+		       ms->sdo_timeouts, io.frames_rx, io.frames_tx, io.send_fail, as->switches, as->ik_dls_cycles,
+		       as->cart_slowed);
 	}
 	fflush(stdout);
 	if (io.log)
@@ -724,6 +745,8 @@ int main(int argc, char **argv)
 		return 1;
 	static app_cfg_t cfg;
 	app_cfg_default(&cfg, &g_km, o.profile, o.cycle_us);
+	if (o.max_missed)
+		cfg.bus.max_missed_tpdo = (uint8_t)o.max_missed;
 	for (uint16_t k = 0; k < g_prog.n; k++) {
 		const app_move_t *mv = &g_prog.move[k];
 		if (mv->kind != APP_MOVE_JOINT)

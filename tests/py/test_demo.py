@@ -1,6 +1,7 @@
-"""`make demo`'s master (tools/primo_tools/demo.py) against primo-plant: it must keep
-passing its own checks, and fail them when the plant does not follow."""
-import shutil
+"""`make demo` (tools/demo.sh): the controller firmware runs the demo moves on the
+cell in both bus profiles and every check of primo_tools.demo holds; the checks
+fail when the run is bad; cell.sh refuses bad arguments."""
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -10,43 +11,59 @@ import conftest as fx
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def run_demo(tmp_path, *extra):
-    hub, d = fx.start_hub()
-    try:
-        out = tmp_path / "demo"
-        cmd = [sys.executable, "-m", "primo_tools.demo", "--bus", hub.path,
-               "--plant", str(fx.binary("primo-plant")), "--otg-solve", str(fx.binary("otg-solve")),
-               "--out", str(out), *extra]
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=ROOT)
-        return p, out
-    finally:
-        fx.stop_process(hub.proc)
-        shutil.rmtree(d, ignore_errors=True)
-
-
 def test_demo_passes_its_checks(tmp_path):
-    p, out = run_demo(tmp_path)
+    fx.binary("primo-ctrl")
+    env = dict(os.environ, BUILD=str(tmp_path / "b"))
+    (tmp_path / "b").mkdir()
+    os.symlink(fx.build_dir() / "bin", tmp_path / "b" / "bin")
+    p = subprocess.run(["tools/demo.sh"], capture_output=True, text=True, timeout=600, cwd=ROOT, env=env)
     assert p.returncode == 0, p.stdout + p.stderr
-    assert "every drive OPERATION ENABLED" in p.stdout
-    assert "TPDO1s missing: 0" in p.stdout
-    assert "within the velocity, acceleration and jerk limits across the switch: yes" in p.stdout
-    lines = (out / "trajectory.csv").read_text().splitlines()
-    assert lines[0].startswith("t,q1_cmd") and len(lines) > 400
-    log = (out / "plant.log").read_text().splitlines()
-    assert any(" tx 181#" in line for line in log) and any(" rx 080#" in line for line in log)
-    assert (out / "demo.png").stat().st_size > 10000
+    out = p.stdout
+    assert "demo: every check holds" in out
+    assert out.count("joint set-points within v/a/j limits: yes") == 2
+    assert out.count("working counter: TPDOs missing 0") == 2
+    assert "(task -> joint )" in out and "(task -> task  )" in out and "(joint -> joint)" in out
+    assert "fd profile, cycle 1 ms" in out and "classic profile, cycle 4 ms" in out
+    demo = tmp_path / "b" / "demo"
+    for f in ("demo-fd.png", "demo-classic.png", "path-fd.png", "path-classic.png"):
+        assert (demo / f).stat().st_size > 10000, f
+    for prof in ("fd", "classic"):
+        log = (demo / prof / "ctrl.log").read_text().splitlines()
+        assert any(" tx 080#" in line for line in log) and any(" rx 181" in line for line in log)
+    # the fd run's log replays bit for bit
+    r = subprocess.run([str(fx.binary("primo-ctrl")), "--replay", str(demo / "fd" / "ctrl.log"), "--moves",
+                        "tools/moves/demo.moves", "--profile", "fd"], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0 and "all equal bit for bit" in r.stdout, r.stdout + r.stderr
 
 
-def test_demo_fails_without_its_drives(tmp_path):
-    # the drives at node-IDs 2..7: drive 1 never boots, the demo must say so and fail
-    p, _ = run_demo(tmp_path, "--boot-timeout", "2", "--plant-arg=--node-base", "--plant-arg=2")
-    assert p.returncode == 1, p.stdout + p.stderr
-    assert "boot-up messages missing from nodes [1]" in p.stderr
+def test_demo_checks_fail_on_a_bad_run(tmp_path):
+    # a run whose set-points jump: the limit check must say so
+    run = tmp_path / "fd"
+    run.mkdir()
+    cols = ["cycle", "t_s", "state", "move", "switched", "cart", "ik_flags"] + \
+        [f"{n}{j}" for n in ("q", "dq", "ddq", "qa") for j in range(1, 7)] + ["x", "y", "z", "rx", "ry", "rz"]
+    lines = [",".join(cols)]
+    for k in range(50):
+        q1 = 0.0 if k < 25 else 0.1
+        vals = [str(k), f"{k * 1e-3:.6f}", "run", "0", "1" if k == 0 else "0", "0", "0"] + \
+            [str(q1)] + ["0"] * 5 + ["0"] * 12 + [str(q1)] + ["0"] * 5 + ["0"] * 6
+        lines.append(",".join(vals))
+    (run / "trace.csv").write_text("\n".join(lines) + "\n")
+    (run / "ctrl.out").write_text("primo-ctrl: lockstep, fd profile\nprimo-ctrl: 50 cycles, TPDOs missing 2, late 0\n")
+    moves = tmp_path / "m.moves"
+    moves.write_text("joint 0 0 0 0 0 0\n")
+    p = subprocess.run([sys.executable, "-m", "primo_tools.demo", "--moves", str(moves), "--out", str(tmp_path),
+                        str(run)], capture_output=True, text=True, cwd=ROOT)
+    assert p.returncode == 1, p.stdout
+    assert "commanded velocity" in p.stdout and "beyond its limit" in p.stdout
+    assert "TPDOs missing: 2" in p.stdout
 
 
-def test_demo_bad_arguments(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "primo_tools.demo", "--bus", "/nonexistent",
-                        "--plant", "/nonexistent/primo-plant", "--otg-solve", "/bin/true"],
-                       capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert p.returncode == 2
-    assert "is missing" in p.stderr
+def test_cell_bad_arguments():
+    for args, msg in ((["--profile", "xl", "--moves", "tools/moves/demo.moves"], "--profile: expected fd or classic"),
+                      ([], "--moves FILE is required"),
+                      (["--moves", "/nonexistent"], "cannot read the moves file"),
+                      (["--moves", "tools/moves/demo.moves", "--bogus"], "unknown argument '--bogus'")):
+        p = subprocess.run(["tools/cell.sh", *args], capture_output=True, text=True, cwd=ROOT, timeout=60)
+        assert p.returncode == 2, (args, p.stderr)
+        assert msg in p.stderr, (args, p.stderr)

@@ -1,264 +1,276 @@
-"""``make demo``: OTG trajectories streamed in CSP to the emulated cell.
+"""``make demo``'s checks and plots: what the controller firmware did to the cell.
 
-    python -m primo_tools.demo --bus SOCKET --plant build/bin/primo-plant \
-        --otg-solve build/bin/otg-solve --out build/demo
+    python -m primo_tools.demo --moves tools/moves/demo.moves RUN_DIR [RUN_DIR ...]
 
-A stand-in CANopen master on python-can (the controller firmware takes its
-place in later issues) joins a ``primo-bus`` hub, starts ``primo-plant``
-(six CiA 402 drives moving the RX60-like arm in ODE, lockstep: the plant
-advances one cycle per SYNC), takes every drive to OPERATION ENABLED in
-cyclic synchronous position mode through RPDO1 (controlword + target
-position), and streams a joint trajectory computed by ``otg-solve``: a
-time-synchronized, jerk-limited motion to a first target, abruptly
-re-targeted mid-motion — the new trajectory starts from the commanded state
-of motion (position, velocity, acceleration) of that very cycle, as the
-paper's switching does. It then checks what a user would check:
+Each RUN_DIR is the output of one ``tools/cell.sh`` run (bus + plant +
+``primo-ctrl``): ``trace.csv`` (the commanded and measured joint state of every
+cycle), ``ctrl.out`` (what primo-ctrl printed), ``ctrl.log`` and ``bus.log``
+(candump -L). For each run this checks what a motion engineer would:
 
-- the commanded set-points stay within the velocity, acceleration and jerk
-  limits across the switch (finite differences of the set-points),
-- every TPDO1 arrived each cycle (the emulated working counter),
-- the drives follow (the actual position at SYNC k against the set-point
-  of SYNC k-1, and at rest),
+- the commanded joint set-points (what went on the bus) stay within the
+  joint velocity, acceleration and jerk limits, by finite differences, over
+  the whole run and in particular across every switch;
+- at every switch mid-motion |dv| <= amax * Tc and |da| <= jmax * Tc on every
+  joint (the OTG continues from the commanded state of motion);
+- every drive answered every SYNC (the working counter: no TPDO missing);
+- the drives follow: the measured position against the set-point two
+  cycles earlier (CSP: a set-point latched at the next SYNC is reached one
+  SYNC later) while moving, and at rest at the end;
+- each Cartesian move that is not re-targeted reaches its pose, and a
+  Cartesian move from rest is a straight line;
 
-and writes ``trajectory.csv`` (commanded and actual joint angles per
-cycle), ``plant.log`` (candump -L of the plant's frames) and, when
-matplotlib is installed, ``demo.png``. Exit status 0 when every check
-holds, 1 otherwise, 2 on bad arguments or a missing program.
+and draws ``demo-PROFILE.png`` (joint position, velocity, acceleration and jerk
+with the switch instants) and ``path-PROFILE.png`` (the tool's path seen from
+above and from the side). Exit status 0 when every check holds.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import csv
 import math
-import os
-import struct
-import subprocess
+import re
 import sys
-import time
 from pathlib import Path
 
-import can
-
-#: position units of the drives: encoder increments at the motor,
-#: 2^20 per motor revolution, gear 100 (plant/drive, 0x608F/0x6091)
-UNITS_PER_RAD = (1 << 20) * 100 / (2 * math.pi)
-DRIVES = range(1, 7)
-#: per-joint limits the master plans with (rad/s, rad/s^2, rad/s^3): what
-#: the drives can follow with the rotor inertia every joint carries through
-#: its gear (1.2 kg m^2; the wrist's 12..25 N m give a few rad/s^2)
+#: joint limits primo-ctrl plans with (firmware/app/app.c, app_cfg_default)
 VMAX = [1.0, 1.0, 1.2, 1.5, 1.5, 2.0]
 AMAX = [3.0, 3.0, 3.0, 4.0, 4.0, 4.0]
 JMAX = [30.0, 30.0, 30.0, 40.0, 40.0, 40.0]
-Q1 = [0.6, -0.5, 0.9, 0.4, -0.7, 1.2]   # first target (rad)
-Q2 = [-0.4, 0.3, 0.5, -0.6, 0.5, -0.8]  # re-targeted mid-motion
-CW_SHUTDOWN, CW_SWITCH_ON, CW_ENABLE = 0x06, 0x07, 0x0F
+#: rounding of the finite differences of exact samples
+TOL = 1.01
 
 
-class DemoError(Exception):
-    pass
+class Run:
+    def __init__(self, path: Path):
+        self.path = path
+        self.name = path.name
+        rows = list(csv.DictReader(open(path / "trace.csv")))
+        if len(rows) < 10:
+            raise ValueError(f"{path}/trace.csv: only {len(rows)} cycles")
+        self.rows = rows
+        self.t = [float(r["t_s"]) for r in rows]
+        self.dt = self.t[1] - self.t[0]
+        self.q = [[float(r[f"q{j}"]) for j in range(1, 7)] for r in rows]
+        self.qa = [[float(r[f"qa{j}"]) for j in range(1, 7)] for r in rows]
+        self.x = [[float(r[k]) for k in ("x", "y", "z")] for r in rows]
+        self.move = [int(r["move"]) for r in rows]
+        self.cart = [r["cart"] == "1" for r in rows]
+        self.state = [r["state"] for r in rows]
+        self.switch = [k for k, r in enumerate(rows) if r["switched"] == "1"]
+        self.out = (path / "ctrl.out").read_text() if (path / "ctrl.out").exists() else ""
+        self.profile = "fd" if " fd profile" in self.out else "classic"
 
-
-def otg(otg_solve: str, problem: dict, dt: float) -> dict:
-    """One otg-solve call; the sampled trajectory."""
-    out = subprocess.run([otg_solve, "--sample", repr(dt)], input=json.dumps(problem) + "\n",
-                         capture_output=True, text=True, check=False)
-    if out.returncode != 0:
-        raise DemoError(f"otg-solve failed: {out.stderr.strip()}")
-    res = json.loads(out.stdout)
-    if res.get("result") != "ok":
-        raise DemoError(f"otg-solve: {res.get('error')}")
-    return res
-
-
-class Master:
-    """SYNC + RPDO1 out, TPDO1 in, one cycle at a time (lockstep)."""
-
-    def __init__(self, bus: can.BusABC):
-        self.bus = bus
-        self.missing = 0
-
-    def send(self, can_id: int, data: bytes) -> None:
-        self.bus.send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False))
-
-    def wait_boot(self, ids: set[int], timeout: float) -> None:
-        seen: set[int] = set()
-        end = time.monotonic() + timeout
-        while seen != ids and time.monotonic() < end:
-            m = self.bus.recv(0.2)
-            if m is not None and 0x700 < m.arbitration_id < 0x780 and bytes(m.data) == b"\x00":
-                seen.add(m.arbitration_id - 0x700)
-        if seen != ids:
-            raise DemoError(f"boot-up messages missing from nodes {sorted(ids - seen)}")
-
-    def cycle(self, cw: int, targets: dict[int, int]) -> dict[int, tuple[int, int]]:
-        """RPDO1 to every drive, SYNC, then every drive's TPDO1 (statusword, position)."""
-        for i in DRIVES:
-            self.send(0x200 + i, struct.pack("<Hi", cw, targets[i]))
-        self.send(0x080, b"")
-        got: dict[int, tuple[int, int]] = {}
-        end = time.monotonic() + 5.0
-        while len(got) < len(DRIVES) and time.monotonic() < end:
-            m = self.bus.recv(0.5)
-            if m is not None and 0x181 <= m.arbitration_id <= 0x186 and len(m.data) >= 6:
-                got[m.arbitration_id - 0x180] = struct.unpack("<Hi", bytes(m.data[:6]))
-        self.missing += len(DRIVES) - len(got)
-        if not got:
-            raise DemoError("no TPDO1 answered the SYNC: is the plant running?")
-        return got
-
-
-def enabled(sw: int) -> bool:
-    return sw & 0x6F == 0x27  # OPERATION ENABLED
-
-
-def check_limits(cmd: list[list[float]], dt: float) -> list[str]:
-    """Finite differences of the commanded set-points against the limits."""
-    bad = []
-    n = len(cmd)
-    for j in range(6):
-        p = [cmd[k][j] for k in range(n)]
-        v = [(p[k + 1] - p[k]) / dt for k in range(n - 1)]
+    def diffs(self, j: int):
+        dt = self.dt
+        p = [q[j] for q in self.q]
+        v = [(p[k + 1] - p[k]) / dt for k in range(len(p) - 1)]
         a = [(v[k + 1] - v[k]) / dt for k in range(len(v) - 1)]
         jk = [(a[k + 1] - a[k]) / dt for k in range(len(a) - 1)]
+        return v, a, jk
+
+
+def parse_moves(path: Path):
+    moves = []
+    for line in path.read_text().splitlines():
+        w = line.split("#")[0].split()
+        if not w:
+            continue
+        opts = dict(o.split("=", 1) for o in w[7:])
+        moves.append({"kind": w[0], "v": [float(x) for x in w[1:7]], "after": "after" in opts})
+    return moves
+
+
+def check(run: Run, moves) -> list[str]:
+    bad: list[str] = []
+    say = print
+    n = len(run.q)
+    say(f"\n== {run.name}: {run.profile} profile, cycle {run.dt * 1e3:g} ms, {n} cycles "
+        f"({n * run.dt:.2f} s), {len(run.switch)} move starts")
+    # limits over the whole run
+    worst = []
+    for j in range(6):
+        v, a, jk = run.diffs(j)
         for name, xs, lim in (("velocity", v, VMAX[j]), ("acceleration", a, AMAX[j]), ("jerk", jk, JMAX[j])):
-            peak = max((abs(x) for x in xs), default=0.0)
-            # differences of exact samples of a jerk-limited motion stay
-            # within the limit; 1 % for the rounding of the set-points
-            if peak > lim * 1.01:
-                bad.append(f"joint {j + 1}: commanded {name} {peak:.4g} beyond {lim}")
+            peak = max(abs(x) for x in xs)
+            worst.append(peak / lim)
+            if peak > lim * TOL:
+                k = max(range(len(xs)), key=lambda i: abs(xs[i]))
+                bad.append(f"joint {j + 1}: commanded {name} {peak:.4g} beyond its limit {lim} at t = {run.t[k]:.3f} s")
+    say(f"joint set-points within v/a/j limits: {'yes' if not bad else 'NO'} "
+        f"(peak {100 * max(worst):.1f} % of a limit)")
+    # the switches mid-motion
+    sw_lines = []
+    for k in run.switch:
+        m = run.move[k]
+        if m <= 0 or m >= len(moves) or not moves[m]["after"] or k < 3 or k + 2 >= n:
+            continue
+        dv = da = 0.0
+        for j in range(6):
+            v, a, _ = run.diffs(j)
+            dvj = abs(v[k] - v[k - 1]) / (AMAX[j] * run.dt)
+            daj = abs(a[k - 1] - a[k - 2]) / (JMAX[j] * run.dt)
+            dv, da = max(dv, dvj), max(da, daj)
+        kind = {(False, False): "joint -> joint", (True, True): "task -> task",
+                (True, False): "task -> joint", (False, True): "joint -> task"}[(run.cart[k - 1], run.cart[k + 1])]
+        sw_lines.append(f"  t = {run.t[k]:7.3f} s  move {m + 1} ({kind:14s}) |dv|/(amax Tc) = {dv:.3f}  "
+                        f"|da|/(jmax Tc) = {da:.3f}")
+        if dv > TOL or da > TOL:
+            bad.append(f"switch at t = {run.t[k]:.3f} s: |dv| or |da| beyond one cycle of the limits")
+    say("switches mid-motion (continuity, 1.0 = one cycle of the limit):")
+    for line in sw_lines:
+        say(line)
+    # the working counter
+    m = re.search(r"TPDOs missing (\d+)", run.out)
+    missing = int(m.group(1)) if m else -1
+    say(f"working counter: TPDOs missing {missing}")
+    if missing != 0:
+        bad.append(f"TPDOs missing: {missing}")
+    # tracking at the pipeline's lag of two cycles
+    lag = 2
+    moving = [k for k in range(lag + 10, n) if run.state[k] == "run"]
+    track = max((abs(run.q[k - lag][j] - run.qa[k][j]) for k in moving for j in range(6)), default=0.0)
+    rest = max(abs(run.q[-1][j] - run.qa[-1][j]) for j in range(6))
+    say(f"tracking: measured vs the set-point {lag} cycles earlier: max {1e3 * track:.2f} mrad while moving; "
+        f"{1e3 * rest:.3f} mrad at rest at the end")
+    if track > 3e-3 or rest > 0.5e-3:
+        bad.append(f"tracking {1e3 * track:.2f} mrad / at rest {1e3 * rest:.3f} mrad")
+    # Cartesian moves
+    for i, mv in enumerate(moves):
+        if mv["kind"] != "cart":
+            continue
+        ks = [k for k in range(n) if run.move[k] == i]
+        if not ks:
+            bad.append(f"Cartesian move {i + 1} never ran")
+            continue
+        interrupted = i + 1 < len(moves) and moves[i + 1]["after"]
+        if not interrupted:
+            end = run.x[ks[-1]]
+            err = math.dist(end, [c * 1e-3 for c in mv["v"][:3]])
+            say(f"Cartesian move {i + 1}: reached {', '.join(f'{1e3 * c:.2f}' for c in end)} mm, "
+                f"{1e6 * err:.1f} um from its target")
+            if err > 1e-4:
+                bad.append(f"Cartesian move {i + 1} ends {1e3 * err:.3f} mm from its target")
+        if not mv["after"]:
+            a, b = run.x[ks[0]], run.x[ks[-1]]
+            dev = max(dist_to_line(run.x[k], a, b) for k in ks)
+            say(f"Cartesian move {i + 1} from rest: largest distance from the straight line {1e6 * dev:.1f} um")
+            if dev > 1e-4:
+                bad.append(f"Cartesian move {i + 1} leaves its straight line by {1e3 * dev:.3f} mm")
+    m = re.search(r"bus load ([0-9.]+) %", run.out)
+    say(f"bus load: {m.group(1) + ' %' if m else 'not measured'}")
+    for b in bad:
+        say("  FAILED: " + b)
     return bad
 
 
-def plot(out: Path, dt: float, cmd, act, t_switch: float) -> str:
+def dist_to_line(p, a, b):
+    ab = [b[i] - a[i] for i in range(3)]
+    ap = [p[i] - a[i] for i in range(3)]
+    L = math.sqrt(sum(c * c for c in ab))
+    if L < 1e-12:
+        return math.dist(p, a)
+    t = sum(ab[i] * ap[i] for i in range(3)) / (L * L)
+    t = min(1.0, max(0.0, t))
+    return math.dist(p, [a[i] + t * ab[i] for i in range(3)])
+
+
+def plot(run: Run, out: Path) -> list[Path]:
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        return "matplotlib not installed: no plot"
-    t = [k * dt for k in range(len(cmd))]
-    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+        print("matplotlib not installed: no plots")
+        return []
+    t = run.t
+    fig, axes = plt.subplots(4, 1, figsize=(11, 11), sharex=True)
     for j in range(6):
-        axes[0].plot(t, [c[j] for c in cmd], label=f"q{j + 1}")
-        axes[1].plot(t[1:], [1e3 * (cmd[k - 1][j] - act[k][j]) for k in range(1, len(cmd))], label=f"q{j + 1}")
-    for ax in axes:
-        ax.axvline(t_switch, color="k", linestyle=":", linewidth=1)
+        v, a, jk = run.diffs(j)
+        line, = axes[0].plot(t, [q[j] for q in run.q], label=f"q{j + 1}")
+        axes[0].plot(t[2:], [qa[j] for qa in run.qa[2:]], color=line.get_color(), linestyle=":", linewidth=1)
+        axes[1].plot(t[1:], v, color=line.get_color())
+        axes[2].plot(t[2:], a, color=line.get_color())
+        axes[3].plot(t[3:], jk, color=line.get_color(), linewidth=0.8)
+    for k in run.switch:
+        for ax in axes:
+            ax.axvline(t[k], color="k", linestyle="--" if run.move[k] > 0 else ":", linewidth=0.7)
+    labels = ["position (rad)\ncommanded, measured (dotted)", "velocity (rad/s)", "acceleration (rad/s²)", "jerk (rad/s³)"]
+    for ax, lab in zip(axes, labels):
+        ax.set_ylabel(lab)
         ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("commanded joint angle (rad)")
-    axes[1].set_ylabel("set-point of SYNC k-1 - actual at k (mrad)")
-    axes[1].set_xlabel("time (s); dotted: target switched mid-motion")
-    axes[0].legend(ncol=6, fontsize="small")
-    fig.suptitle("primo demo: OTG set-points in CSP over CAN to six emulated CiA 402 drives")
+    for k in range(len(run.t)):
+        pass
+    spans = []
+    k0 = None
+    for k, c in enumerate(run.cart + [False]):
+        if c and k0 is None:
+            k0 = k
+        elif not c and k0 is not None:
+            spans.append((t[k0], t[min(k, len(t) - 1)]))
+            k0 = None
+    for a, b in spans:
+        for ax in axes:
+            ax.axvspan(a, b, color="tab:blue", alpha=0.06)
+    axes[0].legend(ncol=6, fontsize="small", loc="upper right")
+    axes[3].set_xlabel("time (s) — dashed: a move starts (shaded: task space, the OTG on x y z + rotation)")
+    fig.suptitle(f"primo-ctrl, {run.profile} profile, {run.dt * 1e3:g} ms cycle: joint set-points sent to the six "
+                 "CiA 402 drives")
     fig.tight_layout()
-    fig.savefig(out / "demo.png", dpi=110)
-    return f"plot: {out / 'demo.png'}"
+    p1 = out / f"demo-{run.profile}.png"
+    fig.savefig(p1, dpi=100)
+    plt.close(fig)
 
-
-def run(args: argparse.Namespace) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    dt = args.cycle_us * 1e-6
-    bus = can.Bus(interface="primo", channel=args.bus)
-    plant = subprocess.Popen([args.plant, "--can", f"simbus:{args.bus}", "--mode", "lockstep",
-                              "--cycle-us", str(args.cycle_us), "--physics-hz", str(args.physics_hz),
-                              "--log", str(out / "plant.log"), "--stats", *args.plant_arg],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
-        m = Master(bus)
-        m.wait_boot(set(DRIVES) | {16, 17}, args.boot_timeout)
-        print("boot-up: drives 1-6, F/T sensor 16, distance sensor 17")
-        m.send(0x000, bytes([0x01, 0x00]))  # NMT start, all nodes
-        # CiA 402 power-up through RPDO1, target = the actual position
-        got = m.cycle(CW_SHUTDOWN, {i: 0 for i in DRIVES})
-        hold = {i: got[i][1] for i in got}
-        for cw in [CW_SHUTDOWN] * 3 + [CW_SWITCH_ON] * 3 + [CW_ENABLE] * 3:
-            got = m.cycle(cw, hold)
-        if not all(enabled(got[i][0]) for i in DRIVES):
-            raise DemoError("drives not in OPERATION ENABLED: statuswords "
-                            + ", ".join(f"{i}:{got[i][0]:#06x}" for i in sorted(got)))
-        print("CiA 402: every drive OPERATION ENABLED in CSP (statusword 0x1237)")
-        q0 = [hold[i] / UNITS_PER_RAD for i in DRIVES]
-        lim = {"vmax": VMAX, "amax": AMAX, "jmax": JMAX}
-        first = otg(args.otg_solve, {"p0": q0, "pt": Q1, **lim}, dt)
-        k_sw = int(0.45 * first["duration"] / dt)
-        # the state of motion at the switch, from the first trajectory
-        state = {"p0": first["p"][k_sw], "v0": first["v"][k_sw], "a0": first["a"][k_sw]}
-        second = otg(args.otg_solve, {**state, "pt": Q2, **lim}, dt)
-        cmd = first["p"][:k_sw] + second["p"]
-        cmd += [Q2] * int(0.3 / dt)  # settle
-        print(f"OTG: {first['duration']:.3f} s to the first target, switched after {k_sw * dt:.3f} s "
-              f"to a new one ({second['duration']:.3f} s from the state of motion of that cycle)")
-        act = []
-        for q in cmd:
-            got = m.cycle(CW_ENABLE, {i: round(q[i - 1] * UNITS_PER_RAD) for i in DRIVES})
-            act.append([got.get(i, (0, 0))[1] / UNITS_PER_RAD for i in DRIVES])
-        faults = [i for i in DRIVES if got.get(i, (0x08, 0))[0] & 0x08]
-    finally:
-        plant.terminate()
-        try:
-            _, err = plant.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            plant.kill()
-            _, err = plant.communicate()
-        bus.shutdown()
-    with open(out / "trajectory.csv", "w") as f:
-        f.write("t," + ",".join(f"q{j}_cmd" for j in range(1, 7)) + "," + ",".join(f"q{j}_act" for j in range(1, 7)) + "\n")
-        for k, (c, a) in enumerate(zip(cmd, act)):
-            f.write(f"{k * dt:.4f}," + ",".join(f"{x:.6f}" for x in c) + "," + ",".join(f"{x:.6f}" for x in a) + "\n")
-    # the actual position a drive reports at SYNC k is where the set-point
-    # of SYNC k-1 took it (CSP: a set-point takes effect at the next SYNC)
-    track = max(abs(cmd[k - 1][j] - act[k][j]) for k in range(1, len(cmd)) for j in range(6))
-    lag0 = max(abs(cmd[k][j] - act[k][j]) for k in range(len(cmd)) for j in range(6))
-    rest = max(abs(cmd[-1][j] - act[-1][j]) for j in range(6))
-    problems = check_limits(cmd, dt)
-    print(f"streamed {len(cmd)} cycles of {args.cycle_us} us (physics {args.physics_hz} Hz); "
-          f"TPDO1s missing: {m.missing}")
-    print(f"tracking: actual at SYNC k vs the set-point of SYNC k-1: max {1e3 * track:.2f} mrad "
-          f"(vs the same cycle's: {1e3 * lag0:.2f} mrad, one cycle of motion); "
-          f"at rest after 0.3 s {1e3 * rest:.3f} mrad")
-    print("commanded set-points within the velocity, acceleration and jerk limits across the switch: "
-          + ("yes" if not problems else "NO"))
-    for p in problems:
-        print("  " + p)
-    print(plot(out, dt, cmd, act, k_sw * dt))
-    print(f"files: {out / 'trajectory.csv'}, {out / 'plant.log'} (candump -L)")
-    for line in err.strip().splitlines():
-        print("  " + line)
-    (out / "plant-stats.txt").write_text(err)
-    ok = not problems and m.missing == 0 and not faults and rest < 1e-3 and track < 5e-3
-    if faults:
-        print(f"drives in FAULT: {faults}")
-    return 0 if ok else 1
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
+    xs, ys, zs = ([1e3 * x[i] for x in run.x] for i in range(3))
+    for ax, (h, v, hl, vl) in ((ax1, (xs, ys, "x (mm)", "y (mm)")), (ax2, (xs, zs, "x (mm)", "z (mm)"))):
+        start = 0
+        for k in range(1, len(xs) + 1):
+            if k == len(xs) or run.cart[k] != run.cart[start]:
+                ax.plot(h[start:k], v[start:k], color="tab:blue" if run.cart[start] else "tab:gray",
+                        linestyle="-" if run.cart[start] else "--", linewidth=1.5 if run.cart[start] else 1)
+                start = k
+        for k in run.switch:
+            ax.plot(h[k], v[k], "ko", markersize=3)
+        ax.set_xlabel(hl)
+        ax.set_ylabel(vl)
+        ax.grid(True, alpha=0.3)
+        ax.set_aspect("equal", adjustable="datalim")
+    ax1.set_title("tool path from above (solid: Cartesian moves, dashed: joint moves; dots: move starts)",
+                  fontsize="small")
+    ax2.set_title("from the side", fontsize="small")
+    fig.tight_layout()
+    p2 = out / f"path-{run.profile}.png"
+    fig.savefig(p2, dpi=100)
+    plt.close(fig)
+    return [p1, p2]
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m primo_tools.demo", description=__doc__.splitlines()[0])
-    ap.add_argument("--bus", required=True, help="primo-bus socket path")
-    ap.add_argument("--plant", required=True, help="primo-plant binary")
-    ap.add_argument("--otg-solve", required=True, help="otg-solve binary")
-    ap.add_argument("--out", default="build/demo", help="output folder (default build/demo)")
-    ap.add_argument("--cycle-us", type=int, default=4000,
-                    help="SYNC period, us (default 4000: the classic profile's 1 Mbit/s carries the "
-                         "six drives' PDOs and the sensors' in about 3.3 ms)")
-    ap.add_argument("--physics-hz", type=int, default=2000, help="plant physics rate (default 2000)")
-    ap.add_argument("--boot-timeout", type=float, default=10.0,
-                    help="seconds to wait for the nodes' boot-up messages (default 10)")
-    ap.add_argument("--plant-arg", action="append", default=[], metavar="ARG",
-                    help="one more argument for primo-plant (repeatable; e.g. --plant-arg=--seed --plant-arg=7)")
+    ap.add_argument("--moves", required=True, help="the moves file the runs executed")
+    ap.add_argument("--out", help="folder for the plots (default: the first run's parent)")
+    ap.add_argument("runs", nargs="+", help="tools/cell.sh output folders")
     args = ap.parse_args(argv)
-    for exe in (args.plant, args.otg_solve):
-        if not os.access(exe, os.X_OK):
-            print(f"demo: {exe} is missing (run make)", file=sys.stderr)
-            return 2
-    if args.cycle_us <= 0 or args.physics_hz <= 0:
-        print("demo: --cycle-us and --physics-hz must be > 0", file=sys.stderr)
-        return 2
     try:
-        return run(args)
-    except DemoError as e:
+        moves = parse_moves(Path(args.moves))
+        runs = [Run(Path(r)) for r in args.runs]
+    except (OSError, ValueError, KeyError) as e:
         print(f"demo: {e}", file=sys.stderr)
-        return 1
+        return 2
+    out = Path(args.out) if args.out else Path(args.runs[0]).parent
+    out.mkdir(parents=True, exist_ok=True)
+    failed = 0
+    files = []
+    for r in runs:
+        if check(r, moves):
+            failed += 1
+        files += plot(r, out)
+    print()
+    for f in files:
+        print(f"plot: {f}")
+    print("demo: every check holds" if not failed else f"demo: {failed} run(s) FAILED their checks")
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

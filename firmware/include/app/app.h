@@ -120,7 +120,7 @@ typedef struct app_trace {
 	bool switched;                     /* a move started this cycle */
 	double q[PRIMO_MAX_AXES], dq[PRIMO_MAX_AXES], ddq[PRIMO_MAX_AXES]; /* commanded */
 	double q_act[PRIMO_MAX_AXES];      /* measured (last fresh) */
-	double x[6];                       /* commanded tool: x y z m, rotation vector rad */
+	double x[6];                       /* commanded tool pose: x y z m, rotation vector rad (base) */
 	uint32_t ik_flags;
 } app_trace_t;
 
@@ -129,6 +129,7 @@ typedef struct app_stats {
 	uint32_t otg_errors;       /* otg returned an error (fallback used) */
 	uint32_t ik_dls_cycles;    /* cycles with a damped / clamped IK step */
 	uint32_t switches;         /* moves started mid-motion */
+	uint32_t cart_slowed;      /* Cartesian plans slowed down to keep the joint limits */
 	double max_abs_dq[PRIMO_MAX_AXES], max_abs_ddq[PRIMO_MAX_AXES];
 } app_stats_t;
 

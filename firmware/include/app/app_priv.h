@@ -29,11 +29,14 @@ typedef struct app {
 	 * for the state conversion at a switch) */
 	enum app_space space;
 	bool have_plan;
+	uint32_t plan_k;         /* cycles since the plan started: the commanded
+	                            state is the plan at plan_k * cycle */
 	otg_input_t oin;
 	otg_traj_t tr;
 	/* task space: x[0..2] position, x[3..5] rotation vector of R * rref^T */
 	double x[6], dx[6], ddx[6];
 	double rref[9];
+	double cart_scale;       /* time scale of the Cartesian plan (joint limits) */
 
 	int16_t move;            /* running move, -1 none */
 	uint32_t move_cycles;    /* since it started */
