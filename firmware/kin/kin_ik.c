@@ -390,6 +390,25 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
 }
 
 
+/* the branch tolerance: a configuration within this of a singularity
+ * (|sin q5|, |sin(elbow angle)|, the shoulder's x over the reach) is on
+ * either side of it — there the branches meet */
+#define KIN_BRANCH_TOL 0.05
+
+/* same configuration: each of shoulder, elbow, wrist on the same side, or
+ * one of the two within tol_rel of that singularity */
+static bool same_config(const kin_model_t *m, const double *qa, const double *qb, double tol_rel)
+{
+	double a[3], b[3];
+	const double tol[3] = {tol_rel * (m->geom.upper_len_m + m->geom.fore_len_m), tol_rel, tol_rel};
+	config_of(m, qa, &a[0], &a[1], &a[2]);
+	config_of(m, qb, &b[0], &b[1], &b[2]);
+	for (int i = 0; i < 3; i++)
+		if (fabs(a[i]) > tol[i] && fabs(b[i]) > tol[i] && (a[i] > 0.0) != (b[i] > 0.0))
+			return false;
+	return true;
+}
+
 /* the damped least-squares step toward the target from the frame f at the
  * Jacobian's SVD: dq = V diag(sigma / (sigma^2 + lambda^2)) U^T e, with
  * a[k] = sigma_k u_k; lambda rises smoothly from 0 at sigma_dls to
@@ -486,45 +505,58 @@ int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_
 	info->sigma_min = smin;
 
 	uint32_t flags = cf_flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED);
-	for (int k = 0; k < KIN_NJ; k++)
+	double ratio = 0.0, dq_min = dq_max[0];
+	for (int k = 0; k < KIN_NJ; k++) {
 		dq[k] = q_cf[k] - q_prev[k];
+		ratio = fmax(ratio, fabs(dq[k]) / dq_max[k]);
+		dq_min = fmin(dq_min, dq_max[k]);
+	}
+	/* the closed form is followed on q_prev's branch (where branches meet,
+	 * near a singularity, on either); another configuration only where it
+	 * is a step within this cycle — never a sweep through space to get
+	 * there (KIN_IK_RECONFIGURE says one would be needed) */
+	const bool cf_ok = rc_cf == 0 && (ratio <= 1.0 || same_config(m, q_cf, q_prev, KIN_BRANCH_TOL));
+	if (rc_cf == 0 && !cf_ok)
+		flags |= KIN_IK_RECONFIGURE;
 	uint32_t lim = bounded_step(m, q_prev, dq, dq_max, q_out);
-	if (rc_cf != 0 || smin < sigma_dls) {
+	if (!cf_ok || smin < sigma_dls) {
 		/*
-		 * Near a singularity or out of reach: the closed form's step where
-		 * it is small (at most half of dq_max), the damped least-squares
-		 * step where the closed form's rate blows up (beyond dq_max), and a
-		 * smooth blend between. Not DLS when the arm is far from a reachable
-		 * target (after passing an unreachable region: the closed form's
-		 * joint move gets there), nor when DLS is stuck (less than 1 % of
-		 * the error: a joint limit, or the error along the singular
-		 * direction, as for the stretched arm asked to bend).
+		 * Near a singularity, out of reach or off the branch: the closed
+		 * form's step where it is small (at most half of dq_max), the damped
+		 * least-squares step where the closed form's rate blows up (beyond
+		 * dq_max), and a smooth blend between. Not DLS when the arm is far
+		 * from a target its branch reaches (the closed form's joint move
+		 * gets there), nor when DLS is stuck (less than 1 % of the error: a
+		 * joint limit, or the error along the singular direction, as for the
+		 * stretched arm asked to bend) and the closed form is on the branch.
 		 */
 		const double reach = m->geom.upper_len_m + m->geom.fore_len_m;
-		double dq_min = dq_max[0], ratio = 0.0;
-		for (int k = 0; k < KIN_NJ; k++) {
-			dq_min = fmin(dq_min, dq_max[k]);
-			ratio = fmax(ratio, fabs(dq[k]) / dq_max[k]);
-		}
-		const double t = rc_cf == 0 ? clampd(2.0 * (1.0 - ratio), 0.0, 1.0) : 0.0;
+		const double t = cf_ok ? clampd(2.0 * (1.0 - ratio), 0.0, 1.0) : 0.0;
 		const double alpha = t * t * (3.0 - 2.0 * t);
 		const double e0 = weighted_error(m, q_prev, target, reach);
-		if (alpha < 1.0 && !(rc_cf == 0 && e0 > KIN_TRACK_CYCLES * reach * dq_min)) {
+		if (alpha < 1.0 && !(cf_ok && e0 > KIN_TRACK_CYCLES * reach * dq_min)) {
 			double q_dls[KIN_NJ], d[KIN_NJ];
 			dls_step(a, v, sigma, smin, sigma_dls, &f, target, d);
 			for (int k = 0; k < KIN_NJ; k++)
 				d[k] = alpha * dq[k] + (1.0 - alpha) * d[k];
 			const uint32_t lim_dls = bounded_step(m, q_prev, d, dq_max, q_dls);
-			if (!(e0 - weighted_error(m, q_dls, target, reach) < 0.01 * e0)) {
+			const bool stuck = e0 - weighted_error(m, q_dls, target, reach) < 0.01 * e0;
+			/* out of a stuck DLS only toward the closed form on the very
+			 * branch (at the singularity itself, as the stretched arm);
+			 * a stuck DLS beside another branch's solution would swing
+			 * between the two: it stays, and says so */
+			if (!cf_ok || !stuck || !same_config(m, q_cf, q_prev, 1e-6)) {
 				for (int k = 0; k < KIN_NJ; k++)
 					q_out[k] = q_dls[k];
 				lim = lim_dls;
 				flags |= KIN_IK_DLS;
+				if (cf_ok && stuck && e0 > 1e-9)
+					flags |= KIN_IK_RECONFIGURE;
 			}
 		}
 	}
 	flags |= lim;
 	info->flags = flags | singular_flags(m, q_out);
 	fill_errors(m, q_out, target, info);
-	return (flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED)) ? PRIMO_ERANGE : 0;
+	return (flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED | KIN_IK_RECONFIGURE)) ? PRIMO_ERANGE : 0;
 }

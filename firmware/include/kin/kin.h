@@ -123,7 +123,11 @@ enum kin_ik_flags {
 	KIN_IK_SHOULDER_SINGULAR = 1u << 2, /* wrist centre near the axis of joint 1 */
 	KIN_IK_UNREACHABLE = 1u << 3,       /* pose out of reach: nearest reachable taken */
 	KIN_IK_LIMITED = 1u << 4,           /* a joint limit cut the solution */
-	KIN_IK_DLS = 1u << 5                /* damped least squares used near a singularity */
+	KIN_IK_DLS = 1u << 5,               /* damped least squares used near a singularity */
+	KIN_IK_RECONFIGURE = 1u << 6        /* kin_ik_step: the target is reached in another
+					       configuration only (q_prev's is cut by a limit
+					       or was left behind): not taken, a joint move is
+					       needed */
 };
 
 typedef struct kin_ik_info {
@@ -153,15 +157,21 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
 /*
  * The IK of the control cycle: the joint step from q_prev toward the target
  * pose that is safe to command this cycle. Away from singularities this is
- * kin_ik() nearest q_prev. Near one (sigma_min below sigma_dls) or where
- * the closed form jumps configuration, a damped least-squares step on the
- * pose error (damping rising smoothly as sigma_min falls) — so the joint
- * velocity stays bounded: each |q_out[i] - q_prev[i]| <= dq_max[i]
- * (the step is scaled uniformly to respect it), and q_out stays within the
- * joint limits (when q_prev is outside them, it moves toward them by at
- * most dq_max). info may be NULL.
- * @retval 0, PRIMO_ERANGE (a step was made, toward an unreachable or
- *         limit-cut target: info->flags say which), PRIMO_ENONFINITE,
+ * kin_ik() nearest q_prev. Near one (sigma_min below sigma_dls) a
+ * damped least-squares step on the pose error (damping rising smoothly as
+ * sigma_min falls), blended smoothly into the closed form's step where that
+ * is small (at most dq_max / 2) — so the joint velocity stays bounded:
+ * each |q_out[i] - q_prev[i]| <= dq_max[i] (the step is scaled uniformly to
+ * respect it), and q_out stays within the joint limits (when q_prev is
+ * outside them, it moves toward them by at most dq_max). It never sweeps
+ * to another configuration: where only another one reaches the target
+ * (KIN_IK_RECONFIGURE), it takes the DLS step on q_prev's branch. A
+ * suggested sigma_dls for the rx60 at 1 ms: 0.005 to 0.02 (sigma_min is
+ * about 0.24 |q5| near the wrist singularity, 0.11 |q3| at the stretched
+ * elbow). info may be NULL.
+ * @retval 0, PRIMO_ERANGE (q_out is a safe step, but toward a target that is
+ *         unreachable, cut by the limits or in another configuration:
+ *         info->flags say which), PRIMO_ENONFINITE,
  *         PRIMO_EINVAL (a dq_max not > 0, sigma_dls < 0, target rotation not
  *         orthonormal); on these two q_out = q_prev clamped into the limits
  *         (its non-finite entries 0 clamped)
