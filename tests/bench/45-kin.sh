@@ -2,16 +2,17 @@
 # Benchmark of the kinematics (firmware/kin): ns per call of kin_fk,
 # kin_jacobian, kin_ik (closed form, 8 configurations, with the info's SVD)
 # and kin_ik_step (the cycle IK) on random joint states within the limits —
-# the median and minimum of repeated passes; and instructions per call
-# counted by valgrind (callgrind, collecting only inside the function: the
-# stable figure on a shared machine). KIN_BENCH_INPUTS / KIN_BENCH_REPEAT /
-# KIN_BENCH_CALLS override the sizes.
+# the median and minimum of many short passes (short, so that the minimum
+# is a pass the shared machine's scheduler left alone); and instructions per
+# call counted by valgrind (callgrind, collecting only inside the function:
+# the stable figure on a shared machine). KIN_BENCH_INPUTS /
+# KIN_BENCH_REPEAT / KIN_BENCH_CALLS override the sizes.
 set -u
 BUILD=${BUILD:-build}
 bench="$BUILD/tests/bench/kin_bench"
 [ -x "$bench" ] || { echo "45-kin: $bench is missing (run make tests)" >&2; exit 1; }
-inputs=${KIN_BENCH_INPUTS:-2000}
-repeat=${KIN_BENCH_REPEAT:-21}
+inputs=${KIN_BENCH_INPUTS:-100}
+repeat=${KIN_BENCH_REPEAT:-101}
 calls=${KIN_BENCH_CALLS:-2000}
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/primo-kin-bench.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
