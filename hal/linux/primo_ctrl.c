@@ -644,6 +644,8 @@ static int replay(const opts_t *o, app_cfg_t *cfg)
 	size_t nrx = 0, nwant = 0;
 	uint64_t ts = 0, steps = 0, compared = 0, lineno = 0, step_line = 0;
 	bool have_step = false;
+	uint64_t step_ns_sum = 0, step_ns_max = 0, step_n = 0, step_max_at = 0;
+	static uint32_t step_hist[1000]; /* µs buckets */
 	char line[512];
 	int result = 0;
 	/* a step = the log lines of one timestamp: its rx, then its tx */
@@ -666,8 +668,20 @@ static int replay(const opts_t *o, app_cfg_t *cfg)
 		}
 		const uint64_t lts = got ? h.ts_ns / 1000u : 0;
 		if (have_step && (!got || lts != ts)) {
-			co_txq_t tx;
+			static co_txq_t tx;
+			const bool cyc = app_cyclic(&g_app);
+			const uint64_t w0 = hal_board_now_ns();
 			app_step(&g_app, ts, rx, nrx, &tx);
+			const uint64_t dw = hal_board_now_ns() - w0;
+			if (cyc) {
+				step_ns_sum += dw;
+				step_n++;
+				if (dw > step_ns_max) {
+					step_ns_max = dw;
+					step_max_at = ts;
+				}
+				step_hist[dw / 1000u > 999u ? 999u : dw / 1000u]++;
+			}
 			steps++;
 			size_t k = 0;
 			for (; k < tx.n && k < nwant; k++) {
@@ -728,6 +742,20 @@ static int replay(const opts_t *o, app_cfg_t *cfg)
 	if (result == 0)
 		printf(PROG ": replay of %s: %" PRIu64 " steps, %" PRIu64 " frames sent, all equal bit for bit; final state %s\n",
 		       o->replay, steps, compared, app_state_name(app_state(&g_app)));
+	if (result == 0 && o->stats && step_n) {
+		uint64_t acc = 0, p99 = 0;
+		for (int i = 0; i < 1000; i++) {
+			acc += step_hist[i];
+			if (acc * 100 >= step_n * 99) {
+				p99 = (uint64_t)i + 1u;
+				break;
+			}
+		}
+		printf(PROG ": cycle compute (app_step of the cyclic phase, %" PRIu64 " cycles): mean %.2f us, "
+		       "p99 < %" PRIu64 " us, max %.2f us (at %.6f s)\n",
+		       step_n, (double)step_ns_sum / (double)step_n * 1e-3, p99, (double)step_ns_max * 1e-3,
+		       (double)step_max_at * 1e-6);
+	}
 	return result;
 }
 

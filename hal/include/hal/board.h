@@ -15,8 +15,9 @@
 extern "C" {
 #endif
 
-/* Monotonic time in µs since an arbitrary start. */
+/* Monotonic time in µs (ns) since an arbitrary start. */
 uint64_t hal_board_now_us(void);
+uint64_t hal_board_now_ns(void);
 
 /* Sleeps until the absolute monotonic time t_us (returns early on a
  * signal). @retval 0, or -1 when interrupted */
