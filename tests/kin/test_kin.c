@@ -1126,6 +1126,90 @@ static void test_ik_step_through_shoulder_singularity(void **state)
 	assert_true(tried > 10 && blocked < tried);
 }
 
+/* from the zero pose (the candle: wrist, elbow and shoulder singular at
+ * once) to poses around it: the step leaves the singularity and reaches them */
+static void test_ik_step_from_the_candle(void **state)
+{
+	(void)state;
+	const kin_model_t m = model();
+	double dq[KIN_NJ];
+	dq_max_of(&m, dq);
+	uint64_t s = seed(16);
+	int reached = 0;
+	for (int n = 0; n < 20; n++) {
+		double q[KIN_NJ] = {0}, qt[KIN_NJ];
+		for (int k = 0; k < KIN_NJ; k++)
+			qt[k] = uni(&s, -0.3, 0.3);
+		kin_frame_t t;
+		kin_fk(&m, qt, &t);
+		int k = 0;
+		double ep = 1.0, er = 1.0;
+		for (; k < 3000 && (ep > 1e-12 || er > 1e-12); k++) {
+			double qo[KIN_NJ];
+			kin_ik_info_t info;
+			const int rc = kin_ik_step(&m, &t, q, dq, 0.02, qo, &info);
+			assert_true(rc == 0 || rc == PRIMO_ERANGE);
+			assert_true(within_limits(&m, qo));
+			for (int i = 0; i < KIN_NJ; i++)
+				assert_true(fabs(qo[i] - q[i]) <= dq[i] * (1 + 1e-12));
+			memcpy(q, qo, sizeof q);
+			ep = info.pos_err_m;
+			er = info.rot_err_rad;
+		}
+		if (ep < 1e-9 && er < 1e-9)
+			reached++;
+		if (n < 2)
+			print_message("    from the candle: %d steps to %.2g m %.2g rad\n", k, ep, er);
+	}
+	print_message("    from the candle: %d of 20 poses reached\n", reached);
+	assert_true(reached == 20);
+}
+
+/* q_prev beyond a limit: the step moves back toward the limits by at most
+ * dq_max; a target only reachable beyond a limit: a bounded step, ERANGE */
+static void test_ik_step_limits(void **state)
+{
+	(void)state;
+	const kin_model_t m = model();
+	double dq[KIN_NJ];
+	dq_max_of(&m, dq);
+	double q[KIN_NJ] = {0.3, 0.4, 0.9, 0.2, 0.8, 0.1}, qo[KIN_NJ];
+	kin_frame_t t;
+	kin_ik_info_t info;
+	kin_fk(&m, q, &t);
+	q[1] = m.joint[1].upper_rad + 0.1;
+	const int rc0 = kin_ik_step(&m, &t, q, dq, 0.02, qo, &info);
+	assert_true(rc0 == 0 || rc0 == PRIMO_ERANGE);
+	assert_true(qo[1] < q[1] && qo[1] >= q[1] - dq[1] * (1 + 1e-12));
+	for (int k = 0; k < KIN_NJ; k++)
+		assert_true(fabs(qo[k] - q[k]) <= dq[k] * (1 + 1e-12));
+	uint64_t s = seed(17);
+	int cut = 0, reconf = 0;
+	for (int n = 0; n < 2000; n++) {
+		double qp[KIN_NJ], qt[KIN_NJ];
+		random_q(&s, &m, 0.0, qp);
+		const int j = (int)(rng_next(&s) % KIN_NJ);
+		/* q_prev at a limit, the target's q beyond it */
+		qp[j] = m.joint[j].upper_rad;
+		memcpy(qt, qp, sizeof qt);
+		qt[j] = m.joint[j].upper_rad + 0.2;
+		kin_fk(&m, qt, &t);
+		const int rc = kin_ik_step(&m, &t, qp, dq, 0.02, qo, &info);
+		assert_true(within_limits(&m, qo));
+		for (int k = 0; k < KIN_NJ; k++)
+			assert_true(fabs(qo[k] - qp[k]) <= dq[k] * (1 + 1e-12));
+		if (rc == PRIMO_ERANGE) {
+			assert_true(info.flags & (KIN_IK_LIMITED | KIN_IK_RECONFIGURE));
+			cut += (info.flags & KIN_IK_LIMITED) != 0;
+			reconf += (info.flags & KIN_IK_RECONFIGURE) != 0;
+		} else {
+			assert_int_equal(rc, 0);
+		}
+	}
+	print_message("    target beyond a limit: %d cut by the limits, %d only in another configuration\n", cut, reconf);
+	assert_true(cut > 100 && reconf > 10);
+}
+
 int main(void)
 {
 	const char *env = getenv("KIN_TEST_SEED");
@@ -1153,6 +1237,8 @@ int main(void)
 		cmocka_unit_test(test_ik_step_through_wrist_singularity),
 		cmocka_unit_test(test_ik_step_through_elbow_singularity),
 		cmocka_unit_test(test_ik_step_through_shoulder_singularity),
+		cmocka_unit_test(test_ik_step_from_the_candle),
+		cmocka_unit_test(test_ik_step_limits),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
