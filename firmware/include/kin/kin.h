@@ -157,10 +157,12 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
 /*
  * The IK of the control cycle: the joint step from q_prev toward the target
  * pose that is safe to command this cycle. Away from singularities this is
- * kin_ik() nearest q_prev. Near one (sigma_min below sigma_dls) a
- * damped least-squares step on the pose error (damping rising smoothly as
- * sigma_min falls), blended smoothly into the closed form's step where that
- * is small (at most dq_max / 2) — so the joint velocity stays bounded:
+ * kin_ik() nearest q_prev, on q_prev's branch (shoulder, elbow and wrist
+ * sides; within 0.05 of a singularity either side). Near one (sigma_min
+ * below sigma_dls) a damped least-squares step on the pose error (damping
+ * rising smoothly as sigma_min falls), blended smoothly into the closed
+ * form's step where that is small (at most dq_max / 2) — so the joint
+ * velocity stays bounded:
  * each |q_out[i] - q_prev[i]| <= dq_max[i] (the step is scaled uniformly to
  * respect it), and q_out stays within the joint limits (when q_prev is
  * outside them, it moves toward them by at most dq_max). It never sweeps
