@@ -11,7 +11,7 @@
 #define SWITCH_H_FRACTION 0.25
 /* the joint-limit check of a Cartesian plan: instants sampled, the share of
  * a joint limit it may use, and the slow-down passes */
-#define APP_CART_SAMPLES 32
+#define APP_CART_SAMPLES 16
 #define APP_CART_MARGIN 0.95
 #define APP_CART_SCALE_ITER 3
 #define APP_CART_MIN_SCALE 0.25
@@ -488,9 +488,10 @@ static void set_otg(app_t *a, bool stop)
 }
 
 /* The joint motion of the Cartesian plan from its start: the largest of
- * |v|/vmax, sqrt(|a|/amax), cbrt(|j|/jmax) over the joints, at
- * APP_CART_SAMPLES + 1 instants (derivatives by central differences of the
- * closed-form IK; the configuration followed from the commanded one). */
+ * |v|/vmax and sqrt(|a|/amax) over the joints, at APP_CART_SAMPLES + 1
+ * instants (derivatives by central differences of the closed-form IK; the
+ * configuration followed from the commanded one). 3 (APP_CART_SAMPLES + 1)
+ * IK calls: the cost of the cycle that starts a Cartesian move from rest. */
 static double cart_joint_ratio(const app_t *a)
 {
 	const double T = a->tr.duration_s, h = 2e-3;
@@ -499,31 +500,29 @@ static double cart_joint_ratio(const app_t *a)
 		qn[i] = a->q[i];
 	for (int k = 0; k <= APP_CART_SAMPLES; k++) {
 		const double t = T * (double)k / (double)APP_CART_SAMPLES;
-		double q[5][NJ];
-		for (int m = 0; m < 5; m++) {
+		double q[3][NJ];
+		for (int m = 0; m < 3; m++) {
 			otg_state_t s;
 			kin_frame_t pose;
 			kin_ik_info_t info;
-			otg_traj_at(&a->tr, t + (double)(m - 2) * h, &s);
+			otg_traj_at(&a->tr, t + (double)(m - 1) * h, &s);
 			task_pose(a, s.p, &pose);
 			if (kin_ik(a->km, &pose, qn, q[m], &info) != 0)
 				return 1e9; /* unreachable on the way: refuse (slowing cannot help) */
 		}
-		/* a configuration change between the five (a wrist flip at a
+		/* a configuration change between the three (a wrist flip at a
 		 * singularity) is no joint motion: that instant is skipped */
 		bool flip = false;
-		for (int m = 0; m < 4; m++)
+		for (int m = 0; m < 2; m++)
 			for (int i = 0; i < NJ; i++)
 				flip = flip || fabs(q[m + 1][i] - q[m][i]) > 10.0 * a->cfg.vmax[i] * h;
 		for (int i = 0; i < NJ && !flip; i++) {
-			qn[i] = q[2][i];
-			const double v = (q[3][i] - q[1][i]) / (2 * h);
-			const double ac = (q[3][i] - 2 * q[2][i] + q[1][i]) / (h * h);
-			const double jk = (q[4][i] - 2 * q[3][i] + 2 * q[1][i] - q[0][i]) / (2 * h * h * h);
+			qn[i] = q[1][i];
+			const double v = (q[2][i] - q[0][i]) / (2 * h);
+			const double ac = (q[2][i] - 2 * q[1][i] + q[0][i]) / (h * h);
 			const double rv = fabs(v) / a->cfg.vmax[i];
 			const double ra = sqrt(fabs(ac) / a->cfg.amax[i]);
-			const double rj = cbrt(fabs(jk) / a->cfg.jmax[i]);
-			const double r = rv > ra ? (rv > rj ? rv : rj) : (ra > rj ? ra : rj);
+			const double r = rv > ra ? rv : ra;
 			if (r > ratio)
 				ratio = r;
 		}
@@ -600,7 +599,11 @@ static int advance(app_t *a, bool stop, uint64_t now_us, bool *done)
 		a->trace.ik_flags = info.flags;
 		if (info.flags & (KIN_IK_DLS | KIN_IK_LIMITED))
 			a->stats.ik_dls_cycles++;
-		if (rc || !finite6(qn, NJ)) {
+		/* PRIMO_ERANGE is a safe step toward a target cut by a joint limit;
+		 * a path that leaves the reach or needs another configuration
+		 * cannot be followed: stop */
+		const bool lost = rc == PRIMO_ERANGE && (info.flags & (KIN_IK_UNREACHABLE | KIN_IK_RECONFIGURE));
+		if ((rc && rc != PRIMO_ERANGE) || lost || !finite6(qn, NJ)) {
 			fault(a, APP_CAUSE_IK, (const co_event_t *)0, 0, now_us);
 			for (int i = 0; i < NJ; i++)
 				qn[i] = a->q[i];

@@ -47,4 +47,10 @@ if [ -f "$bridge" ]; then
 	note "$bridge (primo-bus --bridge socketcan:vcan0)"
 	bash "$bridge" || { echo "vm: bridge test FAILED"; rc=1; }
 fi
+# primo-ctrl drives primo-plant over vcan0 (tests/ctrl, issue 8)
+ctrlvm=tests/ctrl/ctrl-vm.sh
+if [ -f "$ctrlvm" ]; then
+	note "$ctrlvm (primo-ctrl + primo-plant over socketcan:vcan0)"
+	bash "$ctrlvm" || { echo "vm: ctrl test FAILED"; rc=1; }
+fi
 exit $rc
