@@ -230,3 +230,74 @@ double kin_m3_det(const double r[9])
 	return r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
 	       r[2] * (r[3] * r[7] - r[4] * r[6]);
 }
+
+/* pi/2 in three parts of 33 bits each (k * part exact for |k| < 2^20) and
+ * 2/pi */
+#define KIN_PIO2_1 1.57079632673412561417e+00
+#define KIN_PIO2_2 6.07710050630396597660e-11
+#define KIN_PIO2_3 2.02226624871116645580e-21
+#define KIN_PIO2_3T 8.47842766036889956997e-32
+#define KIN_2_PI 6.36619772367581382433e-01
+
+/* sin and cos of r in [-pi/4, pi/4] (plus rounding): Taylor to x^15 and x^16
+ * (the next terms are below 5e-17 and 3e-18), Horner in r^2 */
+static void sincos_kernel(double r, double *s, double *c)
+{
+	const double z = r * r;
+	const double ps = -1.0 / 6.0 +
+			  z * (1.0 / 120.0 +
+			       z * (-1.0 / 5040.0 +
+				    z * (1.0 / 362880.0 +
+					 z * (-1.0 / 39916800.0 +
+					      z * (1.0 / 6227020800.0 +
+						   z * (-1.0 / 1307674368000.0))))));
+	const double pc = 1.0 / 24.0 +
+			  z * (-1.0 / 720.0 +
+			       z * (1.0 / 40320.0 +
+				    z * (-1.0 / 3628800.0 +
+					 z * (1.0 / 479001600.0 +
+					      z * (-1.0 / 87178291200.0 +
+						   z * (1.0 / 20922789888000.0))))));
+	*s = r + r * z * ps;
+	*c = 1.0 - 0.5 * z + z * z * pc;
+}
+
+void kin_sincos(double x, double *s, double *c)
+{
+	if (!(fabs(x) <= 1e5)) {
+		*s = sin(x);
+		*c = cos(x);
+		return;
+	}
+	double sr, cr;
+	if (fabs(x) <= 0.78539816339744830962) {
+		sincos_kernel(x, s, c);
+		return;
+	}
+	const double fk = x * KIN_2_PI;
+	const long k = (long)(fk < 0.0 ? fk - 0.5 : fk + 0.5);
+	const double kd = (double)k;
+	/* r = x - k pi/2 as hi + lo: k times each part is exact and so is the
+	 * first subtraction (x is near k pi/2); lo carries what rounding hi lost */
+	const double w = (x - kd * KIN_PIO2_1) - kd * KIN_PIO2_2;
+	const double hi = w - kd * KIN_PIO2_3, lo = (w - hi) - kd * KIN_PIO2_3 - kd * KIN_PIO2_3T;
+	sincos_kernel(hi, &sr, &cr);
+	/* first order in lo (|lo| < 1e-20 relative): sin(hi + lo) = sin + lo cos */
+	const double s0 = sr;
+	sr += lo * cr;
+	cr -= lo * s0;
+	switch (k & 3) {
+	case 0:
+		*s = sr, *c = cr;
+		break;
+	case 1:
+		*s = cr, *c = -sr;
+		break;
+	case 2:
+		*s = -sr, *c = -cr;
+		break;
+	default:
+		*s = -cr, *c = sr;
+		break;
+	}
+}

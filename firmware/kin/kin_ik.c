@@ -41,12 +41,22 @@ static double clampd(double x, double lo, double hi)
 	return x < lo ? lo : (x > hi ? hi : x);
 }
 
+/* round(x) without the libm call: most turns are 0 */
+static double round_half_away(double x)
+{
+	if (fabs(x) < 0.5)
+		return 0.0;
+	if (!(fabs(x) < 4503599627370496.0)) /* 2^52: x is an integer (or not finite) */
+		return x;
+	return (double)(long long)(x < 0.0 ? x - 0.5 : x + 0.5);
+}
+
 /* the angle t = a + 2 pi k nearest n within [lo, hi] (or, when no turn is
  * within, the one nearest the limits); returns the squared violation */
 static double nearest_turn(double a, double n, double lo, double hi, double *t)
 {
 	double best = 0.0, best_v = -1.0, best_d = 0.0;
-	const double base = a + KIN_2PI * round((n - a) / KIN_2PI);
+	const double base = a + KIN_2PI * round_half_away((n - a) / KIN_2PI);
 	if (base >= lo && base <= hi) {
 		*t = base; /* the turn nearest n, within the limits */
 		return 0.0;
@@ -116,7 +126,8 @@ static uint32_t singular_flags(const kin_model_t *m, const double *q)
 }
 
 /* q4, q5, q6 of the wrist matrix M = Rz(q4) Ry(q5) Rz(q6) with q5 >= 0; the
- * other wrist is (q4 + pi, -q5, q6 + pi). Returns false at q5 = 0 or pi,
+ * other wrist is (q4 + pi, -q5, q6 + pi). q6 comes out up to a turn (the
+ * caller takes every angle modulo 2 pi). Returns false at q5 = 0 or pi,
  * where q4 and q6 are split as near q_near as the pose allows (then both
  * wrists are the same). */
 static bool wrist_angles(const double mw[9], const double *q_near, double w[3])
@@ -126,13 +137,12 @@ static bool wrist_angles(const double mw[9], const double *q_near, double w[3])
 	if (s5 > KIN_WRIST_EPS) {
 		/* q4 and q6 alone are poorly defined at small s5 (but move R only by
 		 * s5 times their error); their sum (difference, for q5 beyond pi/2)
-		 * is exact: q6 is corrected to it */
-		const double q6 = atan2(mw[7], -mw[6]);
+		 * is exact: q6 is taken from it */
 		w[0] = atan2(mw[5], mw[2]);
 		if (mw[8] > 0.0)
-			w[2] = q6 + kin_wrap_pi(atan2(mw[3] - mw[1], mw[0] + mw[4]) - w[0] - q6);
+			w[2] = atan2(mw[3] - mw[1], mw[0] + mw[4]) - w[0];
 		else
-			w[2] = q6 + kin_wrap_pi(w[0] - atan2(-(mw[1] + mw[3]), mw[4] - mw[0]) - q6);
+			w[2] = w[0] - atan2(-(mw[1] + mw[3]), mw[4] - mw[0]);
 		return true;
 	}
 	if (mw[8] > 0.0) {
@@ -150,16 +160,55 @@ static bool wrist_angles(const double mw[9], const double *q_near, double w[3])
 	return false;
 }
 
+/* an arm configuration (shoulder s, elbow e: index 2 s + e) of the closed
+ * form, its joints 1 to 3 as far as computed */
+typedef struct ik_arm {
+	double q1, c1, s1, q3, c3, s3;
+	uint32_t flags; /* KIN_IK_UNREACHABLE */
+	double viol, cost; /* of the joints computed so far: lower bounds */
+} ik_arm_t;
+
+/* a candidate's rank: reachable before unreachable, within limits before cut */
+static int cand_rank(uint32_t flags, double viol)
+{
+	return ((flags & KIN_IK_UNREACHABLE) ? 2 : 0) + (viol > 0.0 ? 1 : 0);
+}
+
+/* (rank, least violation or nearest, index) of a before that of b */
+static bool key_before(int ra, double va, double ca, int ia, int rb, double vb, double cb, int ib)
+{
+	if (ra != rb)
+		return ra < rb;
+	const double ma = (ra & 1) ? va : ca, mb = (rb & 1) ? vb : cb;
+	if (ma != mb)
+		return ma < mb;
+	return ia < ib;
+}
+
+/* joint k of a candidate: the turn nearest q_near, its violation and cost */
+static void cand_joint(const kin_model_t *m, int k, double raw, const double *q_near, double *q, double *viol,
+		       double *cost)
+{
+	const double dv = nearest_turn(raw, q_near[k], m->joint[k].lower_rad, m->joint[k].upper_rad, q);
+	const double dq = *q - q_near[k];
+	*viol += dv;
+	*cost += m->geom.weight[k] * dq * dq;
+}
+
 /*
  * The closed form. Fills q_out with the chosen configuration (finite, within
  * limits) and *flags; returns 0 or PRIMO_ERANGE. Inputs already checked.
+ * Of the 8 configurations the one first by (rank, violation or cost,
+ * index): the shoulders' q1 and the elbows' q3 are computed for all four
+ * arm configurations (by algebra, no turn of the angles), q2 and the wrist
+ * only for those whose cost so far (a lower bound) can still win.
  */
 static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q_near, double *q_out,
 		     uint32_t *flags)
 {
 	const kin_arm_geom_t *g = &m->geom;
 	double r6[9], wc[3];
-	ik_cand_t cand[KIN_NCONF];
+	ik_arm_t arm[4];
 
 	/* flange orientation and the wrist centre */
 	kin_m3_transpose(m->tool.r, r6);
@@ -176,13 +225,32 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 		reach |= KIN_IK_UNREACHABLE;
 	if (xp2 < 0.0)
 		xp2 = 0.0;
+	/* e^(i elbow_rad) from the arm's vectors: (fore z + i x) conj(upper z + i x) */
+	const double ce = (g->fore_m[1] * g->upper_m[1] + g->fore_m[0] * g->upper_m[0]) / (l2 * l3);
+	const double se = (g->fore_m[0] * g->upper_m[1] - g->fore_m[1] * g->upper_m[0]) / (l2 * l3);
+	double xps[2], uz = wc[2] - g->shoulder_m[1], lws[2];
+	double cq1n, sq1n;
+	kin_sincos(q_near[0], &sq1n, &cq1n);
 
-	int nc = 0;
 	for (int s = 0; s < 2; s++) {
 		const double xp = (s == 0 ? 1.0 : -1.0) * sqrt(xp2);
-		const double q1 = rr > 1e-12 ? atan2(wc[1], wc[0]) - atan2(d, xp) : q_near[0];
+		double c1 = cq1n, s1 = sq1n, q1 = q_near[0];
+		/* q1 = atan2(wc y, wc x) - atan2(d, xp), its cosine and sine by the
+		 * product of the two directions */
+		if (rr > 1e-12) {
+			const double cx = wc[0] * xp + wc[1] * d, sx = wc[1] * xp - wc[0] * d;
+			const double n = hypot(cx, sx);
+			if (n > 0.0) {
+				c1 = cx / n;
+				s1 = sx / n;
+				q1 = atan2(sx, cx);
+			} else {
+				q1 = atan2(wc[1], wc[0]) - atan2(d, xp);
+				kin_sincos(q1, &s1, &c1);
+			}
+		}
 		/* the wrist centre in the arm plane relative to joint 2: z + i x */
-		const double uz = wc[2] - g->shoulder_m[1], ux = xp - g->shoulder_m[0];
+		const double ux = xp - g->shoulder_m[0];
 		const double lw = hypot(uz, ux);
 		uint32_t rf = reach;
 		/* elbow angle b: cos b = (lw^2 - l2^2 - l3^2) / (2 l2 l3), by its
@@ -194,59 +262,104 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 			out = 0.0;
 		if (in < 0.0)
 			in = 0.0;
-		const double b = (out == 0.0 && in == 0.0) ? 0.0 : 2.0 * atan2(sqrt(out), sqrt(in));
+		double b = 0.0, cb = 1.0, sb = 0.0;
+		if (!(out == 0.0 && in == 0.0)) {
+			const double so = sqrt(out), si = sqrt(in), h = out + in;
+			b = 2.0 * atan2(so, si);
+			cb = (in - out) / h;
+			sb = 2.0 * so * si / h;
+		}
+		xps[s] = xp;
+		lws[s] = lw;
 		for (int e = 0; e < 2; e++) {
-			const double q3 = (e == 0 ? b : -b) - g->elbow_rad;
-			const double s3 = sin(q3), c3 = cos(q3);
-			const double vz = g->upper_m[1] + c3 * g->fore_m[1] - s3 * g->fore_m[0];
-			const double vx = g->upper_m[0] + s3 * g->fore_m[1] + c3 * g->fore_m[0];
-			const double q2 = (hypot(vz, vx) > 1e-12 && lw > 1e-12) ? atan2(ux, uz) - atan2(vx, vz)
-										 : q_near[1];
-			/* M = Ry(q2 + q3)^T Rz(q1)^T R6 */
-			const double c1 = cos(q1), s1 = sin(q1), c23 = cos(q2 + q3), s23 = sin(q2 + q3);
-			const double r03[9] = {c1 * c23, -s1, c1 * s23, s1 * c23, c1, s1 * s23, -s23, 0.0, c23};
-			double mw[9], wr[3];
-			kin_m3_tmul(r03, r6, mw);
-			const bool separable = wrist_angles(mw, q_near, wr);
-			for (int w = 0; w < 2; w++) {
-				ik_cand_t *c = &cand[nc++];
-				const double turn = (w == 1 && separable) ? KIN_PI : 0.0;
-				double raw[KIN_NJ];
-				raw[0] = q1;
-				raw[1] = q2;
-				raw[2] = q3;
-				raw[3] = wr[0] + turn;
-				raw[4] = w == 0 ? wr[1] : -wr[1];
-				raw[5] = wr[2] + turn;
-				c->viol = 0.0;
-				c->cost = 0.0;
-				c->flags = rf;
-				for (int k = 0; k < KIN_NJ; k++) {
-					const double dv = nearest_turn(raw[k], q_near[k], m->joint[k].lower_rad,
-								       m->joint[k].upper_rad, &c->q[k]);
-					const double dq = c->q[k] - q_near[k];
-					c->viol += dv;
-					c->cost += g->weight[k] * dq * dq;
-				}
-			}
+			ik_arm_t *a = &arm[2 * s + e];
+			const double sbe = e == 0 ? sb : -sb;
+			a->q1 = q1;
+			a->c1 = c1;
+			a->s1 = s1;
+			a->q3 = (e == 0 ? b : -b) - g->elbow_rad;
+			/* e^(i q3) = e^(+-i b) e^(-i elbow_rad) */
+			a->c3 = cb * ce + sbe * se;
+			a->s3 = sbe * ce - cb * se;
+			a->flags = rf;
+			a->viol = a->cost = 0.0;
+			double qk;
+			cand_joint(m, 0, q1, q_near, &qk, &a->viol, &a->cost);
+			cand_joint(m, 2, a->q3, q_near, &qk, &a->viol, &a->cost);
 		}
 	}
 
-	/* reachable before unreachable (near a singularity a configuration
-	 * beside the reachable one may miss by rounding), within limits before
-	 * cut by them; then the least violation, or the nearest */
-	int best = 0;
-	for (int i = 1; i < nc; i++) {
-		const ik_cand_t *a = &cand[i], *b = &cand[best];
-		const int ra = ((a->flags & KIN_IK_UNREACHABLE) ? 2 : 0) + (a->viol > 0.0 ? 1 : 0);
-		const int rb = ((b->flags & KIN_IK_UNREACHABLE) ? 2 : 0) + (b->viol > 0.0 ? 1 : 0);
-		if (ra < rb || (ra == rb && (a->viol > 0.0 ? a->viol < b->viol : a->cost < b->cost)))
-			best = i;
+	/* the arm configurations by their lower bound, then each that can win */
+	int order[4] = {0, 1, 2, 3};
+	for (int i = 1; i < 4; i++)
+		for (int j = i; j > 0; j--) {
+			const ik_arm_t *x = &arm[order[j]], *y = &arm[order[j - 1]];
+			if (!key_before(cand_rank(x->flags, x->viol), x->viol, x->cost, order[j],
+					cand_rank(y->flags, y->viol), y->viol, y->cost, order[j - 1]))
+				break;
+			const int tmp = order[j];
+			order[j] = order[j - 1];
+			order[j - 1] = tmp;
+		}
+	ik_cand_t best;
+	int best_idx = -1, best_rank = 0;
+	for (int oi = 0; oi < 4; oi++) {
+		const int ai = order[oi];
+		ik_arm_t *a = &arm[ai];
+		if (best_idx >= 0 && !key_before(cand_rank(a->flags, a->viol), a->viol, a->cost, 2 * ai, best_rank,
+						 best.viol, best.cost, best_idx))
+			continue;
+		const int s = ai / 2;
+		const double ux = xps[s] - g->shoulder_m[0], lw = lws[s];
+		const double vz = g->upper_m[1] + a->c3 * g->fore_m[1] - a->s3 * g->fore_m[0];
+		const double vx = g->upper_m[0] + a->s3 * g->fore_m[1] + a->c3 * g->fore_m[0];
+		/* q2 = atan2(ux, uz) - atan2(vx, vz): e^(i q2) = u conj(v) / |u v| */
+		double q2 = q_near[1], c2, s2;
+		const double cx = uz * vz + ux * vx, sx = ux * vz - uz * vx, n = hypot(cx, sx);
+		if (hypot(vz, vx) > 1e-12 && lw > 1e-12 && n > 0.0) {
+			c2 = cx / n;
+			s2 = sx / n;
+			q2 = atan2(sx, cx);
+		} else {
+			kin_sincos(q2, &s2, &c2);
+		}
+		double q2t;
+		cand_joint(m, 1, q2, q_near, &q2t, &a->viol, &a->cost);
+		if (best_idx >= 0 && !key_before(cand_rank(a->flags, a->viol), a->viol, a->cost, 2 * ai, best_rank,
+						 best.viol, best.cost, best_idx))
+			continue;
+		/* M = Ry(q2 + q3)^T Rz(q1)^T R6 */
+		const double c1 = a->c1, s1 = a->s1;
+		const double c23 = c2 * a->c3 - s2 * a->s3, s23 = s2 * a->c3 + c2 * a->s3;
+		const double r03[9] = {c1 * c23, -s1, c1 * s23, s1 * c23, c1, s1 * s23, -s23, 0.0, c23};
+		double mw[9], wr[3];
+		kin_m3_tmul(r03, r6, mw);
+		const bool separable = wrist_angles(mw, q_near, wr);
+		for (int w = 0; w < 2; w++) {
+			ik_cand_t c;
+			const double turn = (w == 1 && separable) ? KIN_PI : 0.0;
+			const double raw[3] = {wr[0] + turn, w == 0 ? wr[1] : -wr[1], wr[2] + turn};
+			double qk;
+			c.viol = a->viol;
+			c.cost = a->cost;
+			c.flags = a->flags;
+			cand_joint(m, 0, a->q1, q_near, &c.q[0], &qk, &qk);
+			c.q[1] = q2t;
+			cand_joint(m, 2, a->q3, q_near, &c.q[2], &qk, &qk);
+			for (int k = 3; k < KIN_NJ; k++)
+				cand_joint(m, k, raw[k - 3], q_near, &c.q[k], &c.viol, &c.cost);
+			const int rank = cand_rank(c.flags, c.viol);
+			if (best_idx < 0 || key_before(rank, c.viol, c.cost, 2 * ai + w, best_rank, best.viol, best.cost,
+						       best_idx)) {
+				best = c;
+				best_idx = 2 * ai + w;
+				best_rank = rank;
+			}
+		}
 	}
 	for (int k = 0; k < KIN_NJ; k++)
-		q_out[k] = cand[best].q[k];
-	*flags = cand[best].flags | (cand[best].viol > 0.0 ? (uint32_t)KIN_IK_LIMITED : 0u) |
-		 singular_flags(m, q_out);
+		q_out[k] = best.q[k];
+	*flags = best.flags | (best.viol > 0.0 ? (uint32_t)KIN_IK_LIMITED : 0u) | singular_flags(m, q_out);
 	return (*flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED)) ? PRIMO_ERANGE : 0;
 }
 

@@ -138,8 +138,9 @@ int kin_model_setup(kin_model_t *m)
 /* r = r * Rot(axis, q): about a coordinate axis only two columns change */
 static void turn(double r[9], const double axis[3], double q)
 {
-	const double c = cos(q), s = sin(q);
+	double c, s;
 	int i0, i1;
+	kin_sincos(q, &s, &c);
 	if (axis[0] == 0.0 && axis[1] == 0.0 && axis[2] == 1.0) {
 		i0 = 0, i1 = 1; /* Rz: x' = c x + s y, y' = -s x + c y */
 	} else if (axis[0] == 0.0 && axis[1] == 1.0 && axis[2] == 0.0) {
@@ -168,14 +169,12 @@ static bool rot_is_identity(const double r[9])
 void kin_chain(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
 	       double axes[KIN_NJ][3], double origins[KIN_NJ][3])
 {
-	double p[3] = {0.0, 0.0, 0.0}, r[9];
-	kin_m3_identity(r);
+	double p[3] = {0.0, 0.0, 0.0}, r[9] = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
 	for (int k = 0; k < KIN_NJ; k++) {
 		const kin_joint_t *j = &m->joint[k];
-		double d[3];
-		kin_rot_apply(r, j->frame.p, d);
+		const double *o = j->frame.p;
 		for (int i = 0; i < 3; i++)
-			p[i] += d[i];
+			p[i] += r[3 * i] * o[0] + r[3 * i + 1] * o[1] + r[3 * i + 2] * o[2];
 		if (!rot_is_identity(j->frame.r))
 			kin_m3_mul(r, j->frame.r, r);
 		if (axes) {

@@ -14,6 +14,10 @@ void kin_m3_transpose(const double a[9], double t[9]);
 double kin_m3_det(const double r[9]);
 /* a in (-pi, pi] */
 double kin_wrap_pi(double a);
+/* *s = sin(x), *c = cos(x) within an ulp or so (Taylor polynomials on
+ * [-pi/4, pi/4] after a three-part Cody-Waite reduction by pi/2); beyond
+ * |x| > 1e5, and for non-finite x, from <math.h> */
+void kin_sincos(double x, double *s, double *c);
 
 /* FK of the last joint's frame and, when axes/origins are not NULL, each
  * joint's axis and origin in base coordinates (for the Jacobian). q finite. */
