@@ -423,16 +423,6 @@ static void svd6(double a[KIN_NJ][6], double v[KIN_NJ][KIN_NJ], double sigma[KIN
 	}
 }
 
-/* the Jacobian's columns at q (q finite) and the tool frame there */
-static void jac_columns(const kin_model_t *m, const double *q, double a[KIN_NJ][6], kin_frame_t *tool)
-{
-	double jac[6 * KIN_NJ];
-	kin_jacobian_tool(m, q, jac, tool);
-	for (int k = 0; k < KIN_NJ; k++)
-		for (int r = 0; r < 6; r++)
-			a[k][r] = jac[r * KIN_NJ + k];
-}
-
 static double sigma_min_of(const double sigma[KIN_NJ])
 {
 	double s = sigma[0];
@@ -440,6 +430,44 @@ static double sigma_min_of(const double sigma[KIN_NJ])
 		if (sigma[k] < s)
 			s = sigma[k];
 	return s;
+}
+
+bool kin_sigma_at_least(const double jac[6 * KIN_NJ], double tau)
+{
+	double gm[KIN_NJ][KIN_NJ], l[KIN_NJ][KIN_NJ], dg[KIN_NJ];
+	const double shift = tau * tau * (1.0 + 1e-9);
+	for (int i = 0; i < KIN_NJ; i++)
+		for (int j = 0; j <= i; j++) {
+			double x = 0.0;
+			for (int r = 0; r < 6; r++)
+				x += jac[r * KIN_NJ + i] * jac[r * KIN_NJ + j];
+			gm[i][j] = x;
+		}
+	for (int j = 0; j < KIN_NJ; j++) {
+		double dj = gm[j][j] - shift;
+		for (int k = 0; k < j; k++)
+			dj -= l[j][k] * l[j][k] * dg[k];
+		if (!(dj > 0.0))
+			return false;
+		dg[j] = dj;
+		for (int i = j + 1; i < KIN_NJ; i++) {
+			double x = gm[i][j];
+			for (int k = 0; k < j; k++)
+				x -= l[i][k] * l[j][k] * dg[k];
+			l[i][j] = x / dj;
+		}
+	}
+	return true;
+}
+
+double kin_sigma_min_svd(const double jac[6 * KIN_NJ])
+{
+	double a[KIN_NJ][6], sigma[KIN_NJ];
+	for (int k = 0; k < KIN_NJ; k++)
+		for (int r = 0; r < 6; r++)
+			a[k][r] = jac[r * KIN_NJ + k];
+	svd6(a, NULL, sigma);
+	return sigma_min_of(sigma);
 }
 
 /* the pose error of frame f toward t: position (m), rotation vector (rad) */
@@ -493,12 +521,13 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
 		return rc;
 	}
 	rc = ik_closed(m, target, q_near, q_out, &info->flags);
-	double a[KIN_NJ][6], sigma[KIN_NJ];
+	double jac[6 * KIN_NJ], e[6];
 	kin_frame_t f;
-	jac_columns(m, q_out, a, &f);
-	svd6(a, NULL, sigma);
-	info->sigma_min = sigma_min_of(sigma);
-	fill_errors(m, q_out, target, info);
+	kin_jacobian_tool(m, q_out, jac, &f);
+	info->sigma_min = kin_sigma_at_least(jac, KIN_SIGMA_CERT) ? KIN_SIGMA_CERT : kin_sigma_min_svd(jac);
+	pose_error(&f, target, e);
+	info->pos_err_m = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+	info->rot_err_rad = sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]);
 	return rc;
 }
 
@@ -610,13 +639,6 @@ int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_
 	uint32_t cf_flags = 0;
 	const int rc_cf = ik_closed(m, target, q_prev, q_cf, &cf_flags);
 
-	double a[KIN_NJ][6], v[KIN_NJ][KIN_NJ], sigma[KIN_NJ];
-	kin_frame_t f;
-	jac_columns(m, q_prev, a, &f);
-	svd6(a, v, sigma);
-	const double smin = sigma_min_of(sigma);
-	info->sigma_min = smin;
-
 	uint32_t flags = cf_flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED);
 	double ratio = 0.0, dq_min = dq_max[0];
 	for (int k = 0; k < KIN_NJ; k++) {
@@ -631,6 +653,21 @@ int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_
 	const bool cf_ok = rc_cf == 0 && (ratio <= 1.0 || same_config(m, q_cf, q_prev, KIN_BRANCH_TOL));
 	if (rc_cf == 0 && !cf_ok)
 		flags |= KIN_IK_RECONFIGURE;
+	/* sigma_min at q_prev: proven at least tau by a factorization where the
+	 * closed form leads (no DLS then), else the SVD (for the DLS step) */
+	double a[KIN_NJ][6], v[KIN_NJ][KIN_NJ], sigma[KIN_NJ], jac[6 * KIN_NJ];
+	kin_frame_t f;
+	const double tau = fmax(KIN_SIGMA_CERT, sigma_dls);
+	kin_jacobian_tool(m, q_prev, jac, &f);
+	double smin = tau;
+	if (!cf_ok || !kin_sigma_at_least(jac, tau)) {
+		for (int k = 0; k < KIN_NJ; k++)
+			for (int r = 0; r < 6; r++)
+				a[k][r] = jac[r * KIN_NJ + k];
+		svd6(a, v, sigma);
+		smin = sigma_min_of(sigma);
+	}
+	info->sigma_min = smin;
 	uint32_t lim = bounded_step(m, q_prev, dq, dq_max, q_out);
 	if (!cf_ok || smin < sigma_dls) {
 		/*

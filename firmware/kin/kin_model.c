@@ -119,6 +119,12 @@ int kin_model_setup(kin_model_t *m)
 		g->base_m[i] = m->joint[0].frame.p[i];
 		m->wrist_offset_m[i] = p6[i] + m->tool.p[i];
 	}
+	/* what the closed form (and the chain of its kind) takes as exact */
+	for (int k = 0; k < KIN_NJ; k++) {
+		kin_m3_identity(m->joint[k].frame.r);
+		for (int i = 0; i < 3; i++)
+			m->joint[k].axis[i] = i == kin_axis_of_kind[k] ? 1.0 : 0.0;
+	}
 	g->lateral_m = p2[1] + p3[1] + p4[1];
 	g->shoulder_m[0] = p2[0];
 	g->shoulder_m[1] = p2[2];
@@ -135,24 +141,32 @@ int kin_model_setup(kin_model_t *m)
 	return 0;
 }
 
-/* r = r * Rot(axis, q): about a coordinate axis only two columns change */
-static void turn(double r[9], const double axis[3], double q)
+/* 0, 1, 2 for the unit axis x, y, z; -1 for any other axis */
+static int axis_code(const double axis[3])
+{
+	if (axis[0] == 0.0 && axis[1] == 0.0 && axis[2] == 1.0)
+		return 2;
+	if (axis[0] == 0.0 && axis[1] == 1.0 && axis[2] == 0.0)
+		return 1;
+	if (axis[0] == 1.0 && axis[1] == 0.0 && axis[2] == 0.0)
+		return 0;
+	return -1;
+}
+
+/* r = r * Rot(axis, q): about coordinate axis c only columns c + 1 and c + 2
+ * (mod 3) change (Rz: x' = c x + s y, y' = c y - s x; Ry: z', x'; Rx: y', z') */
+static void turn(double r[9], const double axis[3], int code, double q)
 {
 	double c, s;
-	int i0, i1;
 	kin_sincos(q, &s, &c);
-	if (axis[0] == 0.0 && axis[1] == 0.0 && axis[2] == 1.0) {
-		i0 = 0, i1 = 1; /* Rz: x' = c x + s y, y' = -s x + c y */
-	} else if (axis[0] == 0.0 && axis[1] == 1.0 && axis[2] == 0.0) {
-		i0 = 2, i1 = 0; /* Ry: z' = c z + s x, x' = -s z + c x */
-	} else if (axis[0] == 1.0 && axis[1] == 0.0 && axis[2] == 0.0) {
-		i0 = 1, i1 = 2; /* Rx */
-	} else {
+	if (code < 0) {
 		double rq[9];
 		kin_rot_axis_angle(axis, q, rq);
 		kin_m3_mul(r, rq, r);
 		return;
 	}
+	static const int col[3][2] = {{1, 2}, {2, 0}, {0, 1}};
+	const int i0 = col[code][0], i1 = col[code][1];
 	for (int i = 0; i < 3; i++) {
 		const double a = r[3 * i + i0], b = r[3 * i + i1];
 		r[3 * i + i0] = c * a + s * b;
@@ -166,23 +180,94 @@ static bool rot_is_identity(const double r[9])
 	       r[5] == 0.0 && r[6] == 0.0 && r[7] == 0.0;
 }
 
+/* r = r Rz(q), r = r Ry(q) given cos and sine */
+static void turn_z(double r[9], double c, double s)
+{
+	for (int i = 0; i < 3; i++) {
+		const double a = r[3 * i], b = r[3 * i + 1];
+		r[3 * i] = c * a + s * b;
+		r[3 * i + 1] = c * b - s * a;
+	}
+}
+
+static void turn_y(double r[9], double c, double s)
+{
+	for (int i = 0; i < 3; i++) {
+		const double a = r[3 * i + 2], b = r[3 * i];
+		r[3 * i + 2] = c * a + s * b;
+		r[3 * i] = c * b - s * a;
+	}
+}
+
+static void add_rot_apply(const double r[9], const double x[3], double p[3])
+{
+	for (int i = 0; i < 3; i++)
+		p[i] += r[3 * i] * x[0] + r[3 * i + 1] * x[1] + r[3 * i + 2] * x[2];
+}
+
+/* kin_chain for the kind kin_model_setup accepted (every joint frame
+ * unrotated, axes z, y, y, z, y, z): the same products, the rotations'
+ * zeros and the joint axes as columns taken as known */
+static void chain_of_kind(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
+			  double axes[KIN_NJ][3], double origins[KIN_NJ][3])
+{
+	static const int axis_col[KIN_NJ] = {2, 1, 1, 2, 1, 2};
+	double c[KIN_NJ], sn[KIN_NJ], p[3];
+	for (int k = 0; k < KIN_NJ; k++)
+		kin_sincos(q[k], &sn[k], &c[k]);
+	for (int i = 0; i < 3; i++)
+		p[i] = m->joint[0].frame.p[i];
+	/* Rz(q1) Ry(q2 + q3): joints 2 and 3 turn about the same axis */
+	double r[9] = {c[0], -sn[0], 0.0, sn[0], c[0], 0.0, 0.0, 0.0, 1.0};
+	if (axes) {
+		for (int i = 0; i < 3; i++) {
+			axes[0][i] = i == 2 ? 1.0 : 0.0;
+			origins[0][i] = p[i];
+		}
+	}
+	for (int k = 1; k < KIN_NJ; k++) {
+		add_rot_apply(r, m->joint[k].frame.p, p);
+		if (axes) {
+			for (int i = 0; i < 3; i++) {
+				axes[k][i] = r[3 * i + axis_col[k]];
+				origins[k][i] = p[i];
+			}
+		}
+		if (axis_col[k] == 2)
+			turn_z(r, c[k], sn[k]);
+		else
+			turn_y(r, c[k], sn[k]);
+	}
+	for (int i = 0; i < 3; i++)
+		last->p[i] = p[i];
+	for (int i = 0; i < 9; i++)
+		last->r[i] = r[i];
+}
+
 void kin_chain(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
 	       double axes[KIN_NJ][3], double origins[KIN_NJ][3])
 {
+	if (m->geom.upper_len_m > 0.0) {
+		chain_of_kind(m, q, last, axes, origins);
+		return;
+	}
 	double p[3] = {0.0, 0.0, 0.0}, r[9] = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
 	for (int k = 0; k < KIN_NJ; k++) {
 		const kin_joint_t *j = &m->joint[k];
 		const double *o = j->frame.p;
+		const int code = axis_code(j->axis);
 		for (int i = 0; i < 3; i++)
 			p[i] += r[3 * i] * o[0] + r[3 * i + 1] * o[1] + r[3 * i + 2] * o[2];
 		if (!rot_is_identity(j->frame.r))
 			kin_m3_mul(r, j->frame.r, r);
 		if (axes) {
-			kin_rot_apply(r, j->axis, axes[k]);
-			for (int i = 0; i < 3; i++)
+			for (int i = 0; i < 3; i++) {
+				axes[k][i] = code >= 0 ? r[3 * i + code] : r[3 * i] * j->axis[0] +
+							 r[3 * i + 1] * j->axis[1] + r[3 * i + 2] * j->axis[2];
 				origins[k][i] = p[i];
+			}
 		}
-		turn(r, j->axis, q[k]);
+		turn(r, j->axis, code, q[k]);
 	}
 	for (int i = 0; i < 3; i++)
 		last->p[i] = p[i];

@@ -27,4 +27,15 @@ void kin_chain(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
 /* the Jacobian and the tool frame at q in one pass (q finite) */
 void kin_jacobian_tool(const kin_model_t *m, const double q[KIN_NJ], double jac[6 * KIN_NJ], kin_frame_t *tool);
 
+/* sigma_min of the Jacobian is exact (the SVD's) below this; at or above
+ * it, kin_ik and kin_ik_step report this bound, proven by kin_sigma_at_least */
+#define KIN_SIGMA_CERT 0.02
+
+/* true when the smallest singular value of jac (row-major 6 x KIN_NJ, as
+ * kin_jacobian) is at least tau (> 0): an LDL^T factorization of
+ * jac^T jac - tau^2 (1 + 1e-9) I has only positive pivots */
+bool kin_sigma_at_least(const double jac[6 * KIN_NJ], double tau);
+/* the smallest singular value of jac by the one-sided Jacobi SVD */
+double kin_sigma_min_svd(const double jac[6 * KIN_NJ]);
+
 #endif /* KIN_PRIV_H */

@@ -98,8 +98,13 @@ int kin_model_init(kin_model_t *m);
  * meet in joint 5's origin, the wrist centre); non-zero upper arm and
  * forearm; limits finite (or +-1e300) with lower < upper, velocity limits
  * > 0; tool and ft rotations orthonormal. Any shoulder, elbow and lateral
- * offsets. @retval 0, PRIMO_EINVAL (the model is left as it was but for
- * wrist_offset_m and geom, which are zeroed)
+ * offsets. On success the joint frames' rotations and the axes are set to
+ * their exact values (identity; z, y, y, z, y, z), which they were within
+ * 1e-9 (rounding of the table): the closed form and, for such a model,
+ * kin_fk, kin_fk_ft and kin_jacobian take that structure as given.
+ * @retval 0, PRIMO_EINVAL (the model is left as it was but for
+ * wrist_offset_m and geom, which are zeroed; FK and Jacobian then follow the
+ * joint frames as they are)
  */
 int kin_model_setup(kin_model_t *m);
 
@@ -135,7 +140,11 @@ typedef struct kin_ik_info {
 	double pos_err_m;   /* |p(q) - p_target| of the returned q */
 	double rot_err_rad; /* angle of R(q)^T R_target */
 	double sigma_min;   /* smallest singular value of the Jacobian: kin_ik at q_out,
-			       kin_ik_step at q_prev (the one that chose the step) */
+			       kin_ik_step at q_prev (the one that chose the step).
+			       Exact (an SVD) where it is below 0.02 (kin_ik_step:
+			       below max(0.02, sigma_dls)); at or above, that bound
+			       itself may be reported instead, proven by an
+			       LDL^T factorization of J^T J - bound^2 I (no SVD) */
 } kin_ik_info_t;
 
 /*
