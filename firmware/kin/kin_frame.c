@@ -101,7 +101,7 @@ void kin_rot_to_rotvec(const double r[9], double v[3])
 	const double w[3] = {0.5 * (r[7] - r[5]), 0.5 * (r[2] - r[6]), 0.5 * (r[3] - r[1])};
 	const double c = 0.5 * (r[0] + r[4] + r[8] - 1.0);
 	const double s = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-	const double th = atan2(s, c);
+	const double th = kin_atan2(s, c);
 	if (c > 0.0) {
 		/* angle < pi/2: the axis from the skew part, angle / sin(angle) */
 		const double k = th < 1e-4 ? 1.0 + th * th / 6.0 * (1.0 + 7.0 * th * th / 60.0) : th / s;
@@ -300,4 +300,51 @@ void kin_sincos(double x, double *s, double *c)
 		*s = -cr, *c = sr;
 		break;
 	}
+}
+
+/* atan(k / 8), k = 0..8, as hi + lo (lo: the rest, below an ulp of hi) */
+static const double kin_atan_hi[9] = {0.0,
+				      0.12435499454676144,
+				      0.24497866312686414,
+				      0.35877067027057225,
+				      0.4636476090008061,
+				      0.5585993153435624,
+				      0.6435011087932844,
+				      0.7188299996216245,
+				      0.7853981633974483};
+static const double kin_atan_lo[9] = {0.0,
+				      -3.1253241424539383e-18,
+				      1.0698755618734451e-17,
+				      -2.4623815582638635e-17,
+				      2.2698777452961687e-17,
+				      -5.4556305485916264e-18,
+				      1.5834785051444286e-17,
+				      -2.1478388444456983e-17,
+				      3.061616997868383e-17};
+#define KIN_PIO2_HI 1.5707963267948966
+#define KIN_PIO2_LO 6.123233995736766e-17
+#define KIN_PI_HI 3.141592653589793
+#define KIN_PI_LO 1.2246467991473532e-16
+
+double kin_atan2(double y, double x)
+{
+	const double ax = fabs(x), ay = fabs(y);
+	if (!(ax > 0.0 && ay > 0.0) || !(ax <= 1e300 && ay <= 1e300))
+		return atan2(y, x);
+	const bool swap = ay > ax;
+	const double t = swap ? ax / ay : ay / ax; /* in [0, 1] */
+	const int k = (int)(t * 8.0 + 0.5);
+	const double ck = (double)k * 0.125;
+	/* atan t = atan(k/8) + atan u, |u| <= 1/16 */
+	const double u = k == 0 ? t : (t - ck) / (1.0 + t * ck);
+	const double z = u * u;
+	const double pu = u - u * z * (1.0 / 3.0 -
+				       z * (1.0 / 5.0 -
+					    z * (1.0 / 7.0 - z * (1.0 / 9.0 - z * (1.0 / 11.0 - z * (1.0 / 13.0))))));
+	double a = kin_atan_hi[k] + (kin_atan_lo[k] + pu);
+	if (swap)
+		a = (KIN_PIO2_HI - a) + KIN_PIO2_LO;
+	if (x < 0.0)
+		a = (KIN_PI_HI - a) + KIN_PI_LO;
+	return y < 0.0 ? -a : a;
 }

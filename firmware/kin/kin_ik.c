@@ -102,13 +102,20 @@ static void safe_hold(const kin_model_t *m, const double *q, double *q_out)
 static void config_of(const kin_model_t *m, const double *q, double *xp, double *se, double *sw)
 {
 	const kin_arm_geom_t *g = &m->geom;
-	const double s3 = sin(q[2]), c3 = cos(q[2]), s2 = sin(q[1]), c2 = cos(q[1]);
+	double s3, c3, s2, c2;
+	kin_sincos(q[2], &s3, &c3);
+	kin_sincos(q[1], &s2, &c2);
 	/* v = upper + e^(i q3) fore, in the arm plane's z + i x */
 	const double vz = g->upper_m[1] + c3 * g->fore_m[1] - s3 * g->fore_m[0];
 	const double vx = g->upper_m[0] + s3 * g->fore_m[1] + c3 * g->fore_m[0];
 	*xp = g->shoulder_m[0] + s2 * vz + c2 * vx;
-	*se = sin(q[2] + g->elbow_rad);
-	*sw = sin(q[4]);
+	/* sin(q3 + elbow_rad): e^(i elbow_rad) is the forearm's direction
+	 * times the upper arm's conjugate */
+	*se = (s3 * (g->fore_m[1] * g->upper_m[1] + g->fore_m[0] * g->upper_m[0]) +
+	       c3 * (g->fore_m[0] * g->upper_m[1] - g->fore_m[1] * g->upper_m[0])) /
+	      (g->upper_len_m * g->fore_len_m);
+	double c5;
+	kin_sincos(q[4], sw, &c5);
 }
 
 static uint32_t singular_flags(const kin_model_t *m, const double *q)
@@ -133,27 +140,27 @@ static uint32_t singular_flags(const kin_model_t *m, const double *q)
 static bool wrist_angles(const double mw[9], const double *q_near, double w[3])
 {
 	const double s5 = sqrt(mw[2] * mw[2] + mw[5] * mw[5]);
-	w[1] = atan2(s5, mw[8]);
+	w[1] = kin_atan2(s5, mw[8]);
 	if (s5 > KIN_WRIST_EPS) {
 		/* q4 and q6 alone are poorly defined at small s5 (but move R only by
 		 * s5 times their error); their sum (difference, for q5 beyond pi/2)
 		 * is exact: q6 is taken from it */
-		w[0] = atan2(mw[5], mw[2]);
+		w[0] = kin_atan2(mw[5], mw[2]);
 		if (mw[8] > 0.0)
-			w[2] = atan2(mw[3] - mw[1], mw[0] + mw[4]) - w[0];
+			w[2] = kin_atan2(mw[3] - mw[1], mw[0] + mw[4]) - w[0];
 		else
-			w[2] = w[0] - atan2(-(mw[1] + mw[3]), mw[4] - mw[0]);
+			w[2] = w[0] - kin_atan2(-(mw[1] + mw[3]), mw[4] - mw[0]);
 		return true;
 	}
 	if (mw[8] > 0.0) {
 		/* q5 = 0: only q4 + q6 = atan2(M10 - M01, M00 + M11) is defined */
-		const double d = kin_wrap_pi(atan2(mw[3] - mw[1], mw[0] + mw[4]) - q_near[3] - q_near[5]);
+		const double d = kin_wrap_pi(kin_atan2(mw[3] - mw[1], mw[0] + mw[4]) - q_near[3] - q_near[5]);
 		w[0] = q_near[3] + 0.5 * d;
 		w[2] = q_near[5] + 0.5 * d;
 	} else {
 		/* q5 = pi: only q4 - q6 = atan2(-(M01 + M10), M11 - M00) */
 		const double d =
-			kin_wrap_pi(atan2(-(mw[1] + mw[3]), mw[4] - mw[0]) - q_near[3] + q_near[5]);
+			kin_wrap_pi(kin_atan2(-(mw[1] + mw[3]), mw[4] - mw[0]) - q_near[3] + q_near[5]);
 		w[0] = q_near[3] + 0.5 * d;
 		w[2] = q_near[5] - 0.5 * d;
 	}
@@ -243,9 +250,9 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 			if (n > 0.0) {
 				c1 = cx / n;
 				s1 = sx / n;
-				q1 = atan2(sx, cx);
+				q1 = kin_atan2(sx, cx);
 			} else {
-				q1 = atan2(wc[1], wc[0]) - atan2(d, xp);
+				q1 = kin_atan2(wc[1], wc[0]) - kin_atan2(d, xp);
 				kin_sincos(q1, &s1, &c1);
 			}
 		}
@@ -265,7 +272,7 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 		double b = 0.0, cb = 1.0, sb = 0.0;
 		if (!(out == 0.0 && in == 0.0)) {
 			const double so = sqrt(out), si = sqrt(in), h = out + in;
-			b = 2.0 * atan2(so, si);
+			b = 2.0 * kin_atan2(so, si);
 			cb = (in - out) / h;
 			sb = 2.0 * so * si / h;
 		}
@@ -319,7 +326,7 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 		if (hypot(vz, vx) > 1e-12 && lw > 1e-12 && n > 0.0) {
 			c2 = cx / n;
 			s2 = sx / n;
-			q2 = atan2(sx, cx);
+			q2 = kin_atan2(sx, cx);
 		} else {
 			kin_sincos(q2, &s2, &c2);
 		}
@@ -434,24 +441,26 @@ static double sigma_min_of(const double sigma[KIN_NJ])
 
 bool kin_sigma_at_least(const double jac[6 * KIN_NJ], double tau)
 {
-	double gm[KIN_NJ][KIN_NJ], l[KIN_NJ][KIN_NJ], dg[KIN_NJ];
+	double col[KIN_NJ][6], l[KIN_NJ][KIN_NJ], dg[KIN_NJ];
 	const double shift = tau * tau * (1.0 + 1e-9);
+	for (int r = 0; r < 6; r++)
+		for (int k = 0; k < KIN_NJ; k++)
+			col[k][r] = jac[r * KIN_NJ + k];
+	/* l[i][j] (j <= i) holds the Gram matrix jac^T jac, then the factor */
 	for (int i = 0; i < KIN_NJ; i++)
 		for (int j = 0; j <= i; j++) {
-			double x = 0.0;
-			for (int r = 0; r < 6; r++)
-				x += jac[r * KIN_NJ + i] * jac[r * KIN_NJ + j];
-			gm[i][j] = x;
+			const double *a = col[i], *b = col[j];
+			l[i][j] = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5];
 		}
 	for (int j = 0; j < KIN_NJ; j++) {
-		double dj = gm[j][j] - shift;
+		double dj = l[j][j] - shift;
 		for (int k = 0; k < j; k++)
 			dj -= l[j][k] * l[j][k] * dg[k];
 		if (!(dj > 0.0))
 			return false;
 		dg[j] = dj;
 		for (int i = j + 1; i < KIN_NJ; i++) {
-			double x = gm[i][j];
+			double x = l[i][j];
 			for (int k = 0; k < j; k++)
 				x -= l[i][k] * l[j][k] * dg[k];
 			l[i][j] = x / dj;

@@ -18,6 +18,10 @@ double kin_wrap_pi(double a);
  * [-pi/4, pi/4] after a three-part Cody-Waite reduction by pi/2); beyond
  * |x| > 1e5, and for non-finite x, from <math.h> */
 void kin_sincos(double x, double *s, double *c);
+/* atan2(y, x) within an ulp or so (the ratio reduced to within 1/16 of k/8,
+ * whose arctangents are tabulated in two parts, then Taylor to u^13); a zero
+ * or non-finite argument goes to <math.h> (its signed zeros and infinities) */
+double kin_atan2(double y, double x);
 
 /* FK of the last joint's frame and, when axes/origins are not NULL, each
  * joint's axis and origin in base coordinates (for the Jacobian). q finite. */
