@@ -1,0 +1,2 @@
+mp bad
+  x pose 1 v=0

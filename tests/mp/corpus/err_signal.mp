@@ -1,0 +1,2 @@
+mp a
+  when Fq > 1 -> nowhere

@@ -1,0 +1,2 @@
+mp a
+  when t > 1 -> success
