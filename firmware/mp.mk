@@ -13,7 +13,7 @@ $(eval $(call fw_test,test_mp,tests/mp/test_mp.c $(MP_SRC) $(MP_TEXT_SRC) $(FW_C
 # the plain driver built with the system gcc and ASan + UBSan: `make test`
 # replays tests/mp/corpus and the examples and runs 3000 seeded mutations.
 # `make fuzz` runs libFuzzer for FUZZ_SECONDS when clang is installed
-# (Debian: clang, which brings libFuzzer), else the driver for FUZZ_CASES.
+# (Debian 12: clang and libfuzzer-14-dev), else the driver for FUZZ_CASES.
 MP_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 MP_FUZZ_SRC := tests/mp/fuzz_mp.c $(MP_SRC) $(MP_TEXT_SRC) $(FW_COMMON_SRC)
 OBJ_SAN := $(BUILD)/obj-san
@@ -35,17 +35,18 @@ CTESTS += $(TBIN)/test_mp_fuzz
 $(BUILD)/fuzz/mp_libfuzzer: $(MP_FUZZ_SRC)
 	$(say) CLANG $@
 	@mkdir -p $(@D)
-	$(Q)clang -std=c99 -g -O1 $(CPPFLAGS_ALL) -fsanitize=fuzzer,address,undefined \
+	$(Q)clang -std=c99 -g -O1 -Ifirmware/include -fsanitize=fuzzer,address,undefined \
 		-fno-sanitize-recover=all $(MP_FUZZ_SRC) -o $@ -lm
 
 .PHONY: fuzz
 fuzz: $(TBIN)/test_mp_fuzz
-	$(Q)if command -v clang >/dev/null 2>&1; then \
+	$(Q)if printf 'int LLVMFuzzerTestOneInput(const char *d, unsigned long n) { (void)d; (void)n; return 0; }\n' \
+		| clang -fsanitize=fuzzer -x c - -o /dev/null 2>/dev/null; then \
 		$(MAKE) --no-print-directory $(BUILD)/fuzz/mp_libfuzzer && \
 		mkdir -p $(BUILD)/fuzz/corpus && cp tests/mp/corpus/* tests/mp/examples/* $(BUILD)/fuzz/corpus/ && \
 		cd $(BUILD)/fuzz && ./mp_libfuzzer -max_total_time=$(FUZZ_SECONDS) -max_len=4096 \
 			-dict=$(CURDIR)/tests/mp/mp.dict corpus; \
 	else \
-		echo "fuzz: clang is not installed (apt-get install clang for libFuzzer): the replay driver, $(FUZZ_CASES) mutations"; \
+		echo "fuzz: no clang with libFuzzer (Debian 12: apt-get install clang libfuzzer-14-dev): the replay driver, $(FUZZ_CASES) mutations"; \
 		MP_FUZZ_CASES=$(FUZZ_CASES) MP_FUZZ_SEED=$${MP_FUZZ_SEED:-$$(date +%s)} $(TBIN)/test_mp_fuzz; \
 	fi

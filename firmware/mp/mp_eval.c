@@ -302,3 +302,18 @@ int mp_eval_condition(const mp_net_t *net, const mp_state_t *st, const mp_signal
 	double v = mp_run(net, st, sig, tr->prog, tr->prog_len, unavailable);
 	return isnan(v) ? -1 : v == 1.0 ? 1 : 0;
 }
+
+int mp_select(const mp_net_t *net, int prim, int dof, uint8_t avail)
+{
+	if (prim < 0 || prim >= (int)net->n_prims || dof < 0 || dof >= MP_DOFS)
+		return -1;
+	const mp_dof_t *d = &net->prim[prim].dof[dof];
+	if (d->n == 0 || (uint32_t)d->first + d->n > net->n_sp)
+		return -1;
+	for (uint8_t l = 0; l + 1u < d->n && l < MP_MAX_LEVELS; l++) {
+		const mp_setpoint_t *sp = &net->sp[d->first + l];
+		if ((unsigned)sp->ctrl < 8u && (avail & (1u << sp->ctrl)))
+			return d->first + l;
+	}
+	return d->first + d->n - 1;
+}

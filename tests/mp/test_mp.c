@@ -516,6 +516,39 @@ static void test_filters_shared_and_nested(void **state)
 	assert_int_equal(st.active, MP_NEXT_SUCCESS);
 }
 
+/* ---- the adaptive selection matrix ---- */
+
+static void test_select(void **state)
+{
+	(void)state;
+	parse_ok("mp a\n y force -3 gain=1 else velocity 2 else pose 10\n z distance 20 gain=4 else pose hold\n"
+		 " when t > 1 -> success\n");
+	const uint8_t F = 1u << MP_CTRL_FORCE, V = 1u << MP_CTRL_VELOCITY, D = 1u << MP_CTRL_DISTANCE;
+	int y0 = net.prim[0].dof[1].first, z0 = net.prim[0].dof[2].first, x0 = net.prim[0].dof[0].first;
+	assert_int_equal(mp_select(&net, 0, 1, F | V | D), y0);
+	assert_int_equal(mp_select(&net, 0, 1, F), y0);
+	assert_int_equal(mp_select(&net, 0, 1, V), y0 + 1);     /* no contact: the next level */
+	assert_int_equal(mp_select(&net, 0, 1, D), y0 + 2);     /* neither: pose, the backup */
+	assert_int_equal(mp_select(&net, 0, 1, 0), y0 + 2);
+	assert_int_equal(net.sp[y0 + 2].ctrl, MP_CTRL_POSE);
+	assert_int_equal(mp_select(&net, 0, 2, D), z0);
+	assert_int_equal(mp_select(&net, 0, 2, F | V), z0 + 1); /* the distance sensor sees nothing */
+	assert_int_equal(mp_select(&net, 0, 0, 0xff), x0);      /* x: pose hold only */
+	assert_true(net.sp[x0].hold);
+	assert_true(fabs(net.sp[y0].target + 3.0) < 1e-15 && fabs(net.sp[y0 + 1].target - 0.002) < 1e-15);
+	assert_true(fabs(net.sp[z0].target - 0.02) < 1e-15 && fabs(net.sp[z0].gain - 4.0) < 1e-15);
+	assert_int_equal(mp_select(&net, 1, 0, 0), -1);
+	assert_int_equal(mp_select(&net, -1, 0, 0), -1);
+	assert_int_equal(mp_select(&net, 0, 6, 0), -1);
+	/* a joint MP: velocity else pose, in rad */
+	parse_ok("mp j joint\n q2 velocity -5 else pose hold\n q6 pose 90 a=100\n when reached -> success\n");
+	int q2 = net.prim[0].dof[1].first, q6 = net.prim[0].dof[5].first;
+	assert_int_equal(mp_select(&net, 0, 1, V), q2);
+	assert_true(fabs(net.sp[q2].target + 5.0 * PI / 180.0) < 1e-15);
+	assert_true(fabs(net.sp[q6].target - PI / 2) < 1e-15 && fabs(net.sp[q6].a_max - 100.0 * PI / 180.0) < 1e-15);
+	assert_true(net.sp[q6].v_max == 0.0); /* not given: the cycle's default */
+}
+
 /* ---- the cycle ---- */
 
 static void test_eval_step(void **state)
@@ -788,6 +821,7 @@ int main(void)
 		cmocka_unit_test(test_avg),
 		cmocka_unit_test(test_debounce),
 		cmocka_unit_test(test_filters_shared_and_nested),
+		cmocka_unit_test(test_select),
 		cmocka_unit_test(test_eval_step),
 		cmocka_unit_test(test_filters_transform),
 		cmocka_unit_test(test_random_expressions),

@@ -185,6 +185,15 @@ int mp_find(const mp_net_t *net, const char *name);
 /* "Fz", "din3", ... ; "?" out of range */
 const char *mp_sig_name(mp_sig_t s);
 
+/*
+ * The adaptive selection matrix: the level that DOF dof (0..5) of MP prim
+ * uses this cycle — the first in its list whose controller is available
+ * (bit c of avail set: controller mp_ctrl_t c is available for this DOF);
+ * pose, the last level, is always available.
+ * @return the set-point's index in net->sp, or -1 for a prim or dof out of range
+ */
+int mp_select(const mp_net_t *net, int prim, int dof, uint8_t avail);
+
 /* ---- the evaluator ---- */
 
 /* The sensor signals of one cycle, SI. NaN marks a signal that is not
