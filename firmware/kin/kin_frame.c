@@ -101,7 +101,7 @@ void kin_rot_to_rotvec(const double r[9], double v[3])
 	const double w[3] = {0.5 * (r[7] - r[5]), 0.5 * (r[2] - r[6]), 0.5 * (r[3] - r[1])};
 	const double c = 0.5 * (r[0] + r[4] + r[8] - 1.0);
 	const double s = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-	const double th = kin_atan2(s, c);
+	const double th = atan2(s, c);
 	if (c > 0.0) {
 		/* angle < pi/2: the axis from the skew part, angle / sin(angle) */
 		const double k = th < 1e-4 ? 1.0 + th * th / 6.0 * (1.0 + 7.0 * th * th / 60.0) : th / s;
@@ -272,6 +272,8 @@ void kin_sincos(double x, double *s, double *c)
 	double sr, cr;
 	if (fabs(x) <= 0.78539816339744830962) {
 		sincos_kernel(x, s, c);
+		if (x == 0.0)
+			*s = x; /* sin(-0) = -0 */
 		return;
 	}
 	const double fk = x * KIN_2_PI;

@@ -5,7 +5,9 @@
  * differences, the closed-form IK (round trips, all configurations, nearest
  * choice, singular poses, unreachable targets, limits, bad input) and the
  * cycle IK kin_ik_step along straight Cartesian lines through the wrist,
- * elbow and shoulder singularities.
+ * elbow and shoulder singularities. Beside the API, the private helpers
+ * whose results the IK rests on (kin_priv.h): kin_sincos and kin_atan2
+ * against <math.h>, and the sigma_min certificate against the SVD.
  *
  * Seeded (splitmix64); KIN_TEST_SEED=N runs the random tests on another
  * seed (a fresh-seed hunt), printed on failure.
@@ -22,6 +24,7 @@
 #include <string.h>
 
 #include "kin/kin.h"
+#include "../../firmware/kin/kin_priv.h"
 #include "test_rng.h"
 
 #define PI 3.14159265358979323846
@@ -1210,6 +1213,143 @@ static void test_ik_step_limits(void **state)
 	assert_true(cut > 100 && reconf > 10);
 }
 
+/* kin_sincos and kin_atan2 against <math.h>: within 2 ulps of the result
+ * (of 1 where it is below 1) on random, tiny, huge and near-pi/2-multiple
+ * arguments; zeros, infinities and NaN as <math.h> has them */
+static void test_trig_against_libm(void **state)
+{
+	(void)state;
+	uint64_t s = seed(40);
+	double worst_sc = 0.0, worst_at = 0.0;
+	for (int n = 0; n < 200000; n++) {
+		const int kind = n % 5;
+		double x = uni(&s, -4.0, 4.0), sx, cx;
+		if (kind == 1)
+			x = uni(&s, -1e5, 1e5);
+		else if (kind == 2)
+			x = uni(&s, -1.0, 1.0) * 1e-9;
+		else if (kind == 3)
+			x = floor(uni(&s, -100.0, 100.0)) * (PI / 2.0) + uni(&s, -1e-9, 1e-9);
+		else if (kind == 4)
+			x = uni(&s, -1.0, 1.0) * 1e7; /* beyond 1e5: <math.h> */
+		kin_sincos(x, &sx, &cx);
+		const double es = fabs(sx - sin(x)) / fmax(fabs(sin(x)), 1.0);
+		const double ec = fabs(cx - cos(x)) / fmax(fabs(cos(x)), 1.0);
+		worst_sc = fmax(worst_sc, fmax(es, ec));
+		double y = uni(&s, -1.0, 1.0), z = uni(&s, -1.0, 1.0);
+		if (kind == 1)
+			y *= 1e-12;
+		else if (kind == 2)
+			z *= 1e-12;
+		else if (kind == 3)
+			y *= 1e250, z *= 1e-250;
+		const double a = kin_atan2(y, z), b = atan2(y, z);
+		worst_at = fmax(worst_at, fabs(a - b) / fmax(fabs(b), 1.0));
+	}
+	print_message("    sin/cos worst %.2g, atan2 worst %.2g (relative, or absolute below 1)\n", worst_sc, worst_at);
+	assert_true(worst_sc <= 4.5e-16 && worst_at <= 4.5e-16);
+	const double odd[][2] = {{0.0, 1.0}, {0.0, -1.0}, {-0.0, -1.0}, {1.0, 0.0}, {-1.0, 0.0}, {0.0, 0.0},
+				 {-0.0, -0.0}, {INFINITY, 1.0}, {1.0, -INFINITY}, {INFINITY, INFINITY}, {NAN, 1.0},
+				 {1.0, NAN}, {1e-310, 1.0}, {1.0, 1e-310}, {1e308, -1e-308}};
+	for (size_t i = 0; i < sizeof odd / sizeof odd[0]; i++) {
+		const double a = kin_atan2(odd[i][0], odd[i][1]), b = atan2(odd[i][0], odd[i][1]);
+		assert_true((isnan(a) && isnan(b)) || (a == b && signbit(a) == signbit(b)) || fabs(a - b) <= 4.5e-16 * fabs(b));
+	}
+	const double xs[] = {0.0, -0.0, INFINITY, -INFINITY, NAN, 1e5, -1e5, 0.78539816339744828, 2.356194490192345};
+	for (size_t i = 0; i < sizeof xs / sizeof xs[0]; i++) {
+		double sx, cx;
+		kin_sincos(xs[i], &sx, &cx);
+		if (isfinite(xs[i])) {
+			assert_true(fabs(sx - sin(xs[i])) <= 4.5e-16 && fabs(cx - cos(xs[i])) <= 4.5e-16);
+			assert_true(sx != 0.0 || signbit(sx) == signbit(xs[i]));
+		} else {
+			assert_true(isnan(sx) && isnan(cx));
+		}
+	}
+}
+
+/* a q near the singularities: each of wrist, elbow and shoulder at a
+ * random distance from its singularity (1e-8 to 0.3, log-uniform) */
+static void near_singular_q(uint64_t *s, const kin_model_t *m, double q[KIN_NJ])
+{
+	random_q(s, m, 0.0, q);
+	const double d = pow(10.0, uni(s, -8.0, -0.5)) * (uni(s, 0.0, 1.0) < 0.5 ? -1.0 : 1.0);
+	const int which = (int)uni(s, 0.0, 3.0);
+	if (which == 0)
+		q[4] = d;
+	else if (which == 1)
+		q[2] = -m->geom.elbow_rad + d;
+}
+
+/* the fast path (an LDL^T certificate that sigma_min >= tau) and the SVD
+ * path agree: the certificate holds exactly where the SVD's sigma_min is at
+ * least tau (but within 1e-7 of tau, where rounding decides); so kin_ik and
+ * kin_ik_step report the SVD's value below the bound and the bound (never
+ * above the SVD's value) at or above it — and kin_ik_step's DLS decision,
+ * sigma_min < sigma_dls, is the SVD's */
+static void test_sigma_certificate_agrees_with_svd(void **state)
+{
+	(void)state;
+	const kin_model_t m = model();
+	uint64_t s = seed(41);
+	const double taus[] = {1e-4, 0.001, 0.005, 0.02, 0.05, 0.1, 0.2};
+	int below = 0, above = 0, svd_path = 0, fast_path = 0;
+	for (int n = 0; n < 6000; n++) {
+		double q[KIN_NJ], jac[6 * KIN_NJ], qo[KIN_NJ], dq[KIN_NJ];
+		if (n % 2)
+			near_singular_q(&s, &m, q);
+		else
+			random_q(&s, &m, 0.0, q);
+		assert_int_equal(kin_jacobian(&m, q, jac), 0);
+		const double sv = kin_sigma_min_svd(jac);
+		for (size_t i = 0; i < sizeof taus / sizeof taus[0]; i++) {
+			if (fabs(sv - taus[i]) <= 1e-7 * taus[i])
+				continue;
+			const bool cert = kin_sigma_at_least(jac, taus[i]);
+			if (cert != (sv >= taus[i])) {
+				print_error("seed %llu case %d: tau %g, SVD %.17g, certificate %d\n",
+					    (unsigned long long)seed_base, n, taus[i], sv, cert);
+				fail();
+			}
+			below += sv < taus[i];
+			above += sv >= taus[i];
+		}
+		/* kin_ik at the pose of q from q: q_out = q (to rounding) */
+		kin_frame_t t;
+		kin_ik_info_t info;
+		kin_fk(&m, q, &t);
+		if (kin_ik(&m, &t, q, qo, &info) == 0 && max_abs_diff(q, qo, KIN_NJ) < 1e-9) {
+			double jo[6 * KIN_NJ];
+			kin_jacobian(&m, qo, jo);
+			const double so = kin_sigma_min_svd(jo);
+			if (so < KIN_SIGMA_CERT * (1.0 - 1e-7)) {
+				assert_true(fabs(info.sigma_min - so) <= 1e-12);
+				svd_path++;
+			} else if (so > KIN_SIGMA_CERT * (1.0 + 1e-7)) {
+				assert_true(info.sigma_min == KIN_SIGMA_CERT);
+				fast_path++;
+			}
+		}
+		/* kin_ik_step from q: sigma_min at q, with bound max(0.02, sigma_dls) */
+		for (int k = 0; k < KIN_NJ; k++)
+			dq[k] = m.joint[k].velocity_rad_s * 0.001;
+		const double dls[] = {0.005, 0.05};
+		for (int i = 0; i < 2; i++) {
+			const double bound = fmax(KIN_SIGMA_CERT, dls[i]);
+			kin_ik_step(&m, &t, q, dq, dls[i], qo, &info);
+			if (sv < bound * (1.0 - 1e-7))
+				assert_true(fabs(info.sigma_min - sv) <= 1e-12);
+			else if (sv > bound * (1.0 + 1e-7))
+				assert_true(info.sigma_min == bound || fabs(info.sigma_min - sv) <= 1e-12);
+			if (sv > dls[i] * (1.0 + 1e-7))
+				assert_false(info.flags & KIN_IK_DLS);
+		}
+	}
+	print_message("    certificate = SVD in %d cases below tau, %d at or above; kin_ik: %d by the SVD, %d by the certificate\n",
+		      below, above, svd_path, fast_path);
+	assert_true(below > 3000 && above > 3000 && svd_path > 300 && fast_path > 1000);
+}
+
 int main(void)
 {
 	const char *env = getenv("KIN_TEST_SEED");
@@ -1239,6 +1379,8 @@ int main(void)
 		cmocka_unit_test(test_ik_step_through_shoulder_singularity),
 		cmocka_unit_test(test_ik_step_from_the_candle),
 		cmocka_unit_test(test_ik_step_limits),
+		cmocka_unit_test(test_trig_against_libm),
+		cmocka_unit_test(test_sigma_certificate_agrees_with_svd),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
