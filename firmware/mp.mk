@@ -50,3 +50,8 @@ fuzz: $(TBIN)/test_mp_fuzz
 		echo "fuzz: no clang with libFuzzer (Debian 12: apt-get install clang libfuzzer-14-dev): the replay driver, $(FUZZ_CASES) mutations"; \
 		MP_FUZZ_CASES=$(FUZZ_CASES) MP_FUZZ_SEED=$${MP_FUZZ_SEED:-$$(date +%s)} $(TBIN)/test_mp_fuzz; \
 	fi
+
+# benchmark (tests/mp/bench-mp.sh): prints figures only
+$(OBJ)/tests/mp/bench_mp.o: EXTRA_CPPFLAGS := $(HOST_CPPFLAGS) -DPRIMO_SOURCE_DIR='"$(CURDIR)"'
+$(eval $(call c_program,$(TBIN)/bench/mp_bench,tests/mp/bench_mp.c $(MP_SRC) $(MP_TEXT_SRC) $(FW_COMMON_SRC),-lm))
+CTESTS += $(TBIN)/bench/mp_bench

@@ -317,3 +317,18 @@ int mp_select(const mp_net_t *net, int prim, int dof, uint8_t avail)
 	}
 	return d->first + d->n - 1;
 }
+
+mp_switch_t mp_switch_kind(const mp_net_t *net, int from, int to)
+{
+	if (from < 0 || to < 0 || from >= (int)net->n_prims || to >= (int)net->n_prims)
+		return MP_SWITCH_END;
+	const mp_prim_t *a = &net->prim[from], *b = &net->prim[to];
+	if (a->space == MP_SPACE_JOINT)
+		return b->space == MP_SPACE_JOINT ? MP_SWITCH_JOINT : MP_SWITCH_TO_TASK;
+	if (b->space == MP_SPACE_JOINT)
+		return MP_SWITCH_TO_JOINT;
+	bool same = a->tf.rf == b->tf.rf && a->tf.anc == b->tf.anc && a->tf.ffc == b->tf.ffc;
+	for (int i = 0; i < 6 && same; i++)
+		same = a->tf.theta[i] == b->tf.theta[i];
+	return same ? MP_SWITCH_SAME_FRAME : MP_SWITCH_NEW_FRAME;
+}

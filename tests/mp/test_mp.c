@@ -103,6 +103,14 @@ static void test_examples_parse(void **state)
 	assert_int_equal(pr->do_value, 0);
 	assert_int_equal(net.trans[pr->trans].next, MP_NEXT_SUCCESS);
 
+	assert_int_equal(mp_switch_kind(&net, a, s), MP_SWITCH_NEW_FRAME);
+	assert_int_equal(mp_switch_kind(&net, s, r), MP_SWITCH_TO_JOINT);
+	assert_int_equal(mp_switch_kind(&net, r, a), MP_SWITCH_TO_TASK);
+	assert_int_equal(mp_switch_kind(&net, r, r), MP_SWITCH_JOINT);
+	assert_int_equal(mp_switch_kind(&net, a, a), MP_SWITCH_SAME_FRAME);
+	assert_int_equal(mp_switch_kind(&net, r, MP_NEXT_SUCCESS), MP_SWITCH_END);
+	assert_int_equal(mp_switch_kind(&net, 3, 0), MP_SWITCH_END);
+
 	n = read_file("tests/mp/examples/conveyor.mp", buf, sizeof buf);
 	rc = mp_parse(buf, n, &net, &err);
 	if (rc)
@@ -111,6 +119,7 @@ static void test_examples_parse(void **state)
 	assert_int_equal(net.prim[0].tf.ffc, MP_FRAME_EF);
 	assert_int_equal(net.prim[1].tf.anc, MP_FRAME_EF); /* anc defaults to rf */
 	assert_int_equal(net.n_filters, 1);                /* avg(Fz, 20) shared by both MPs */
+	assert_int_equal(mp_switch_kind(&net, 0, 1), MP_SWITCH_SAME_FRAME); /* the same TF written twice */
 }
 
 /* ---- errors: each kind, with its line and column ---- */

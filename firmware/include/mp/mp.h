@@ -194,6 +194,19 @@ const char *mp_sig_name(mp_sig_t s);
  */
 int mp_select(const mp_net_t *net, int prim, int dof, uint8_t avail);
 
+/* the kind of a switch between two MPs (the paper's three kinds, and ends) */
+typedef enum mp_switch {
+	MP_SWITCH_SAME_FRAME = 0, /* task to task, the same TF: only set-points and controllers change */
+	MP_SWITCH_NEW_FRAME,      /* task to task, another TF: controller and filter states are transformed */
+	MP_SWITCH_TO_JOINT,       /* task space to joint space */
+	MP_SWITCH_TO_TASK,        /* joint space to task space */
+	MP_SWITCH_JOINT,          /* joint to joint */
+	MP_SWITCH_END             /* to success or error (or an index out of range) */
+} mp_switch_t;
+
+/* the kind of the switch from MP from to MP to (to may be MP_NEXT_*) */
+mp_switch_t mp_switch_kind(const mp_net_t *net, int from, int to);
+
 /* ---- the evaluator ---- */
 
 /* The sensor signals of one cycle, SI. NaN marks a signal that is not
