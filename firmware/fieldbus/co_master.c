@@ -52,6 +52,7 @@ enum {
 #define CO_LATCH_JUMP 0x020u
 #define CO_LATCH_SHORT 0x040u
 #define CO_LATCH_RANGE 0x080u
+#define CO_LATCH_DUP 0x100u
 
 #define CO_NMT_PREOP 0x7Fu
 #define CO_NMT_OPERATIONAL 0x05u
@@ -897,11 +898,20 @@ static void rx_tpdo(co_master_t *m, co_tpdo_t *t, const co_frame_t *f, uint64_t 
 		}
 		return;
 	}
-	memcpy(t->data, f->data, t->len);
-	if (!t->got) {
-		t->got = true;
-		m->wc++;
+	if (t->got) {
+		/* a synchronous TPDO comes once per SYNC: a second one is another
+		 * sender with this COB-ID (a duplicate node-ID, a rogue node) */
+		co_node_state_t *ns = &m->node[t->node];
+		inc(&m->stats.frames_ignored);
+		if ((ns->latched & CO_LATCH_DUP) == 0u) {
+			ns->latched |= CO_LATCH_DUP;
+			event(m, CO_EV_DUPLICATE, true, m->cfg.node[t->node].id, t->cob_id, 0u, 0u, now_us);
+		}
+		return;
 	}
+	memcpy(t->data, f->data, t->len);
+	t->got = true;
+	m->wc++;
 }
 
 void co_master_rx(co_master_t *m, const co_frame_t *f, uint64_t now_us)

@@ -52,6 +52,7 @@ const char *co_event_kind_name(enum co_event_kind k)
 	case CO_EV_BUS_OFF: return "bus-off";
 	case CO_EV_BUS_ERROR: return "bus error";
 	case CO_EV_BAD_INPUT: return "bad input";
+	case CO_EV_DUPLICATE: return "TPDO twice in one cycle (two senders of its COB-ID)";
 	}
 	return "unknown event";
 }

@@ -62,8 +62,10 @@ class Cell:
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
 
     def _wait_bootups(self):
-        # the plant is up when its nodes' boot-ups (or heartbeats) are on the bus
-        r = subprocess.run([str(fx.binary("primo-can")), "dump", "--can", self.hub.spec, "--count", "1",
+        # the plant is up when its eight nodes' boot-ups are on the bus (a
+        # controller started earlier would see some of them, then its own
+        # reset's: the logs of two runs would differ)
+        r = subprocess.run([str(fx.binary("primo-can")), "dump", "--can", self.hub.spec, "--count", "8",
                             "--timeout-ms", "10000", "--filter", "700:780"], capture_output=True, text=True)
         if r.returncode != 0 and self.plant.poll() is not None:
             pytest.fail(f"primo-plant did not start: {self.plant.stdout.read()}")
@@ -267,10 +269,12 @@ def test_fault_following_error(tmp):
 
 
 def test_fault_absurd_tpdo(tmp):
-    # a TPDO1 of drive 1 claiming a velocity of 2^31 - 1 units/s (128 rad/s)
+    # a TPDO1 of drive 1 claiming a velocity of 2^31 - 1 units/s (128 rad/s),
+    # from a second sender: absurd when it comes after the drive's own TPDO
+    # of the cycle, a duplicate COB-ID when it comes first
     bad = "181##1371200000000FFFFFF7F0000"
     rc, out, rows = fault_run(tmp, inject=lambda c, n: (after_syncs(c, n), send_until_exit(c, bad)))
-    assert_stopped_safely(rc, out, rows, r"bad input|absurd")
+    assert_stopped_safely(rc, out, rows, r"bad input|TPDO twice in one cycle")
 
 
 def test_fault_tpdos_dropped(tmp):

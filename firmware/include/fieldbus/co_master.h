@@ -137,7 +137,8 @@ enum co_event_kind {
 	CO_EV_FOLLOWING_ERROR,   /* statusword bit 13 in CSP */
 	CO_EV_BUS_OFF,           /* the controller went bus-off (error frame / status) */
 	CO_EV_BUS_ERROR,         /* error passive / warning / protocol errors, detail = class */
-	CO_EV_BAD_INPUT          /* a decoded input non-finite or absurd, code = COB-ID */
+	CO_EV_BAD_INPUT,         /* a decoded input non-finite or absurd, code = COB-ID */
+	CO_EV_DUPLICATE          /* a TPDO twice in one cycle (two senders of one COB-ID), code = COB-ID */
 };
 
 typedef struct co_event {
