@@ -12,9 +12,14 @@ APT_PKGS=(
 	can-utils valgrind
 	qemu-system-x86 busybox-static
 	python3-venv
-	gcc-multilib
+	gcc-12-multilib
+	gcc-arm-none-eabi libnewlib-arm-none-eabi gcc-aarch64-linux-gnu libc6-dev-arm64-cross
+	qemu-system-arm qemu-user-static
 )
-APT_PKGS_I386=(libcmocka-dev:i386)
+# -m32 builds: gcc-12-multilib with linux-libc-dev:i386 for <asm/*.h>, not
+# the gcc-multilib package, which conflicts with every Debian cross gcc
+# (gcc-aarch64-linux-gnu): installing it would remove the cross compiler.
+APT_PKGS_I386=(libcmocka-dev:i386 linux-libc-dev:i386)
 
 note() { printf 'bootstrap: %s\n' "$*"; }
 
