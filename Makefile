@@ -114,6 +114,8 @@ endef
 # Fragments in dependency order (a later one may use the source lists of an
 # earlier one: FW_COMMON_SRC, OTG_SRC, HAL_SRC, ...).
 include $(foreach d,firmware hal fieldbus_sim plant tools tests,$(sort $(wildcard $(d)/*.mk)))
+# Cross targets (TARGET=cortex-m7, TARGET=aarch64-linux) and their host side.
+include mk/target.mk
 
 .PHONY: all tests setup test test-run bench bench-run demo clean
 

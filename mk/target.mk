@@ -1,0 +1,155 @@
+# mk/target.mk — cross targets, included by the top-level Makefile after every
+# fragment (so every source list is known).
+#
+#   make TARGET=cortex-m7       the firmware for a Cortex-M7 with FPv5-D16
+#                               (arm-none-eabi-), the board layer hal/cortex-m/,
+#                               programs for qemu -M mps2-an500 -semihosting
+#   make TARGET=aarch64-linux   the Linux programs for aarch64 (aarch64-linux-gnu-)
+#   CROSS_COMPILE=prefix-       another tool chain (as in kbuild); host tools
+#                               built on the way stay on the host's gcc
+#
+# Each target builds into $(BUILD)/<target>/. The firmware is every source
+# list below that a fragment defines: a new module joins by its list.
+# Without TARGET this file adds the host side: primo-slcan (the SLCAN bridge)
+# and the host reference programs of tests/target/.
+
+TARGETS := cortex-m7 aarch64-linux
+TARGET_FW_LISTS := FW_COMMON_SRC OTG_SRC KIN_SRC CTRL_SRC MP_SRC FIELDBUS_SRC APP_SRC
+TARGET_FW_SRC := $(sort $(foreach v,$(TARGET_FW_LISTS),$($(v))))
+# the Cortex-M board layer (hal/cortex-m/cm_board.h) with the SLCAN codec
+BOARD_CM_SRC := hal/cortex-m/startup.c hal/cortex-m/semihost.c hal/cortex-m/systick.c \
+	hal/cortex-m/uart_cmsdk.c hal/cortex-m/can_slcan.c hal/slcan.c
+OTG_VEC_SRC := tests/target/otg_vec_run.c
+# the OTG vectors again with one implementation of acos/cos/sin/cbrt on every
+# target (tests/target/libm_same.c): then the results must be bit-identical
+LIBM_SAME_WRAP := -Wl,--wrap=acos,--wrap=cos,--wrap=sin,--wrap=sincos,--wrap=cbrt
+
+ifeq ($(TARGET),)
+# ---------------------------------------------------------------- host side
+$(OBJ)/hal/tools/primo_slcan.o: EXTRA_CPPFLAGS := $(HOST_CPPFLAGS)
+$(eval $(call c_program,$(BIN)/primo-slcan,hal/tools/primo_slcan.c hal/slcan.c $(HAL_SRC) $(FW_COMMON_SRC)))
+BINS += $(BIN)/primo-slcan
+
+# the SLCAN codec and the board's SLCAN driver (over a fake UART), on the host
+$(OBJ)/tests/target/%.o: EXTRA_CPPFLAGS := -Ihal/cortex-m -Itests/otg -Itools/otg_solve
+$(eval $(call c_test,test_slcan,tests/target/test_slcan.c tests/target/fake_uart.c \
+	hal/cortex-m/can_slcan.c hal/slcan.c))
+
+# the host's side of the target vectors: generator (test_otg_random's own),
+# reference run and comparison
+ifneq ($(strip $(OTG_SRC)),)
+$(eval $(call c_program,$(TBIN)/target/otg_vectors,tests/target/otg_vec_host.c $(OTG_VEC_SRC) \
+	tools/otg_solve/problem.c tools/otg_solve/json.c $(OTG_SRC) $(FW_COMMON_SRC),-lcmocka -lm))
+CTESTS += $(TBIN)/target/otg_vectors
+$(eval $(call c_program,$(TBIN)/target/otg_vectors_same,tests/target/otg_vec_host.c $(OTG_VEC_SRC) \
+	tests/target/libm_same.c tools/otg_solve/problem.c tools/otg_solve/json.c $(OTG_SRC) $(FW_COMMON_SRC), \
+	-lcmocka -lm $(LIBM_SAME_WRAP)))
+CTESTS += $(TBIN)/target/otg_vectors_same
+endif
+
+else
+# ---------------------------------------------------------------- a target
+ifeq ($(filter $(TARGET),$(TARGETS)),)
+$(error unknown TARGET "$(TARGET)" (expected one of: $(TARGETS)))
+endif
+
+TDIR := $(BUILD)/$(TARGET)
+TOBJ := $(TDIR)/obj
+# Host tools needed on the way (generated headers) use the host's compiler.
+CC := gcc
+CXX := g++
+
+ifeq ($(TARGET),cortex-m7)
+TARGET_PREFIX_DEFAULT := arm-none-eabi-
+TARGET_ARCH_FLAGS := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
+# no errno on the target: sqrt() is one VSQRT.F64
+TARGET_CFLAGS := -fno-math-errno
+TARGET_CPPFLAGS := -Ihal/cortex-m
+else
+TARGET_PREFIX_DEFAULT := aarch64-linux-gnu-
+TARGET_ARCH_FLAGS :=
+TARGET_CFLAGS :=
+TARGET_CPPFLAGS := $(HOST_CPPFLAGS) -Ifieldbus_sim/include
+endif
+
+ifeq ($(origin CROSS_COMPILE),file)
+TARGET_PREFIX := $(TARGET_PREFIX_DEFAULT)
+else
+TARGET_PREFIX := $(CROSS_COMPILE)
+endif
+TCC := $(TARGET_PREFIX)gcc
+TAR := $(TARGET_PREFIX)ar
+
+# The host's C flags, and on every target: no contraction of a*b+c into an
+# FMA (the host's -std=c99 already implies it), so results compare with the
+# host's bit for bit; the stack use and the call graph of every function.
+TCFLAGS := $(CFLAGS_ALL) $(TARGET_ARCH_FLAGS) -ffp-contract=off $(TARGET_CFLAGS) \
+	-fstack-usage -fcallgraph-info=su
+TCPPFLAGS := -MMD -MP -Ifirmware/include -Ihal/include -I$(BUILD)/gen $(TARGET_CPPFLAGS)
+
+$(TOBJ)/%.o: %.c
+	$(say) CC $@
+	@mkdir -p $(@D)
+	$(Q)$(TCC) $(TCPPFLAGS) $(TEXTRA_CPPFLAGS) $(TCFLAGS) -c $< -o $@
+
+tobjs = $(patsubst %.c,$(TOBJ)/%.o,$(1))
+TFW_OBJS := $(call tobjs,$(TARGET_FW_SRC))
+# generated headers the firmware includes (e.g. the kinematics table)
+$(TFW_OBJS): | $(FW_GENERATED)
+
+$(TDIR)/libprimo-fw.a: $(TFW_OBJS)
+	$(say) AR $@
+	@rm -f $@
+	$(Q)$(TAR) rcs $@ $^
+
+TARGET_OUT := $(TDIR)/libprimo-fw.a
+$(TOBJ)/tests/target/%.o: TEXTRA_CPPFLAGS := -Itests/target
+
+ifeq ($(TARGET),cortex-m7)
+# ---- Cortex-M7 (mps2-an500): bare metal, newlib's libm and mem*, no syscalls:
+# a call that needs one (malloc -> sbrk, printf -> write) does not link.
+CM_LDSCRIPT := hal/cortex-m/mps2-an500.ld
+CM_LDFLAGS := $(TARGET_ARCH_FLAGS) -nostartfiles -T $(CM_LDSCRIPT) -Wl,--gc-sections \
+	-Wl,--no-warn-rwx-segments
+CM_LIBS := -Wl,--start-group -lm -lc -lgcc -Wl,--end-group
+
+# $(eval $(call cm_program,NAME,SOURCES[,LDFLAGS])) — $(TDIR)/NAME.elf with the board and the firmware
+define cm_program
+$(TDIR)/$(1).elf: $(call tobjs,$(2) $(BOARD_CM_SRC)) $(TDIR)/libprimo-fw.a $(CM_LDSCRIPT)
+	$$(say) LD $$@
+	$$(Q)$$(TCC) $$(CM_LDFLAGS) $(3) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o %.a,$$^) $$(CM_LIBS) -o $$@
+TARGET_OUT += $(TDIR)/$(1).elf
+endef
+
+# the OTG test vectors (tests/target/otg_vec_m7.c), the SLCAN echo, and the
+# firmware image (CM7_FW_MAIN: the control cycle's board main)
+CM7_FW_MAIN ?= tests/target/fw_main_m7.c
+$(eval $(call cm_program,otg_vectors,tests/target/otg_vec_m7.c $(OTG_VEC_SRC)))
+$(eval $(call cm_program,otg_vectors_same,tests/target/otg_vec_m7.c $(OTG_VEC_SRC) tests/target/libm_same.c,$(LIBM_SAME_WRAP)))
+$(eval $(call cm_program,can_echo,tests/target/can_echo_m7.c))
+$(eval $(call cm_program,primo-fw,$(CM7_FW_MAIN)))
+
+else
+# ---- aarch64 Linux: static programs, run with qemu-aarch64-static
+# the HAL's Linux backends, the vector runner, primo-can, and primo-ctrl
+# once a fragment lists its sources (PRIMO_CTRL_SRC)
+define lx_program
+$(TDIR)/bin/$(1): $(call tobjs,$(2))
+	$$(say) LD $$@
+	@mkdir -p $$(@D)
+	$$(Q)$$(TCC) -static $$(LDFLAGS_ALL) $$^ -o $$@ $(3)
+TARGET_OUT += $(TDIR)/bin/$(1)
+endef
+$(eval $(call lx_program,otg_vectors,tests/target/otg_vec_stdio.c $(OTG_VEC_SRC) $(OTG_SRC) $(FW_COMMON_SRC),-lm))
+$(eval $(call lx_program,otg_vectors_same,tests/target/otg_vec_stdio.c $(OTG_VEC_SRC) tests/target/libm_same.c \
+	$(OTG_SRC) $(FW_COMMON_SRC),-lm $(LIBM_SAME_WRAP)))
+$(eval $(call lx_program,primo-can,hal/tools/primo_can.c $(HAL_SRC) $(FW_COMMON_SRC)))
+ifneq ($(strip $(PRIMO_CTRL_SRC)),)
+$(eval $(call lx_program,primo-ctrl,$(PRIMO_CTRL_SRC),-lm))
+endif
+endif
+
+# `make TARGET=...` builds the target's outputs instead of the host's
+BINS := $(TARGET_OUT)
+CTESTS :=
+endif

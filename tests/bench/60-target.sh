@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Benchmark of the Cortex-M7 build (mk/target.mk), counted under emulation:
+# qemu -M mps2-an500 -icount shift=0 runs one instruction per ns of virtual
+# time, so the board's cycle timer (SysTick, 25 MHz) counts instructions,
+# 40 per tick (calibrated on a loop of known length each run). Printed:
+#  - instructions of one otg_calculate() by DOF count (mean, max) on the
+#    property test's random inputs (OTG_TARGET_BENCH_CASES, default 5000);
+#  - the firmware image's worst control cycle (today the 6-axis OTG cycle,
+#    tests/target/fw_main_m7.c) in instructions, its time at 480 MHz
+#    assuming one instruction per clock, and the share of a 1 kHz cycle
+#    left spare;
+#  - .text/.data/.bss, flash and RAM (.data + .bss + the worst-case stack)
+#    against the budgets (256 KiB, 64 KiB), the stack bound and its chain,
+#    the measured high-water mark, the no-heap check.
+# Instruction counts are exact and reproducible (not wall-clock time); a
+# tick is 40 instructions, so a single call's count is +-40.
+set -u
+cd "${ROOT:-$(dirname "$0")/../..}"
+BUILD=${BUILD:-build}
+cases=${OTG_TARGET_BENCH_CASES:-5000}
+make --no-print-directory -s BUILD="$BUILD" TARGET=cortex-m7 -j2 >/dev/null || { echo "60-target: make TARGET=cortex-m7 failed"; exit 1; }
+tool="$BUILD/tests/target/otg_vectors"
+[ -x "$tool" ] || { echo "60-target: $tool is missing (run make tests)"; exit 1; }
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/primo-target-bench.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+root=$(pwd)
+rc=0
+
+"$tool" gen --cases "$cases" "$tmp/in.bin" >/dev/null || exit 1
+(cd "$tmp" && "$root/tests/target/run-m7.sh" --icount "$root/$BUILD/cortex-m7/otg_vectors.elf" in.bin m7.bin) 2>"$tmp/m7.log" ||
+	{ echo "60-target: the vectors failed on the M7:"; cat "$tmp/m7.log"; exit 1; }
+read -r calib_insns calib_ticks < <(sed -n 's/^calibration: \([0-9]*\) instructions in \([0-9]*\) ticks.*/\1 \2/p' "$tmp/m7.log")
+echo "otg_calculate on the Cortex-M7 (qemu mps2-an500 -icount shift=0; timer: $calib_insns instructions = $calib_ticks ticks),"
+echo "$cases random inputs of test_otg_random's generator (seed 20260314):"
+"$tool" ticks "$tmp/m7.bin" "$calib_insns" "$calib_ticks" >"$tmp/ticks.txt" || rc=1
+cat "$tmp/ticks.txt"
+awk '$1 == 6 { us = $4 / 480.0; printf "worst 6-DOF call of these: %d instructions = %.1f us at 480 MHz: %.1f %% of a 1 ms cycle spare for the OTG alone\n", $4, us, 100.0 * (1000.0 - us) / 1000.0 }' "$tmp/ticks.txt"
+sed -n 's/^otg_vectors: .*stack used \([0-9]*\) bytes/measured stack high-water mark (vectors): \1 bytes/p' "$tmp/m7.log"
+
+fw_log="$tmp/fw.log"
+tests/target/run-m7.sh --icount "$BUILD/cortex-m7/primo-fw.elf" 2>"$fw_log" || { echo "60-target: primo-fw failed:"; cat "$fw_log"; rc=1; }
+line=$(grep '^primo-fw:' "$fw_log")
+worst=$(sed -n 's/.*worst cycle ticks \([0-9]*\).*/\1/p' <<<"$line")
+ci=$(sed -n 's/.*calibration insns \([0-9]*\) ticks \([0-9]*\).*/\1 \2/p' <<<"$line")
+cycles=$(sed -n 's/.*cycles \([0-9]*\).*/\1/p' <<<"$line")
+if [ -n "$worst" ] && [ -n "$ci" ]; then
+	read -r ci_i ci_t <<<"$ci"
+	awk -v w="$worst" -v i="$ci_i" -v t="$ci_t" -v n="$cycles" 'BEGIN {
+		ins = w * i / t; us = ins / 480.0;
+		printf "control cycle (6-axis OTG, %d cycles with an abrupt target switch): worst %.0f instructions = %.1f us at 480 MHz (1 instr/clock): %.1f %% of 1 ms spare (goal >= 70 %%)\n", n, ins, us, 100.0 * (1000.0 - us) / 1000.0 }'
+fi
+sed -n 's/.*stack used \([0-9]*\).*/measured stack high-water mark (firmware image): \1 bytes/p' <<<"$line"
+
+echo "worst-case stack (call graph, -fstack-usage):"
+bound=$(.venv/bin/python tests/target/stack_depth.py --path "$BUILD/cortex-m7/obj" tests/target/fw_main_m7.c:main) || rc=1
+printf '%s\n' "$bound" | sed 's/^/  /'
+stack=$(printf '%s\n' "$bound" | awk 'NR == 1 {print $2}')
+echo "size and budgets (RAM = .data + .bss + the worst-case stack of the image):"
+tests/target/size-report.sh --stack "${stack:-0}" "$BUILD/cortex-m7/primo-fw.elf" || rc=1
+tests/target/check-no-heap.sh "$BUILD/cortex-m7/primo-fw.elf" "$BUILD/cortex-m7/libprimo-fw.a" || rc=1
+exit $rc

@@ -1,0 +1,345 @@
+"""The cross targets, run emulated (suite tests/suites/50-target.sh).
+
+Needs `make tests`, `make TARGET=cortex-m7` and `make TARGET=aarch64-linux`
+done (the suite does them), qemu-system-arm and qemu-aarch64-static. A
+missing program fails the test that needs it, with the command that builds
+it; nothing is skipped.
+
+- OTG test vectors: the property test's generator (seed 20260314) makes the
+  inputs on the host; the Cortex-M7 (qemu mps2-an500, semihosting files) and
+  aarch64 (qemu-aarch64-static) compute them; the results are compared with
+  the host's: every case equal in structure (return code, flags, sync mode,
+  segment counts), and in value within OTG_VEC_TOL (relative; the C
+  libraries' acos/cos/sin/cbrt differ in the last bits, the compiler
+  contracts nothing: -ffp-contract=off); with one implementation of those
+  functions linked into every build, bit-identical.
+- The M7 link has no allocator (symbols), fits flash and RAM with the
+  worst-case stack, whose static bound covers the measured high-water mark.
+- SLCAN: frames cross both ways between the userspace bus and the M7's CAN
+  driver over its UART, through primo-slcan; FD frames are refused loudly.
+- aarch64: the HAL's primo-can, cross-built, talks to the host's bus.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CASES = int(os.environ.get("OTG_VEC_CASES", "4000"))
+TOL = float(os.environ.get("OTG_VEC_TOL", "1e-12"))
+AARCH64_SYSROOT = "/usr/aarch64-linux-gnu"
+
+
+def build_dir() -> Path:
+    b = Path(os.environ.get("BUILD", "build"))
+    return b if b.is_absolute() else ROOT / b
+
+
+def need(path: Path, how: str) -> Path:
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: build it with `{how}`", pytrace=False)
+    return path
+
+
+def host(name: str) -> Path:
+    return need(build_dir() / "bin" / name, "make all")
+
+
+def m7(name: str) -> Path:
+    return need(build_dir() / "cortex-m7" / name, "make TARGET=cortex-m7")
+
+
+def a64(name: str) -> Path:
+    return need(build_dir() / "aarch64-linux" / "bin" / name, "make TARGET=aarch64-linux")
+
+
+def vectors_tool() -> Path:
+    return need(build_dir() / "tests" / "target" / "otg_vectors", "make tests")
+
+
+def run(cmd, timeout=600, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=timeout, **kw)
+
+
+def run_m7(elf: Path, *args, cwd=None, icount=False, uart=None, timeout=600):
+    cmd = [ROOT / "tests/target/run-m7.sh", "--timeout", str(timeout)]
+    if icount:
+        cmd.append("--icount")
+    if uart:
+        cmd += ["--uart-socket", uart]
+    return [str(c) for c in cmd + [elf, *args]]
+
+
+@pytest.fixture(scope="module")
+def tmp():
+    d = tempfile.mkdtemp(prefix="primo-tgt-", dir="/tmp")
+    yield Path(d)
+    shutil.rmtree(d, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def vectors(tmp):
+    """Inputs from the property test's generator and the host's results."""
+    tool = vectors_tool()
+    r = run([tool, "gen", "--cases", CASES, tmp / "in.bin"])
+    assert r.returncode == 0, r.stderr
+    assert "seed 20260314" in r.stdout
+    r = run([tool, "run", tmp / "in.bin", tmp / "host.bin"])
+    assert r.returncode == 0, r.stderr
+    return tmp
+
+
+@pytest.fixture(scope="module")
+def m7_run(vectors):
+    """The same inputs on the Cortex-M7 (instruction-counted)."""
+    r = subprocess.run(run_m7(m7("otg_vectors.elf"), "in.bin", "m7.bin", icount=True), cwd=vectors,
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    return r.stderr
+
+
+def cmp_line(tmp: Path, target: str, ref: str = "host.bin", tol: float = TOL) -> str:
+    r = run([vectors_tool(), "cmp", "--tol", tol, tmp / "in.bin", tmp / ref, tmp / target])
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout + r.stderr
+    m = re.search(r"cmp: (\d+) cases: (\d+) bit-identical, (\d+) differ in rounding only, (\d+) structurally", r.stdout)
+    assert m, r.stdout
+    n, same, rounding, structural = map(int, m.groups())
+    assert n == CASES and structural == 0 and same + rounding == n
+    # most cases are bit for bit the same: the differences come from a few
+    # library functions, not from the arithmetic
+    assert same >= 0.9 * n, r.stdout
+    return r.stdout
+
+
+def test_otg_vectors_m7_equal_host(vectors, m7_run):
+    assert f"otg_vectors: {CASES} cases" in m7_run
+    cmp_line(vectors, "m7.bin")
+
+
+def test_otg_vectors_aarch64_equal_host(vectors):
+    r = run(["qemu-aarch64-static", "-L", AARCH64_SYSROOT, a64("otg_vectors"), vectors / "in.bin",
+             vectors / "a64.bin"], timeout=900)
+    assert r.returncode == 0, r.stderr
+    cmp_line(vectors, "a64.bin")
+
+
+def test_otg_vectors_bit_identical_with_one_libm(vectors):
+    """With one implementation of acos/cos/sin/sincos/cbrt linked into every
+    build (tests/target/libm_same.c), the M7's and aarch64's results equal
+    the host's bit for bit: the rest of the arithmetic agrees exactly."""
+    same = need(build_dir() / "tests" / "target" / "otg_vectors_same", "make tests")
+    r = run([same, "run", vectors / "in.bin", vectors / "host_same.bin"])
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run(run_m7(m7("otg_vectors_same.elf"), "in.bin", "m7_same.bin"), cwd=vectors,
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    r = run(["qemu-aarch64-static", "-L", AARCH64_SYSROOT, a64("otg_vectors_same"), vectors / "in.bin",
+             vectors / "a64_same.bin"], timeout=900)
+    assert r.returncode == 0, r.stderr
+    for target in ("m7_same.bin", "a64_same.bin"):
+        out = cmp_line(vectors, target, ref="host_same.bin", tol=0.0)
+        assert f"{CASES} bit-identical" in out, out
+
+
+def test_vectors_cmp_detects_a_difference(vectors):
+    """The comparison can fail: one flipped low bit of one duration."""
+    data = bytearray((vectors / "host.bin").read_bytes())
+    rec = 944  # OTG_VEC_OUT_SIZE
+    off = 7 * rec + 40  # case 7's duration
+    data[off] ^= 0x01
+    (vectors / "flipped.bin").write_bytes(bytes(data))
+    r = run([vectors_tool(), "cmp", vectors / "in.bin", vectors / "host.bin", vectors / "flipped.bin"])
+    assert r.returncode == 1
+    assert "case 7:" in r.stdout and "1 differ in rounding only" in r.stdout
+    data[off + 1000] ^= 0xFF  # garbage in a later record's samples
+    (vectors / "flipped.bin").write_bytes(bytes(data[: rec * 5]))
+    r = run([vectors_tool(), "cmp", vectors / "in.bin", vectors / "host.bin", vectors / "flipped.bin"])
+    assert r.returncode == 1 and "differ in length" in r.stderr
+
+
+def test_no_heap_in_m7_link():
+    files = [m7("otg_vectors.elf"), m7("primo-fw.elf"), m7("can_echo.elf"), m7("libprimo-fw.a")]
+    r = run([ROOT / "tests/target/check-no-heap.sh", *files])
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout
+    assert r.stdout.count(": ok (") == len(files)
+
+
+def test_no_heap_check_catches_malloc(tmp):
+    """An object that calls malloc is caught, and cannot link for the M7
+    (no sbrk: the board provides no system calls)."""
+    src = tmp / "uses_heap.c"
+    src.write_text("#include <stdlib.h>\nvoid *grab(void);\nvoid *grab(void) { return malloc(64); }\n"
+                   "int main(void) { return grab() != 0; }\n")
+    obj = tmp / "uses_heap.o"
+    flags = ["-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-mthumb", "-O2"]
+    r = run(["arm-none-eabi-gcc", *flags, "-c", src, "-o", obj])
+    assert r.returncode == 0, r.stderr
+    r = run([ROOT / "tests/target/check-no-heap.sh", obj])
+    assert r.returncode == 1 and "malloc" in r.stdout, r.stdout
+    board = sorted((build_dir() / "cortex-m7/obj/hal/cortex-m").glob("*.o"))
+    assert board, "board objects missing: make TARGET=cortex-m7"
+    r = run(["arm-none-eabi-gcc", *flags, "-nostartfiles", "-T", ROOT / "hal/cortex-m/mps2-an500.ld", obj,
+             *board, build_dir() / "cortex-m7/obj/hal/slcan.o", "-lm", "-lc", "-lgcc", "-o", tmp / "uses_heap.elf"])
+    assert r.returncode != 0 and "sbrk" in r.stderr, r.stderr
+
+
+def stack_bound(root: str) -> int:
+    r = run([sys.executable, ROOT / "tests/target/stack_depth.py", build_dir() / "cortex-m7/obj", root])
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return int(r.stdout.split()[1])
+
+
+def test_stack_bound_and_budgets(m7_run):
+    """The static worst case (call graph + -fstack-usage) covers what the
+    vectors used (the high-water mark of the painted stack), give or take
+    the C library's own frames, which have no call graph; the firmware
+    image fits flash and RAM with that stack."""
+    bound = stack_bound("tests/target/otg_vec_m7.c:main")
+    used = int(re.search(r"stack used (\d+) bytes", m7_run).group(1))
+    assert 0 < used <= bound + 1024, (used, bound)
+    fw_bound = stack_bound("tests/target/fw_main_m7.c:main")
+    r = run([ROOT / "tests/target/size-report.sh", "--stack", fw_bound, m7("primo-fw.elf")])
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout
+
+
+def test_firmware_image_runs_the_cycle():
+    r = run(run_m7(m7("primo-fw.elf"), icount=True, timeout=300), timeout=400)
+    assert r.returncode == 0, r.stderr
+    m = re.search(r"cycles (\d+) errors 0 worst cycle ticks (\d+)", r.stderr)
+    assert m and int(m.group(1)) > 400, r.stderr
+
+
+class Cell:
+    """primo-bus + qemu (can_echo.elf, UART0 on a socket) + primo-slcan."""
+
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        self.bus_sock, self.uart_sock = str(tmp / "bus.sock"), str(tmp / "uart.sock")
+        self.procs = {}
+        self.logs = {}
+
+    def start(self, name, cmd):
+        self.logs[name] = open(self.tmp / f"{name}.log", "w+")
+        self.procs[name] = subprocess.Popen([str(c) for c in cmd], stdout=self.logs[name], stderr=subprocess.STDOUT)
+
+    def log(self, name) -> str:
+        return (self.tmp / f"{name}.log").read_text()
+
+    def wait_for(self, cond, what, timeout=30.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if cond():
+                return
+            for n, p in self.procs.items():
+                if p.poll() is not None and n != "qemu":
+                    pytest.fail(f"{n} ended ({p.returncode}) while waiting for {what}:\n{self.log(n)}")
+            time.sleep(0.05)
+        pytest.fail(f"timed out waiting for {what}: " + "; ".join(f"{n}: {self.log(n)}" for n in self.procs))
+
+    def stop(self):
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
+        for f in self.logs.values():
+            f.close()
+
+
+@pytest.fixture
+def cell():
+    d = Path(tempfile.mkdtemp(prefix="primo-slc-", dir="/tmp"))
+    c = Cell(d)
+    yield c
+    c.stop()
+    shutil.rmtree(d, ignore_errors=True)
+
+
+def test_slcan_frames_cross_both_ways(cell):
+    import can
+
+    cell.start("bus", [host("primo-bus"), "--socket", cell.bus_sock])
+    cell.wait_for(lambda: os.path.exists(cell.bus_sock), "the bus socket")
+    cell.start("qemu", run_m7(m7("can_echo.elf"), uart=cell.uart_sock, timeout=120))
+    cell.wait_for(lambda: os.path.exists(cell.uart_sock), "qemu's UART socket")
+    cell.start("bridge", [host("primo-slcan"), "--serial", cell.uart_sock, "--can", f"simbus:{cell.bus_sock}"])
+    cell.wait_for(lambda: "can_echo: ready" in cell.log("qemu"), "the M7 program")
+    sent = [
+        can.Message(arbitration_id=0x123, is_extended_id=False, data=b"\x11\x22"),
+        can.Message(arbitration_id=0x1F334455, is_extended_id=True, data=bytes(range(8))),
+        can.Message(arbitration_id=0x456, is_extended_id=False, is_remote_frame=True, dlc=3),
+        can.Message(arbitration_id=0x080, is_extended_id=False, data=b""),
+        can.Message(arbitration_id=0x181, is_extended_id=False, is_fd=True, data=bytes(12)),  # not carried
+        can.Message(arbitration_id=0x7FF, is_extended_id=False, data=b"\xee"),  # ends the echo
+    ]
+    got = []
+    with can.Bus(interface="primo", channel=cell.bus_sock, receive_own_messages=False) as bus:
+        time.sleep(0.2)  # the bridge joined the hub before qemu started (it waits for it)
+        for m in sent:
+            bus.send(m)
+        deadline = time.monotonic() + 60
+        while len(got) < 5 and time.monotonic() < deadline:
+            m = bus.recv(1.0)
+            if m is not None and not m.is_error_frame:
+                got.append(m)
+    assert cell.procs["qemu"].wait(60) == 0, cell.log("qemu")
+    assert cell.procs["bridge"].wait(20) == 0, cell.log("bridge")
+    want = [(0x124, False, False, b"\x11\x22", 2), (0x1F334456, True, False, bytes(range(8)), 8),
+            (0x457, False, True, b"", 3), (0x081, False, False, b"", 0), (0x000, False, False, b"\xee", 1)]
+    have = [(m.arbitration_id, m.is_extended_id, m.is_remote_frame, bytes(m.data) if not m.is_remote_frame else b"",
+             m.dlc) for m in got]
+    assert have == want, (have, cell.log("bridge"))
+    blog = cell.log("bridge")
+    assert "cannot be carried by SLCAN" in blog and "181##" in blog, blog
+    assert "serial side closed; serial->bus 5, bus->serial 5, lost 0 / 0, malformed 0, rejected 0, " \
+           "not carried (FD/error) 1" in blog, blog
+
+
+def test_slcan_bridge_cli(tmp):
+    r = run([host("primo-slcan")])
+    assert r.returncode == 2 and "--serial and --can are required" in r.stderr
+    r = run([host("primo-slcan"), "--serial", "x", "--can", "foo:1"])
+    assert r.returncode == 2 and 'unknown CAN backend "foo"' in r.stderr
+    r = run([host("primo-slcan"), "--serial", tmp / "nothing.sock", "--can", "loopback:0",
+             "--connect-timeout-ms", "200"])
+    assert r.returncode == 1 and "cannot connect to" in r.stderr and "within 200 ms" in r.stderr
+
+
+def test_aarch64_primo_can_on_the_host_bus(cell):
+    """The cross-built HAL (simbus backend) on aarch64 talks to the host's hub."""
+    import can
+
+    cell.start("bus", [host("primo-bus"), "--socket", cell.bus_sock])
+    cell.wait_for(lambda: os.path.exists(cell.bus_sock), "the bus socket")
+    with can.Bus(interface="primo", channel=cell.bus_sock, receive_own_messages=False) as bus:
+        r = run(["qemu-aarch64-static", "-L", AARCH64_SYSROOT, a64("primo-can"), "send", "--can",
+                 f"simbus:{cell.bus_sock}", "123#DEADBEEF", "1ABCDEF0#01"], timeout=60)
+        assert r.returncode == 0, r.stderr
+        got = [bus.recv(5.0) for _ in range(2)]
+    assert [(m.arbitration_id, bytes(m.data)) for m in got if m] == [(0x123, b"\xde\xad\xbe\xef"),
+                                                                      (0x1ABCDEF0, b"\x01")]
+
+
+def test_make_target_errors():
+    r = run(["make", "-s", "-C", ROOT, "TARGET=cortex-m3", "-n"])
+    assert r.returncode != 0 and 'unknown TARGET "cortex-m3"' in r.stderr
+    r = run(["make", "-s", "-C", ROOT, f"BUILD={build_dir()}", "TARGET=cortex-m7", "CROSS_COMPILE=no-such-", "-n",
+             "-B", str(build_dir() / "cortex-m7/obj/firmware/common/err.o")])
+    assert r.returncode == 0 and "no-such-gcc" in r.stdout, r.stdout + r.stderr
