@@ -340,7 +340,9 @@ int main(int argc, char **argv)
 			}
 		}
 	}
-	(void)channel_to_serial(&ch, sfd, &s);
+	if (status == 0) {
+		(void)channel_to_serial(&ch, sfd, &s); /* what came in meanwhile */
+	}
 	fprintf(stderr,
 		"primo-slcan: %s; serial->bus %" PRIu64 ", bus->serial %" PRIu64 ", lost %" PRIu64 " / %" PRIu64
 		", malformed %" PRIu64 ", rejected %" PRIu64 ", not carried (FD/error) %" PRIu64 "\n",
