@@ -94,8 +94,9 @@ $(TOBJ)/%.o: %.c
 
 tobjs = $(patsubst %.c,$(TOBJ)/%.o,$(1))
 TFW_OBJS := $(call tobjs,$(TARGET_FW_SRC))
-# generated headers the firmware includes (e.g. the kinematics table)
-$(TFW_OBJS): | $(FW_GENERATED)
+# generated headers the firmware includes (the kinematics table, and any a
+# fragment names in FW_GENERATED), made first with the host's tools
+$(TFW_OBJS): | $(KIN_TABLE) $(FW_GENERATED)
 
 $(TDIR)/libprimo-fw.a: $(TFW_OBJS)
 	$(say) AR $@
@@ -132,7 +133,7 @@ $(eval $(call cm_program,primo-fw,$(CM7_FW_MAIN)))
 else
 # ---- aarch64 Linux: static programs, run with qemu-aarch64-static
 # the HAL's Linux backends, the vector runner, primo-can, and primo-ctrl
-# once a fragment lists its sources (PRIMO_CTRL_SRC)
+# (hal/primo_ctrl.mk: its board CTRL_BOARD_SRC, its firmware CTRL_FW_SRC)
 define lx_program
 $(TDIR)/bin/$(1): $(call tobjs,$(2))
 	$$(say) LD $$@
@@ -144,8 +145,8 @@ $(eval $(call lx_program,otg_vectors,tests/target/otg_vec_stdio.c $(OTG_VEC_SRC)
 $(eval $(call lx_program,otg_vectors_same,tests/target/otg_vec_stdio.c $(OTG_VEC_SRC) tests/target/libm_same.c \
 	$(OTG_SRC) $(FW_COMMON_SRC),-lm $(LIBM_SAME_WRAP)))
 $(eval $(call lx_program,primo-can,hal/tools/primo_can.c $(HAL_SRC) $(FW_COMMON_SRC)))
-ifneq ($(strip $(PRIMO_CTRL_SRC)),)
-$(eval $(call lx_program,primo-ctrl,$(PRIMO_CTRL_SRC),-lm))
+ifneq ($(strip $(CTRL_BOARD_SRC)),)
+$(eval $(call lx_program,primo-ctrl,$(CTRL_BOARD_SRC) $(CTRL_FW_SRC) $(HAL_SRC),-lm))
 endif
 endif
 
