@@ -17,7 +17,9 @@ it; nothing is skipped.
   worst-case stack, whose static bound covers the measured high-water mark.
 - SLCAN: frames cross both ways between the userspace bus and the M7's CAN
   driver over its UART, through primo-slcan; FD frames are refused loudly.
-- aarch64: the HAL's primo-can, cross-built, talks to the host's bus.
+- aarch64: the HAL's primo-can, cross-built, talks to the host's bus;
+  primo-ctrl, cross-built, drives the host's plant through the demo net with
+  the host build's RPDOs (up to one count in a few).
 """
 
 from __future__ import annotations
@@ -343,3 +345,60 @@ def test_make_target_errors():
     r = run(["make", "-s", "-C", ROOT, f"BUILD={build_dir()}", "TARGET=cortex-m7", "CROSS_COMPILE=no-such-", "-n",
              "-B", str(build_dir() / "cortex-m7/obj/firmware/common/err.o")])
     assert r.returncode == 0 and "no-such-gcc" in r.stdout, r.stdout + r.stderr
+
+
+def cell_rpdos(bindir: Path, out: Path) -> list[str]:
+    """Runs tools/cell.sh (bus + plant + controller, lockstep, fd profile)
+    with the programs of bindir and returns the controller's RPDOs (its
+    ctrl.log's tx frames 0x201..0x27F) after checking the demo net ran
+    through."""
+    env = dict(os.environ, BUILD=str(bindir.parent))
+    r = subprocess.run([str(ROOT / "tools/cell.sh"), "--moves", str(ROOT / "tools/moves/demo.moves"), "--out", str(out),
+                        "--ctrl-arg=--rx-timeout-ms", "--ctrl-arg=5000"], env=env, capture_output=True, text=True,
+                       timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert re.search(r"program done: \d+ moves, \d+ cycles", r.stdout), r.stdout
+    assert "TPDOs missing 0" in r.stdout, r.stdout
+    rpdos = []
+    for line in (out / "ctrl.log").read_text().splitlines():
+        f = line.split()
+        if len(f) == 3 and f[1] == "tx" and re.match(r"2[0-7][0-9A-F]#", f[2]) and f[2][:3] != "200":
+            rpdos.append(f[2])
+    assert len(rpdos) > 1000
+    return rpdos
+
+
+def test_aarch64_primo_ctrl_runs_the_demo_net_against_the_host_plant(tmp):
+    """primo-ctrl cross-built for aarch64, under qemu-aarch64-static, drives
+    the host's primo-plant over the userspace bus through the demo net
+    (tools/moves/demo.moves: joint and Cartesian moves with three abrupt
+    switches) to its end; its RPDOs equal the host build's, every one of
+    them, up to one count of a set-point where the C libraries' atan2, pow,
+    cos, ... round differently in the last place (measured: 10 of 54 600
+    RPDOs, position off by one count)."""
+    host_bin = host("primo-ctrl").parent
+    for b in ("primo-bus", "primo-plant", "primo-can"):
+        host(b)
+    a64_bin = tmp / "a64" / "bin"
+    a64_bin.mkdir(parents=True)
+    for b in ("primo-bus", "primo-plant", "primo-can"):
+        (a64_bin / b).symlink_to(host_bin / b)
+    wrapper = a64_bin / "primo-ctrl"
+    wrapper.write_text(f'#!/bin/sh\nexec qemu-aarch64-static -L {AARCH64_SYSROOT} "{a64("primo-ctrl")}" "$@"\n')
+    wrapper.chmod(0o755)
+    ref = cell_rpdos(host_bin, tmp / "cell-host")
+    got = cell_rpdos(a64_bin, tmp / "cell-a64")
+    assert len(got) == len(ref)
+    differ = 0
+    for x, y in zip(ref, got):
+        if x == y:
+            continue
+        differ += 1
+        idx, idy = x.split("#")[0], y.split("#")[0]
+        bx, by = bytes.fromhex(x.split("##")[1][1:]), bytes.fromhex(y.split("##")[1][1:])
+        assert idx == idy and len(bx) == len(by) == 12 and bx[:2] == by[:2] and bx[10:] == by[10:], (x, y)
+        for o in (2, 6):  # target position, velocity offset
+            vx, vy = (int.from_bytes(b[o:o + 4], "little", signed=True) for b in (bx, by))
+            assert abs(vx - vy) <= 1, (x, y)
+    print(f"aarch64 vs host: {len(ref)} RPDOs, {differ} differ by one count")
+    assert differ <= len(ref) // 1000
