@@ -14,6 +14,7 @@
 # and the host reference programs of tests/target/.
 
 TARGETS := cortex-m7 aarch64-linux
+comma := ,
 TARGET_FW_LISTS := FW_COMMON_SRC OTG_SRC KIN_SRC CTRL_SRC MP_SRC FIELDBUS_SRC APP_SRC
 TARGET_FW_SRC := $(sort $(foreach v,$(TARGET_FW_LISTS),$($(v))))
 # the Cortex-M board layer (hal/cortex-m/cm_board.h) with the SLCAN codec
@@ -129,6 +130,12 @@ $(eval $(call cm_program,otg_vectors,tests/target/otg_vec_m7.c $(OTG_VEC_SRC)))
 $(eval $(call cm_program,otg_vectors_same,tests/target/otg_vec_m7.c $(OTG_VEC_SRC) tests/target/libm_same.c,$(LIBM_SAME_WRAP)))
 $(eval $(call cm_program,can_echo,tests/target/can_echo_m7.c))
 $(eval $(call cm_program,primo-fw,$(CM7_FW_MAIN)))
+# the controller (firmware/app) over the SLCAN link, when the app is there;
+# it does not fit the 64 KiB RAM budget (size-report.sh says by how much),
+# so it links with 128 KiB of the board's RAM and a 32 KiB stack
+ifneq ($(strip $(APP_SRC)),)
+$(eval $(call cm_program,ctrl_m7,tests/target/ctrl_m7.c,-Wl$(comma)--defsym=CM_RAM_LENGTH=128K$(comma)--defsym=CM_STACK_MIN=32K))
+endif
 
 else
 # ---- aarch64 Linux: static programs, run with qemu-aarch64-static

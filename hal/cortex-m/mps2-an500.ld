@@ -10,17 +10,18 @@
  * at 0x08000000, DTCM RAM at 0x20000000).
  *
  * The stack takes what .data and .bss leave, at least CM_STACK_MIN bytes; it
- * grows down from the end of RAM. Symbols for hal/cortex-m/startup.c:
+ * grows down from the end of RAM. A test program that does not fit the
+ * budget (to measure by how much) may link with more:
+ * -Wl,--defsym=CM_RAM_LENGTH=128K,--defsym=CM_STACK_MIN=32K. Symbols for hal/cortex-m/startup.c:
  * __data_load (LMA of .data), __data_start/__data_end, __bss_start/__bss_end,
  * __stack_bottom/__stack_top.
  */
-CM_STACK_MIN = 16K;
-
 MEMORY
 {
 	FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 256K
-	RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 64K
+	RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = DEFINED(CM_RAM_LENGTH) ? CM_RAM_LENGTH : 64K
 }
+CM_STACK_MIN = DEFINED(CM_STACK_MIN) ? CM_STACK_MIN : 16K;
 
 ENTRY(cm_reset_handler)
 

@@ -314,9 +314,13 @@ int main(int argc, char **argv)
 		}
 		char buf[4096];
 		const ssize_t n = read(sfd, buf, sizeof buf);
-		if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) {
-			why = n == 0 ? "serial side closed" : "serial read failed";
-			status = n == 0 ? 0 : 1;
+		if (n == 0 || (n < 0 && errno == ECONNRESET)) {
+			why = "serial side closed";
+			break;
+		}
+		if (n < 0 && errno != EAGAIN && errno != EINTR) {
+			why = "serial read failed";
+			status = 1;
 			break;
 		}
 		for (ssize_t i = 0; i < n; i++) {

@@ -11,7 +11,8 @@
 #    left spare;
 #  - .text/.data/.bss, flash and RAM (.data + .bss + the worst-case stack)
 #    against the budgets (256 KiB, 64 KiB), the stack bound and its chain,
-#    the measured high-water mark, the no-heap check.
+#    the measured high-water mark, the no-heap check; the same for the
+#    controller image (ctrl_m7.elf: firmware/app over the SLCAN link).
 # Instruction counts are exact and reproducible (not wall-clock time); a
 # tick is 40 instructions, so a single call's count is +-40.
 set -u
@@ -58,4 +59,14 @@ stack=$(printf '%s\n' "$bound" | awk 'NR == 1 {print $2}')
 echo "size and budgets (RAM = .data + .bss + the worst-case stack of the image):"
 tests/target/size-report.sh --stack "${stack:-0}" "$BUILD/cortex-m7/primo-fw.elf" || rc=1
 tests/target/check-no-heap.sh "$BUILD/cortex-m7/primo-fw.elf" "$BUILD/cortex-m7/libprimo-fw.a" || rc=1
+if [ -f "$BUILD/cortex-m7/ctrl_m7.elf" ]; then
+	# the controller (firmware/app + kin + fieldbus + otg) with its board main:
+	# printed against the budgets, not (yet) held to them
+	cbound=$(.venv/bin/python tests/target/stack_depth.py "$BUILD/cortex-m7/obj" tests/target/ctrl_m7.c:main | awk 'NR == 1 {print $2}')
+	echo "the controller image (firmware/app on the M7 board, tests/target/ctrl_m7.c; stack bound $cbound bytes):"
+	tests/target/size-report.sh --stack "${cbound:-0}" "$BUILD/cortex-m7/ctrl_m7.elf" || echo "  (the controller does not fit the budgets yet)"
+	echo "  largest RAM objects:"
+	arm-none-eabi-nm -S --size-sort "$BUILD/cortex-m7/ctrl_m7.elf" | awk '$3 ~ /^[bBdD]$/' | tail -5 |
+		while read -r _ size _ name; do printf '    %-16s %6d bytes\n' "$name" "$((16#$size))"; done
+fi
 exit $rc

@@ -6,7 +6,9 @@
 # (qemu-aarch64-static) against the host's results, the no-heap proof, the
 # stack bound and the budgets, the SLCAN link both ways through primo-slcan,
 # the cross-built HAL on the host's bus, the cross-built primo-ctrl driving
-# the host's plant through the demo net (tools/cell.sh) like the host build. OTG_VEC_CASES (default 4000) and
+# the host's plant through the demo net (tools/cell.sh) like the host build,
+# and the controller firmware on the emulated M7 driving the plant over
+# SLCAN (tests/target/ctrl_m7.c, tests/target/ctrl-m7.sh) like the host build. OTG_VEC_CASES (default 4000) and
 # OTG_VEC_TOL (default 1e-12) override. Fails, never skips, when a tool
 # chain or an emulator is missing.
 set -u

@@ -402,3 +402,58 @@ def test_aarch64_primo_ctrl_runs_the_demo_net_against_the_host_plant(tmp):
             assert abs(vx - vy) <= 1, (x, y)
     print(f"aarch64 vs host: {len(ref)} RPDOs, {differ} differ by one count")
     assert differ <= len(ref) // 1000
+
+
+def bus_rpdos(out: Path) -> list[str]:
+    """The RPDOs (0x201..0x206) on the bus, in order, from the hub's log."""
+    rpdos = [f[2] for f in (line.split() for line in (out / "bus.log").read_text().splitlines())
+             if len(f) == 3 and re.match(r"20[1-6]#", f[2])]
+    assert len(rpdos) > 1000
+    return rpdos
+
+
+def test_m7_drives_the_plant(tmp):
+    """The controller firmware (firmware/app) on the emulated Cortex-M7
+    (tests/target/ctrl_m7.c: lockstep, classic profile; its CAN driver is
+    SLCAN over UART0, joined to the bus by primo-slcan) drives primo-plant
+    through a moves program with three abrupt switches (tests/target/m7.moves;
+    PRIMO_M7_MOVES=tools/moves/demo.moves for the whole demo) to its end,
+    and its RPDOs equal the host primo-ctrl's, up to one count of a
+    set-point in at most 0.1 % of them (measured on the whole demo: 1 of
+    13 776, where the C libraries' transcendentals round differently)."""
+    moves = Path(os.environ.get("PRIMO_M7_MOVES", ROOT / "tests/target/m7.moves"))
+    if not moves.is_absolute():
+        moves = ROOT / moves
+    host_bin = host("primo-ctrl").parent
+    for b in ("primo-bus", "primo-plant", "primo-can", "primo-slcan"):
+        host(b)
+    m7("ctrl_m7.elf")
+    m7_bin = tmp / "m7" / "bin"
+    m7_bin.mkdir(parents=True)
+    for b in ("primo-bus", "primo-plant", "primo-can"):
+        (m7_bin / b).symlink_to(host_bin / b)
+    (m7_bin / "primo-ctrl").symlink_to(ROOT / "tests/target/ctrl-m7.sh")
+    runs = {}
+    for name, bindir in (("host", host_bin), ("m7", m7_bin)):
+        env = dict(os.environ, BUILD=str(bindir.parent), PRIMO_TARGET_BUILD=str(build_dir()))
+        out = tmp / f"cell-{name}"
+        r = subprocess.run([str(ROOT / "tools/cell.sh"), "--moves", str(moves), "--profile", "classic", "--out",
+                            str(out)], env=env, capture_output=True, text=True, timeout=1800)
+        assert r.returncode == 0, r.stdout + r.stderr
+        runs[name] = (r.stdout + r.stderr, bus_rpdos(out))
+    m7_out = runs["m7"][0]
+    assert re.search(r"ctrl_m7: program done, cycles \d+, incomplete cycles 0, CAN rx \d+ tx \d+ errors 0", m7_out), m7_out
+    assert "lost 0 / 0, malformed 0, rejected 0" in m7_out, m7_out
+    ref, got = runs["host"][1], runs["m7"][1]
+    assert len(got) == len(ref)
+    differ = 0
+    for x, y in zip(ref, got):
+        if x == y:
+            continue
+        differ += 1
+        bx, by = bytes.fromhex(x.split("#")[1]), bytes.fromhex(y.split("#")[1])
+        assert x[:4] == y[:4] and len(bx) == len(by) and bx[:2] == by[:2] and bx[6:] == by[6:], (x, y)
+        vx, vy = (int.from_bytes(b[2:6], "little", signed=True) for b in (bx, by))
+        assert abs(vx - vy) <= 1, (x, y)
+    print(f"M7 vs host: {len(ref)} RPDOs, {differ} differ by one count")
+    assert differ <= len(ref) // 1000

@@ -1,0 +1,244 @@
+/*
+ * tests/target/ctrl_m7.c — the controller firmware (firmware/app) on the
+ * Cortex-M7: the board's main loop in lockstep, the way hal/linux/primo_ctrl.c
+ * runs it on Linux, with the CAN link over SLCAN (UART0, primo-slcan on the
+ * host) — classic CAN only, so the classic profile.
+ *
+ *   run-m7.sh --uart-socket PATH ctrl_m7.elf MOVES_FILE CYCLE_US
+ *
+ * The moves file is read from the host (semihosting). Time passed to the
+ * firmware: during boot 1 us per step, plus 20 ms when no frame came for a
+ * long wait (so that the boot's timeouts fire, as primo-ctrl does on the
+ * wall clock); then exactly one cycle per SYNC: deterministic, so that its
+ * RPDOs can be compared with the host build's. The console gets the
+ * program's end and its counts. Exit status 0 when the program is done.
+ */
+#include <stdint.h>
+#include <string.h>
+
+#include "app/app.h"
+#include "cm_board.h"
+
+#define MOVES_MAX 2048u /* the moves program, read whole (demo.moves: 963 bytes) */
+#define CMDLINE_MAX 256u
+#define RX_MAX 1u /* boot: one frame per step; cycles feed app_rx() directly */
+#define IDLE_JUMP_US 20000u
+#define BOOT_IDLE_POLLS 2000000u  /* no frame for this many polls: 20 ms pass */
+#define CYCLE_RX_POLLS 200000000u /* a cycle's TPDOs must come within this */
+#define MAX_STEPS 100000000ul
+
+static app_t g_app;
+static kin_model_t g_km;
+static app_program_t g_prog;
+static app_cfg_t g_cfg;
+static cm_uart_t g_uart;
+static cm_can_t g_can;
+static co_frame_t g_rx[RX_MAX];
+static co_txq_t g_tx;
+static char g_moves[MOVES_MAX];
+
+static void say(const char *s)
+{
+	cm_console_puts(s);
+}
+
+static void say_u32(const char *label, uint32_t x)
+{
+	char buf[64];
+	size_t n = 0;
+	for (const char *s = label; *s != '\0' && n < 40u; s++) {
+		buf[n++] = *s;
+	}
+	char tmp[10];
+	size_t k = 0;
+	do {
+		tmp[k++] = (char)('0' + x % 10u);
+		x /= 10u;
+	} while (x != 0 && k < sizeof tmp);
+	while (k > 0) {
+		buf[n++] = tmp[--k];
+	}
+	buf[n] = '\0';
+	say(buf);
+}
+
+static bool to_co(const hal_can_frame_t *h, co_frame_t *c)
+{
+	if (h->len > CO_FRAME_MAX_DLEN) {
+		return false;
+	}
+	c->id = h->id;
+	c->flags = h->flags;
+	c->len = h->len;
+	memcpy(c->data, h->data, h->len);
+	return true;
+}
+
+static int send_all(const co_txq_t *tx)
+{
+	for (uint16_t i = 0; i < tx->n; i++) {
+		hal_can_frame_t h;
+		memset(&h, 0, sizeof h);
+		h.id = tx->f[i].id;
+		h.flags = tx->f[i].flags;
+		h.len = tx->f[i].len;
+		memcpy(h.data, tx->f[i].data, h.len);
+		const int rc = cm_can_send(&g_can, &h);
+		if (rc != 0) {
+			say_u32("ctrl_m7: send failed, id ", h.id);
+			say("\n");
+			return rc;
+		}
+	}
+	return 0;
+}
+
+/* "ctrl_m7 MOVES CYCLE_US": the moves file's path and the cycle */
+static int args(char *cmd, const char **moves, uint32_t *cycle_us)
+{
+	char *w[3] = { 0 };
+	int nw = 0;
+	for (char *p = cmd; *p != '\0' && nw < 3; p++) {
+		if (*p != ' ' && (p == cmd || p[-1] == '\0')) {
+			w[nw++] = p;
+		}
+		if (*p == ' ') {
+			*p = '\0';
+		}
+	}
+	for (char *p = cmd; *p != '\0' || p < cmd + CMDLINE_MAX - 1u; p++) {
+		if (*p == ' ') {
+			*p = '\0';
+		}
+		if (*p == '\0' && p[1] == '\0') {
+			break;
+		}
+	}
+	if (nw < 3) {
+		return -1;
+	}
+	uint32_t c = 0;
+	for (const char *s = w[2]; *s != '\0'; s++) {
+		if (*s < '0' || *s > '9' || c > 1000000u) {
+			return -1;
+		}
+		c = c * 10u + (uint32_t)(*s - '0');
+	}
+	*moves = w[1];
+	*cycle_us = c;
+	return 0;
+}
+
+static int load(void)
+{
+	static char cmd[CMDLINE_MAX];
+	const char *path;
+	uint32_t cycle_us;
+	if (cm_host_cmdline(cmd, sizeof cmd) != 0 || args(cmd, &path, &cycle_us) != 0) {
+		say("ctrl_m7: usage: ctrl_m7 MOVES_FILE CYCLE_US (semihosting arguments)\n");
+		return -1;
+	}
+	const int fd = cm_host_open(path, "rb");
+	if (fd < 0) {
+		say("ctrl_m7: cannot open the moves file\n");
+		return -1;
+	}
+	const long n = cm_host_read(fd, g_moves, sizeof g_moves);
+	(void)cm_host_close(fd);
+	if (n < 0 || (size_t)n == sizeof g_moves) {
+		say("ctrl_m7: cannot read the moves file (or larger than 2 KiB)\n");
+		return -1;
+	}
+	app_parse_err_t pe;
+	if (kin_model_init(&g_km) != 0 || app_moves_parse(g_moves, (size_t)n, &g_prog, &pe) != 0) {
+		say_u32("ctrl_m7: moves file: error in line ", pe.line);
+		say("\n");
+		return -1;
+	}
+	app_cfg_default(&g_cfg, &g_km, CO_PROFILE_CLASSIC, cycle_us);
+	if (app_init(&g_app, &g_cfg, &g_km, &g_prog) != 0) {
+		say("ctrl_m7: bad configuration\n");
+		return -1;
+	}
+	return 0;
+}
+
+int main(void)
+{
+	cm_uart_init(&g_uart, CM_UART0_BASE, 25000000u / 115200u);
+	cm_can_init(&g_can, &g_uart, false);
+	if (load() != 0) {
+		return 1;
+	}
+	/* like an adapter: nothing goes on the bus before the host's 'O' */
+	for (uint32_t polls = 0; !g_can.open; polls++) {
+		hal_can_frame_t h;
+		if (polls == CYCLE_RX_POLLS) {
+			say("ctrl_m7: the host never opened the CAN channel (SLCAN 'O')\n");
+			return 1;
+		}
+		(void)cm_can_recv(&g_can, &h, 64u);
+	}
+	say("ctrl_m7: lockstep, classic profile\n");
+	uint64_t now = 0, t_boot_end = 0;
+	uint32_t lock_cycles = 0, cycles = 0, finish = 0, missing_waits = 0;
+	size_t nrx = 0;
+	int status = 1;
+	for (unsigned long step = 0; step < MAX_STEPS; step++) {
+		const bool was_cyclic = app_cyclic(&g_app);
+		app_step(&g_app, now, g_rx, nrx, &g_tx);
+		nrx = 0;
+		cycles += was_cyclic ? 1u : 0u;
+		co_event_t ev;
+		while (app_event_pop(&g_app, &ev) == 0) {
+		}
+		if (send_all(&g_tx) != 0) {
+			break;
+		}
+		const enum app_state s = app_state(&g_app);
+		if (s == APP_FAULT || s == APP_DONE) {
+			if (++finish > (s == APP_DONE ? g_cfg.settle_cycles + 20u : 20u) || !app_cyclic(&g_app)) {
+				status = s == APP_DONE ? 0 : 1;
+				say(s == APP_DONE ? "ctrl_m7: program done" : "ctrl_m7: FAULT, arm at rest");
+				break;
+			}
+		}
+		hal_can_frame_t h;
+		if (app_cyclic(&g_app)) {
+			if (t_boot_end == 0) {
+				t_boot_end = now;
+			}
+			const uint64_t next_now = t_boot_end + (uint64_t)(++lock_cycles) * g_cfg.bus.cycle_us;
+			uint32_t polls = 0;
+			while (!app_inputs_complete(&g_app) && polls < CYCLE_RX_POLLS) {
+				co_frame_t c;
+				if (cm_can_recv(&g_can, &h, 64u) == 0 && to_co(&h, &c)) {
+					app_rx(&g_app, &c, next_now);
+				} else {
+					polls++;
+				}
+			}
+			missing_waits += app_inputs_complete(&g_app) ? 0u : 1u;
+			now = next_now;
+		} else {
+			uint32_t polls = 0;
+			while (polls < BOOT_IDLE_POLLS && cm_can_recv(&g_can, &h, 64u) != 0) {
+				polls++;
+			}
+			if (polls < BOOT_IDLE_POLLS && to_co(&h, &g_rx[0])) {
+				nrx = 1;
+				now += 1u;
+			} else {
+				now += IDLE_JUMP_US;
+			}
+		}
+	}
+	say_u32(", cycles ", cycles);
+	say_u32(", incomplete cycles ", missing_waits);
+	say_u32(", CAN rx ", g_can.rx_frames);
+	say_u32(" tx ", g_can.tx_frames);
+	say_u32(" errors ", g_can.rx_errors + g_can.tx_errors);
+	say_u32(", stack used ", (uint32_t)(cm_stack_size() - cm_stack_unused()));
+	say("\n");
+	return status;
+}
