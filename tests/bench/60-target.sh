@@ -12,7 +12,9 @@
 #  - .text/.data/.bss, flash and RAM (.data + .bss + the worst-case stack)
 #    against the budgets (256 KiB, 64 KiB), the stack bound and its chain,
 #    the measured high-water mark, the no-heap check; the same for the
-#    controller image (ctrl_m7.elf: firmware/app over the SLCAN link).
+#    controller image (ctrl_m7.elf: firmware/app over the SLCAN link), and
+#    its worst and mean cycle in instructions while it drives primo-plant
+#    through tests/target/m7.moves (tools/cell.sh; about 2.5 minutes).
 # Instruction counts are exact and reproducible (not wall-clock time); a
 # tick is 40 instructions, so a single call's count is +-40.
 set -u
@@ -59,6 +61,30 @@ stack=$(printf '%s\n' "$bound" | awk 'NR == 1 {print $2}')
 echo "size and budgets (RAM = .data + .bss + the worst-case stack of the image):"
 tests/target/size-report.sh --stack "${stack:-0}" "$BUILD/cortex-m7/primo-fw.elf" || rc=1
 tests/target/check-no-heap.sh "$BUILD/cortex-m7/primo-fw.elf" "$BUILD/cortex-m7/libprimo-fw.a" || rc=1
+if [ -f "$BUILD/cortex-m7/ctrl_m7.elf" ] && [ -x "$BUILD/bin/primo-plant" ]; then
+	# the controller's cycle on the M7, driving the plant (instruction-counted)
+	mkdir -p "$tmp/m7/bin"
+	for b in primo-bus primo-plant primo-can; do ln -s "$root/$BUILD/bin/$b" "$tmp/m7/bin/$b"; done
+	ln -s "$root/tests/target/ctrl-m7.sh" "$tmp/m7/bin/primo-ctrl"
+	tbuild="$root/$BUILD"
+	if PRIMO_M7_ICOUNT=1 PRIMO_TARGET_BUILD="$tbuild" BUILD="$tmp/m7" tools/cell.sh --moves tests/target/m7.moves \
+		--profile classic --out "$tmp/cell" >"$tmp/cell.log" 2>&1; then
+		cl=$(grep '^ctrl_m7: worst cycle' "$tmp/cell.log")
+		w=$(sed -n 's/.*worst cycle ticks \([0-9]*\).*/\1/p' <<<"$cl")
+		m=$(sed -n 's/.*mean \([0-9]*\).*/\1/p' <<<"$cl")
+		read -r ki kt < <(sed -n 's/.*calibration insns \([0-9]*\) ticks \([0-9]*\).*/\1 \2/p' <<<"$cl")
+		n=$(sed -n 's/^ctrl_m7: program done, cycles \([0-9]*\).*/\1/p' "$tmp/cell.log")
+		awk -v w="$w" -v m="$m" -v i="$ki" -v t="$kt" -v n="$n" 'BEGIN {
+			wi = w * i / t; mi = m * i / t;
+			printf "the controller on the M7 driving primo-plant (firmware/app over SLCAN, tests/target/m7.moves, %d cycles, 3 switches):\n", n
+			printf "  cycle work (app_rx of its frames + app_step): worst %.0f, mean %.0f instructions\n", wi, mi
+			printf "  worst at 480 MHz (1 instr/clock): %.1f us: %.1f %% of a 1 ms cycle spare (goal >= 70 %%), %.1f %% of the 4 ms classic cycle\n", wi / 480.0, 100.0 * (1000.0 - wi / 480.0) / 1000.0, 100.0 * (4000.0 - wi / 480.0) / 4000.0 }'
+	else
+		echo "60-target: the controller on the M7 did not complete its program:"
+		tail -5 "$tmp/cell.log"
+		rc=1
+	fi
+fi
 if [ -f "$BUILD/cortex-m7/ctrl_m7.elf" ]; then
 	# the controller (firmware/app + kin + fieldbus + otg) with its board main:
 	# printed against the budgets, not (yet) held to them

@@ -11,7 +11,9 @@
 # options --mode lockstep, --log, --trace, --rx-timeout-ms are accepted and
 # ignored (the bus's own log has every frame). Exit status: the firmware's
 # (0 program done), 1 when the link fails, 2 on bad arguments.
-# ROOT and BUILD (default: this repository, build) locate the programs.
+# ROOT and PRIMO_TARGET_BUILD (default: this repository, build) locate the
+# programs; PRIMO_M7_ICOUNT=1 runs qemu with -icount (the firmware's cycle
+# timer then counts instructions).
 set -uo pipefail
 ROOT=${ROOT:-$(cd "$(dirname "$(readlink -f "$0")")/../.." && pwd)}
 BUILD=${PRIMO_TARGET_BUILD:-$ROOT/build}
@@ -39,7 +41,9 @@ cleanup() {
 }
 trap cleanup EXIT
 trap 'exit 1' INT TERM
-"$ROOT/tests/target/run-m7.sh" --timeout 1800 --uart-socket "$tmp/uart.sock" "$BUILD/cortex-m7/ctrl_m7.elf" \
+icount=()
+[ "${PRIMO_M7_ICOUNT:-0}" = 1 ] && icount=(--icount)
+"$ROOT/tests/target/run-m7.sh" "${icount[@]}" --timeout 1800 --uart-socket "$tmp/uart.sock" "$BUILD/cortex-m7/ctrl_m7.elf" \
 	"$moves" "$cycle_us" 2>&1 &
 qemu=$!
 for _ in $(seq 1 200); do [ -S "$tmp/uart.sock" ] && break; sleep 0.05; done

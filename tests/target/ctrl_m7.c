@@ -11,7 +11,11 @@
  * long wait (so that the boot's timeouts fire, as primo-ctrl does on the
  * wall clock); then exactly one cycle per SYNC: deterministic, so that its
  * RPDOs can be compared with the host build's. The console gets the
- * program's end and its counts. Exit status 0 when the program is done.
+ * program's end and its counts, and the cycle timer's count of the worst and
+ * the mean cycle (the firmware's work of a cycle: app_rx() of its frames and
+ * app_step(); the waiting is not counted) with the timer's calibration —
+ * instructions when qemu runs with -icount. Exit status 0 when the program
+ * is done.
  */
 #include <stdint.h>
 #include <string.h>
@@ -26,6 +30,7 @@
 #define BOOT_IDLE_POLLS 2000000u  /* no frame for this many polls: 20 ms pass */
 #define CYCLE_RX_POLLS 200000000u /* a cycle's TPDOs must come within this */
 #define MAX_STEPS 100000000ul
+#define CALIB_ITERS 100000u /* x 2 instructions (subs, bne) */
 
 static app_t g_app;
 static kin_model_t g_km;
@@ -180,15 +185,32 @@ int main(void)
 		(void)cm_can_recv(&g_can, &h, 64u);
 	}
 	say("ctrl_m7: lockstep, classic profile\n");
+	cm_cycles_init();
+	const uint32_t c0 = cm_cycles_now();
+	uint32_t calib_n = CALIB_ITERS;
+	__asm__ volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(calib_n) : : "cc");
+	const uint32_t calib = cm_cycles_since(c0);
+	uint32_t work = 0, worst = 0, worst_cycle = 0;
+	uint64_t work_sum = 0;
 	uint64_t now = 0, t_boot_end = 0;
 	uint32_t lock_cycles = 0, cycles = 0, finish = 0, missing_waits = 0;
 	size_t nrx = 0;
 	int status = 1;
 	for (unsigned long step = 0; step < MAX_STEPS; step++) {
 		const bool was_cyclic = app_cyclic(&g_app);
+		const uint32_t t_step = cm_cycles_now();
 		app_step(&g_app, now, g_rx, nrx, &g_tx);
+		work += cm_cycles_since(t_step);
 		nrx = 0;
-		cycles += was_cyclic ? 1u : 0u;
+		if (was_cyclic) {
+			cycles++;
+			work_sum += work;
+			if (work > worst) {
+				worst = work;
+				worst_cycle = cycles;
+			}
+		}
+		work = 0;
 		co_event_t ev;
 		while (app_event_pop(&g_app, &ev) == 0) {
 		}
@@ -213,7 +235,9 @@ int main(void)
 			while (!app_inputs_complete(&g_app) && polls < CYCLE_RX_POLLS) {
 				co_frame_t c;
 				if (cm_can_recv(&g_can, &h, 64u) == 0 && to_co(&h, &c)) {
+					const uint32_t t_rx = cm_cycles_now();
 					app_rx(&g_app, &c, next_now);
+					work += cm_cycles_since(t_rx);
 				} else {
 					polls++;
 				}
@@ -239,6 +263,12 @@ int main(void)
 	say_u32(" tx ", g_can.tx_frames);
 	say_u32(" errors ", g_can.rx_errors + g_can.tx_errors);
 	say_u32(", stack used ", (uint32_t)(cm_stack_size() - cm_stack_unused()));
+	say("\n");
+	say_u32("ctrl_m7: worst cycle ticks ", worst);
+	say_u32(" (cycle ", worst_cycle);
+	say_u32("), mean ", cycles > 0 ? (uint32_t)(work_sum / cycles) : 0u);
+	say_u32(", calibration insns ", 2u * CALIB_ITERS);
+	say_u32(" ticks ", calib);
 	say("\n");
 	return status;
 }
