@@ -169,7 +169,7 @@ bool kin_rot_valid(const double r[9], double tol)
 	if (!(tol >= 0.0))
 		return false;
 	for (int i = 0; i < 3; i++) {
-		for (int j = 0; j < 3; j++) {
+		for (int j = 0; j <= i; j++) { /* r r^T is symmetric */
 			const double d = r[3 * i] * r[3 * j] + r[3 * i + 1] * r[3 * j + 1] +
 					 r[3 * i + 2] * r[3 * j + 2] - (i == j ? 1.0 : 0.0);
 			if (!(fabs(d) <= tol))

@@ -75,6 +75,16 @@ static double nearest_turn(double a, double n, double lo, double hi, double *t)
 	return best_v;
 }
 
+/* sqrt(x^2 + y^2) without hypot's cost where the squares neither overflow
+ * nor underflow */
+static double norm2(double x, double y)
+{
+	const double ax = fabs(x), ay = fabs(y);
+	if (ax < 1e150 && ay < 1e150 && (ax > 1e-150 || ay > 1e-150))
+		return sqrt(x * x + y * y);
+	return hypot(x, y);
+}
+
 static bool finite_n(const double *x, int n)
 {
 	for (int i = 0; i < n; i++)
@@ -171,6 +181,7 @@ static bool wrist_angles(const double mw[9], const double *q_near, double w[3])
  * form, its joints 1 to 3 as far as computed */
 typedef struct ik_arm {
 	double q1, c1, s1, q3, c3, s3;
+	double t1, t3; /* q1 and q3 turned nearest q_near within the limits */
 	uint32_t flags; /* KIN_IK_UNREACHABLE */
 	double viol, cost; /* of the joints computed so far: lower bounds */
 } ik_arm_t;
@@ -204,7 +215,8 @@ static void cand_joint(const kin_model_t *m, int k, double raw, const double *q_
 
 /*
  * The closed form. Fills q_out with the chosen configuration (finite, within
- * limits) and *flags; returns 0 or PRIMO_ERANGE. Inputs already checked.
+ * limits) and *flags (KIN_IK_UNREACHABLE, KIN_IK_LIMITED; not the
+ * singularities); returns 0 or PRIMO_ERANGE. Inputs already checked.
  * Of the 8 configurations the one first by (rank, violation or cost,
  * index): the shoulders' q1 and the elbows' q3 are computed for all four
  * arm configurations (by algebra, no turn of the angles), q2 and the wrist
@@ -224,7 +236,7 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 	for (int i = 0; i < 3; i++)
 		wc[i] = t->p[i] - wc[i] - g->base_m[i];
 
-	const double d = g->lateral_m, rr = hypot(wc[0], wc[1]);
+	const double d = g->lateral_m, rr = norm2(wc[0], wc[1]);
 	const double l2 = g->upper_len_m, l3 = g->fore_len_m;
 	uint32_t reach = 0;
 	double xp2 = (rr - d) * (rr + d);
@@ -246,7 +258,7 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 		 * product of the two directions */
 		if (rr > 1e-12) {
 			const double cx = wc[0] * xp + wc[1] * d, sx = wc[1] * xp - wc[0] * d;
-			const double n = hypot(cx, sx);
+			const double n = norm2(cx, sx);
 			if (n > 0.0) {
 				c1 = cx / n;
 				s1 = sx / n;
@@ -258,7 +270,7 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 		}
 		/* the wrist centre in the arm plane relative to joint 2: z + i x */
 		const double ux = xp - g->shoulder_m[0];
-		const double lw = hypot(uz, ux);
+		const double lw = norm2(uz, ux);
 		uint32_t rf = reach;
 		/* elbow angle b: cos b = (lw^2 - l2^2 - l3^2) / (2 l2 l3), by its
 		 * half angle from the two factored distances (exact near 0 and pi) */
@@ -290,9 +302,8 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 			a->s3 = sbe * ce - cb * se;
 			a->flags = rf;
 			a->viol = a->cost = 0.0;
-			double qk;
-			cand_joint(m, 0, q1, q_near, &qk, &a->viol, &a->cost);
-			cand_joint(m, 2, a->q3, q_near, &qk, &a->viol, &a->cost);
+			cand_joint(m, 0, q1, q_near, &a->t1, &a->viol, &a->cost);
+			cand_joint(m, 2, a->q3, q_near, &a->t3, &a->viol, &a->cost);
 		}
 	}
 
@@ -322,8 +333,8 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 		const double vx = g->upper_m[0] + a->s3 * g->fore_m[1] + a->c3 * g->fore_m[0];
 		/* q2 = atan2(ux, uz) - atan2(vx, vz): e^(i q2) = u conj(v) / |u v| */
 		double q2 = q_near[1], c2, s2;
-		const double cx = uz * vz + ux * vx, sx = ux * vz - uz * vx, n = hypot(cx, sx);
-		if (hypot(vz, vx) > 1e-12 && lw > 1e-12 && n > 0.0) {
+		const double cx = uz * vz + ux * vx, sx = ux * vz - uz * vx, n = norm2(cx, sx);
+		if (norm2(vz, vx) > 1e-12 && lw > 1e-12 && n > 0.0) {
 			c2 = cx / n;
 			s2 = sx / n;
 			q2 = kin_atan2(sx, cx);
@@ -346,13 +357,12 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 			ik_cand_t c;
 			const double turn = (w == 1 && separable) ? KIN_PI : 0.0;
 			const double raw[3] = {wr[0] + turn, w == 0 ? wr[1] : -wr[1], wr[2] + turn};
-			double qk;
 			c.viol = a->viol;
 			c.cost = a->cost;
 			c.flags = a->flags;
-			cand_joint(m, 0, a->q1, q_near, &c.q[0], &qk, &qk);
+			c.q[0] = a->t1;
 			c.q[1] = q2t;
-			cand_joint(m, 2, a->q3, q_near, &c.q[2], &qk, &qk);
+			c.q[2] = a->t3;
 			for (int k = 3; k < KIN_NJ; k++)
 				cand_joint(m, k, raw[k - 3], q_near, &c.q[k], &c.viol, &c.cost);
 			const int rank = cand_rank(c.flags, c.viol);
@@ -366,7 +376,7 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 	}
 	for (int k = 0; k < KIN_NJ; k++)
 		q_out[k] = best.q[k];
-	*flags = best.flags | (best.viol > 0.0 ? (uint32_t)KIN_IK_LIMITED : 0u) | singular_flags(m, q_out);
+	*flags = best.flags | (best.viol > 0.0 ? (uint32_t)KIN_IK_LIMITED : 0u);
 	return (*flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED)) ? PRIMO_ERANGE : 0;
 }
 
@@ -530,6 +540,7 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
 		return rc;
 	}
 	rc = ik_closed(m, target, q_near, q_out, &info->flags);
+	info->flags |= singular_flags(m, q_out);
 	double jac[6 * KIN_NJ], e[6];
 	kin_frame_t f;
 	kin_jacobian_tool(m, q_out, jac, &f);

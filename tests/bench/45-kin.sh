@@ -5,7 +5,8 @@
 # the median and minimum of many short passes (short, so that the minimum
 # is a pass the shared machine's scheduler left alone); and instructions per
 # call counted by valgrind (callgrind, collecting only inside the function:
-# the stable figure on a shared machine). KIN_BENCH_INPUTS /
+# the stable figure on a shared machine), over all inputs and over the
+# regular (sigma_min >= 0.05) and near-singular (< 0.02) ones apart. KIN_BENCH_INPUTS /
 # KIN_BENCH_REPEAT / KIN_BENCH_CALLS override the sizes.
 set -u
 BUILD=${BUILD:-build}
@@ -21,12 +22,13 @@ field() { # line key
 	printf '%s\n' "$1" | tr ' ' '\n' | sed -n "s/^$2=//p"
 }
 
-instr_per_call() { # function
+instr_per_call() { # function [class]
 	command -v valgrind >/dev/null || { echo "n/a"; return; }
-	local out="$tmp/cg.$1"
+	local cls=${2:-all}
+	local out="$tmp/cg.$1.$cls"
 	local line
 	if ! line=$(valgrind --tool=callgrind --toggle-collect="$1" --callgrind-out-file="$out" \
-		"$bench" --inputs "$inputs" --only "$1" --count "$calls" 2>"$tmp/vg.log"); then
+		"$bench" --inputs "$inputs" --only "$1" --count "$calls" --class "$cls" 2>"$tmp/vg.log"); then
 		echo "error"
 		return
 	fi
@@ -42,8 +44,10 @@ instr_per_call() { # function
 
 out=$("$bench" --inputs "$inputs" --repeat "$repeat") || exit 1
 echo "firmware/kin: $inputs random joint states, median (min) of $repeat passes; instr/call: valgrind callgrind over $calls calls"
-printf '%-13s %10s %10s %11s\n' function "median ns" "min ns" instr/call
+echo "  (all inputs; regular: sigma_min >= 0.05, the common case; singular: sigma_min < 0.02, where the SVD runs)"
+printf '%-13s %10s %10s %11s %11s %11s\n' function "median ns" "min ns" instr/call regular singular
 for f in kin_fk kin_jacobian kin_ik kin_ik_step; do
 	line=$(printf '%s\n' "$out" | grep "^fn=$f ")
-	printf '%-13s %10s %10s %11s\n' "$f" "$(field "$line" median_ns)" "$(field "$line" min_ns)" "$(instr_per_call "$f")"
+	printf '%-13s %10s %10s %11s %11s %11s\n' "$f" "$(field "$line" median_ns)" "$(field "$line" min_ns)" \
+		"$(instr_per_call "$f")" "$(instr_per_call "$f" regular)" "$(instr_per_call "$f" singular)"
 done

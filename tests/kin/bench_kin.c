@@ -6,10 +6,13 @@
  *       per function one line "fn=F inputs=N repeat=R median_ns=.. min_ns=.."
  *       (ns per call: a pass's time over N random inputs / N; median and
  *       minimum over R passes)
- *   kin_bench --only F --count N
+ *   kin_bench --only F --count N [--class all|regular|singular]
  *       calls F N times on random inputs (for callgrind's instruction count);
+ *       --class keeps only the joint states whose Jacobian's sigma_min is
+ *       >= 0.05 (regular: the common case) or < 0.02 (singular: the SVD's
+ *       share, kin_ik's certificate bound);
  *       prints "fn=F calls=N counted_calls=M": M calls of F in all (making
- *       the inputs calls kin_fk too)
+ *       the inputs calls kin_fk too, and the class filter kin_jacobian)
  *
  * Inputs: joint angles uniform within the limits; kin_ik gets the pose of
  * such a q and q_near = q + 0.01 rad noise; kin_ik_step the pose of q + 1 ms
@@ -25,6 +28,7 @@
 #include <time.h>
 
 #include "kin/kin.h"
+#include "../../firmware/kin/kin_priv.h"
 #include "test_rng.h"
 
 #define MAX_INPUTS 20000
@@ -37,6 +41,7 @@ typedef struct input {
 
 static input_t inputs[MAX_INPUTS];
 static double sink;
+static int class_calls; /* kin_jacobian calls of the class filter */
 
 static double now_ns(void)
 {
@@ -51,14 +56,29 @@ static int cmp_double(const void *a, const void *b)
 	return x < y ? -1 : (x > y);
 }
 
-static void make_inputs(const kin_model_t *m, uint64_t seed, int n)
+/* 0 all, 1 regular (sigma_min >= 0.05), 2 singular (< 0.02) */
+static bool in_class(const kin_model_t *m, const double *q, int cls)
+{
+	double jac[6 * KIN_NJ];
+	if (cls == 0)
+		return true;
+	kin_jacobian(m, q, jac);
+	class_calls++;
+	const double sv = kin_sigma_min_svd(jac);
+	return cls == 1 ? sv >= 0.05 : sv < 0.02;
+}
+
+static void make_inputs(const kin_model_t *m, uint64_t seed, int n, int cls)
 {
 	uint64_t s = seed;
 	for (int i = 0; i < n; i++) {
 		input_t *in = &inputs[i];
 		double q1[KIN_NJ];
+		do {
+			for (int k = 0; k < KIN_NJ; k++)
+				in->q[k] = uni(&s, m->joint[k].lower_rad, m->joint[k].upper_rad);
+		} while (!in_class(m, in->q, cls));
 		for (int k = 0; k < KIN_NJ; k++) {
-			in->q[k] = uni(&s, m->joint[k].lower_rad, m->joint[k].upper_rad);
 			in->q_near[k] = in->q[k] + uni(&s, -0.01, 0.01);
 			q1[k] = in->q[k] + uni(&s, -1.0, 1.0) * m->joint[k].velocity_rad_s * 0.001 / 3.0;
 		}
@@ -96,7 +116,7 @@ static const char *const names[] = {"kin_fk", "kin_jacobian", "kin_ik", "kin_ik_
 
 int main(int argc, char **argv)
 {
-	int n = 2000, repeat = 21, count = 0, only = -1;
+	int n = 2000, repeat = 21, count = 0, only = -1, cls = 0;
 	uint64_t seed = 1;
 	for (int i = 1; i < argc; i++) {
 		if (!strcmp(argv[i], "--inputs") && i + 1 < argc)
@@ -105,7 +125,14 @@ int main(int argc, char **argv)
 			repeat = atoi(argv[++i]);
 		else if (!strcmp(argv[i], "--seed") && i + 1 < argc)
 			seed = strtoull(argv[++i], NULL, 10);
-		else if (!strcmp(argv[i], "--count") && i + 1 < argc)
+		else if (!strcmp(argv[i], "--class") && i + 1 < argc) {
+			const char *c = argv[++i];
+			cls = !strcmp(c, "all") ? 0 : !strcmp(c, "regular") ? 1 : !strcmp(c, "singular") ? 2 : -1;
+			if (cls < 0) {
+				fprintf(stderr, "kin_bench: unknown class %s (all, regular, singular)\n", c);
+				return 2;
+			}
+		} else if (!strcmp(argv[i], "--count") && i + 1 < argc)
 			count = atoi(argv[++i]);
 		else if (!strcmp(argv[i], "--only") && i + 1 < argc) {
 			const char *f = argv[++i];
@@ -117,7 +144,7 @@ int main(int argc, char **argv)
 				return 2;
 			}
 		} else {
-			fprintf(stderr, "usage: kin_bench [--inputs N] [--repeat R] [--seed S] | --only FN --count N\n");
+			fprintf(stderr, "usage: kin_bench [--inputs N] [--repeat R] [--seed S] [--class all|regular|singular] | --only FN --count N\n");
 			return 2;
 		}
 	}
@@ -133,13 +160,13 @@ int main(int argc, char **argv)
 	double dq_max[KIN_NJ];
 	for (int k = 0; k < KIN_NJ; k++)
 		dq_max[k] = m.joint[k].velocity_rad_s * 0.001;
-	make_inputs(&m, seed, n);
+	make_inputs(&m, seed, n, cls);
 	if (only >= 0) {
 		for (int i = 0; i < count; i++)
 			call(&m, only, &inputs[i % n], dq_max);
 		/* the inputs were made with 2 kin_fk calls each, which callgrind counts too */
 		printf("fn=%s calls=%d counted_calls=%d sink=%g\n", names[only], count,
-		       count + (only == 0 ? 2 * n : 0), sink);
+		       count + (only == 0 ? 2 * n : 0) + (only == 1 ? class_calls : 0), sink);
 		return 0;
 	}
 	for (int fn = 0; fn < 4; fn++) {
