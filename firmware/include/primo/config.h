@@ -10,7 +10,7 @@
 #define CO_TXQ_LEN 48      /* frames one master call may queue */
 #define CO_EVQ_LEN 16      /* pending events (oldest kept; overflow counted) */
 #define CO_BOOT_MAX_SDO 64 /* SDO requests per node in the boot sequence */
-#define APP_MAX_MOVES 64   /* moves in a moves program */
+#define APP_MAX_MOVES 32   /* moves in a moves program (the Cortex-M7 budget: 64 KiB RAM) */
 
 /* Compile-time checks that C99 (-pedantic) and C++ both accept: an array of
  * negative size when the relation fails. */
