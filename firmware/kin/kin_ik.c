@@ -107,9 +107,45 @@ static void safe_hold(const kin_model_t *m, const double *q, double *q_out)
 	}
 }
 
+/*
+ * A lower bound of the Jacobian's smallest singular value from the closed
+ * form's own measures. At the wrist centre w the Jacobian is block lower
+ * triangular, J_w = [A 0; B C] (the wrist's axes meet in w), and the tool's
+ * is T J_w with T = [I -[r]x; 0 I], r = tool point - w, so sigma(J) >=
+ * sigma(J_w) / |T^-1| (|T^-1| = sqrt(1 + |r|^2 / 4) + |r| / 2) and, from the
+ * block inverse [A^-1 0; -C^-1 B A^-1 C^-1], 1 / sigma(J_w) <= max(1/a,
+ * 1/c) + |B| / (a c), i.e. sigma(J_w) >= a c / (max(a, c) + |B|), with a =
+ * sigma(A), c = sigma(C), |B| = sqrt 2 (axes 1, 2 = 3 perpendicular). C = [z4 z5 z6]: C^T C has eigenvalues 1, 1 +- cos q5, so c
+ * = |sin q5| / sqrt(1 + |cos q5|). A, rows permuted, is [xp 0; (-d, 0)^T P]
+ * with xp the wrist centre's distance in the arm plane from axis 1, d the
+ * lateral offset and P the planar 2 x 2 of joints 2 and 3 (columns the
+ * vectors from them to w: |P|_F^2 = |v|^2 + l3^2, det P = v x forearm), so
+ * likewise a >= |xp| p / (max(|xp|, p) + |d|) with p = sigma(P) in closed
+ * form. A margin of
+ * 1e-6 covers rounding and the table's 1e-9 (tests/kin checks it against
+ * the SVD).
+ */
+static double sigma_lower(const kin_model_t *m, double xp, double vz, double vx, double fz3, double fx3,
+			  double s5, double c5)
+{
+	const kin_arm_geom_t *g = &m->geom;
+	const double det = vx * fz3 - vz * fx3;
+	const double fro = vz * vz + vx * vx + g->fore_len_m * g->fore_len_m;
+	const double disc = fro * fro - 4.0 * det * det;
+	const double den = fro + sqrt(disc > 0.0 ? disc : 0.0);
+	const double p = den > 0.0 ? sqrt(2.0 * det * det / den) : 0.0;
+	const double ax = fabs(xp), d = fabs(g->lateral_m);
+	const double a = ax * p > 0.0 ? ax * p / (fmax(ax, p) + d) : 0.0;
+	const double c = fabs(s5) / sqrt(1.0 + fabs(c5));
+	const double w = a * c > 0.0 ? a * c / (fmax(a, c) + 1.4142135623730951) : 0.0;
+	const double r = sqrt(m->wrist_offset_m[0] * m->wrist_offset_m[0] + m->wrist_offset_m[1] * m->wrist_offset_m[1] +
+			      m->wrist_offset_m[2] * m->wrist_offset_m[2]);
+	return w / (sqrt(1.0 + 0.25 * r * r) + 0.5 * r) * (1.0 - 1e-6);
+}
+
 /* where q stands: the wrist centre's x in the arm plane (shoulder), the
- * sine of the elbow angle, sin q5 */
-static void config_of(const kin_model_t *m, const double *q, double *xp, double *se, double *sw)
+ * sine of the elbow angle, sin q5; and, when lb is not NULL, sigma_lower */
+static void config_of_lb(const kin_model_t *m, const double *q, double *xp, double *se, double *sw, double *lb)
 {
 	const kin_arm_geom_t *g = &m->geom;
 	double s3, c3, s2, c2;
@@ -126,13 +162,23 @@ static void config_of(const kin_model_t *m, const double *q, double *xp, double 
 	      (g->upper_len_m * g->fore_len_m);
 	double c5;
 	kin_sincos(q[4], sw, &c5);
+	if (lb) {
+		const double fz3 = c3 * g->fore_m[1] - s3 * g->fore_m[0], fx3 = s3 * g->fore_m[1] + c3 * g->fore_m[0];
+		*lb = sigma_lower(m, *xp, vz, vx, fz3, fx3, *sw, c5);
+	}
 }
 
-static uint32_t singular_flags(const kin_model_t *m, const double *q)
+static void config_of(const kin_model_t *m, const double *q, double *xp, double *se, double *sw)
+{
+	config_of_lb(m, q, xp, se, sw, NULL);
+}
+
+/* the KIN_IK_*_SINGULAR flags of q and, when lb is not NULL, sigma_lower */
+static uint32_t singular_flags_lb(const kin_model_t *m, const double *q, double *lb)
 {
 	double xp, se, sw;
 	uint32_t f = 0;
-	config_of(m, q, &xp, &se, &sw);
+	config_of_lb(m, q, &xp, &se, &sw, lb);
 	if (fabs(sw) < KIN_SINGULAR_TOL)
 		f |= KIN_IK_WRIST_SINGULAR;
 	if (fabs(se) < KIN_SINGULAR_TOL)
@@ -140,6 +186,11 @@ static uint32_t singular_flags(const kin_model_t *m, const double *q)
 	if (fabs(xp) < KIN_SINGULAR_TOL * (m->geom.upper_len_m + m->geom.fore_len_m))
 		f |= KIN_IK_SHOULDER_SINGULAR;
 	return f;
+}
+
+static uint32_t singular_flags(const kin_model_t *m, const double *q)
+{
+	return singular_flags_lb(m, q, NULL);
 }
 
 /* q4, q5, q6 of the wrist matrix M = Rz(q4) Ry(q5) Rz(q6) with q5 >= 0; the
@@ -479,6 +530,13 @@ bool kin_sigma_at_least(const double jac[6 * KIN_NJ], double tau)
 	return true;
 }
 
+double kin_sigma_lower(const kin_model_t *m, const double q[KIN_NJ])
+{
+	double xp, se, sw, lb;
+	config_of_lb(m, q, &xp, &se, &sw, &lb);
+	return lb;
+}
+
 double kin_sigma_min_svd(const double jac[6 * KIN_NJ])
 {
 	double a[KIN_NJ][6], sigma[KIN_NJ];
@@ -540,11 +598,18 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
 		return rc;
 	}
 	rc = ik_closed(m, target, q_near, q_out, &info->flags);
-	info->flags |= singular_flags(m, q_out);
-	double jac[6 * KIN_NJ], e[6];
+	double jac[6 * KIN_NJ], e[6], lb;
 	kin_frame_t f;
-	kin_jacobian_tool(m, q_out, jac, &f);
-	info->sigma_min = kin_sigma_at_least(jac, KIN_SIGMA_CERT) ? KIN_SIGMA_CERT : kin_sigma_min_svd(jac);
+	info->flags |= singular_flags_lb(m, q_out, &lb);
+	/* sigma_min >= the bound: by the closed form's measures, else by the
+	 * factorization, else the SVD's value */
+	if (lb >= KIN_SIGMA_CERT) {
+		(void)kin_fk(m, q_out, &f);
+		info->sigma_min = KIN_SIGMA_CERT;
+	} else {
+		kin_jacobian_tool(m, q_out, jac, &f);
+		info->sigma_min = kin_sigma_at_least(jac, KIN_SIGMA_CERT) ? KIN_SIGMA_CERT : kin_sigma_min_svd(jac);
+	}
 	pose_error(&f, target, e);
 	info->pos_err_m = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
 	info->rot_err_rad = sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]);
@@ -673,14 +738,19 @@ int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_
 	const bool cf_ok = rc_cf == 0 && (ratio <= 1.0 || same_config(m, q_cf, q_prev, KIN_BRANCH_TOL));
 	if (rc_cf == 0 && !cf_ok)
 		flags |= KIN_IK_RECONFIGURE;
-	/* sigma_min at q_prev: proven at least tau by a factorization where the
-	 * closed form leads (no DLS then), else the SVD (for the DLS step) */
+	/* sigma_min at q_prev: proven at least tau by the closed form's
+	 * measures or a factorization where the closed form leads (no DLS
+	 * then), else the SVD (for the DLS step) */
 	double a[KIN_NJ][6], v[KIN_NJ][KIN_NJ], sigma[KIN_NJ], jac[6 * KIN_NJ];
 	kin_frame_t f;
 	const double tau = fmax(KIN_SIGMA_CERT, sigma_dls);
-	kin_jacobian_tool(m, q_prev, jac, &f);
 	double smin = tau;
-	if (!cf_ok || !kin_sigma_at_least(jac, tau)) {
+	bool proven = cf_ok && kin_sigma_lower(m, q_prev) >= tau;
+	if (!proven) {
+		kin_jacobian_tool(m, q_prev, jac, &f);
+		proven = cf_ok && kin_sigma_at_least(jac, tau);
+	}
+	if (!proven) {
 		for (int k = 0; k < KIN_NJ; k++)
 			for (int r = 0; r < 6; r++)
 				a[k][r] = jac[r * KIN_NJ + k];

@@ -39,6 +39,11 @@ void kin_jacobian_tool(const kin_model_t *m, const double q[KIN_NJ], double jac[
  * kin_jacobian) is at least tau (> 0): an LDL^T factorization of
  * jac^T jac - tau^2 (1 + 1e-9) I has only positive pivots */
 bool kin_sigma_at_least(const double jac[6 * KIN_NJ], double tau);
+/* a lower bound of the smallest singular value of the Jacobian at q from
+ * the closed form's measures (|sin q5|, the planar arm's singular value,
+ * the wrist centre's distance from axis 1): no Jacobian needed. For a model
+ * kin_model_setup accepted; q finite. */
+double kin_sigma_lower(const kin_model_t *m, const double q[KIN_NJ]);
 /* the smallest singular value of jac by the one-sided Jacobi SVD */
 double kin_sigma_min_svd(const double jac[6 * KIN_NJ]);
 

@@ -1281,9 +1281,10 @@ static void near_singular_q(uint64_t *s, const kin_model_t *m, double q[KIN_NJ])
 		q[2] = -m->geom.elbow_rad + d;
 }
 
-/* the fast path (an LDL^T certificate that sigma_min >= tau) and the SVD
- * path agree: the certificate holds exactly where the SVD's sigma_min is at
- * least tau (but within 1e-7 of tau, where rounding decides); so kin_ik and
+/* the fast paths and the SVD path agree: the closed form's bound of
+ * sigma_min is never above the SVD's; the LDL^T certificate that sigma_min
+ * >= tau holds exactly where the SVD's sigma_min is at least tau (but
+ * within 1e-7 of tau, where rounding decides); so kin_ik and
  * kin_ik_step report the SVD's value below the bound and the bound (never
  * above the SVD's value) at or above it — and kin_ik_step's DLS decision,
  * sigma_min < sigma_dls, is the SVD's */
@@ -1293,7 +1294,8 @@ static void test_sigma_certificate_agrees_with_svd(void **state)
 	const kin_model_t m = model();
 	uint64_t s = seed(41);
 	const double taus[] = {1e-4, 0.001, 0.005, 0.02, 0.05, 0.1, 0.2};
-	int below = 0, above = 0, svd_path = 0, fast_path = 0;
+	int below = 0, above = 0, svd_path = 0, fast_path = 0, lb_proves = 0;
+	double worst_ratio = 1.0;
 	for (int n = 0; n < 6000; n++) {
 		double q[KIN_NJ], jac[6 * KIN_NJ], qo[KIN_NJ], dq[KIN_NJ];
 		if (n % 2)
@@ -1302,6 +1304,14 @@ static void test_sigma_certificate_agrees_with_svd(void **state)
 			random_q(&s, &m, 0.0, q);
 		assert_int_equal(kin_jacobian(&m, q, jac), 0);
 		const double sv = kin_sigma_min_svd(jac);
+		const double lb = kin_sigma_lower(&m, q);
+		if (!(lb >= 0.0 && lb <= sv)) {
+			print_error("seed %llu case %d: closed-form bound %.17g above the SVD's %.17g\n",
+				    (unsigned long long)seed_base, n, lb, sv);
+			fail();
+		}
+		worst_ratio = fmin(worst_ratio, sv > 0.0 ? lb / sv : 1.0);
+		lb_proves += lb >= KIN_SIGMA_CERT;
 		for (size_t i = 0; i < sizeof taus / sizeof taus[0]; i++) {
 			if (fabs(sv - taus[i]) <= 1e-7 * taus[i])
 				continue;
@@ -1347,7 +1357,9 @@ static void test_sigma_certificate_agrees_with_svd(void **state)
 	}
 	print_message("    certificate = SVD in %d cases below tau, %d at or above; kin_ik: %d by the SVD, %d by the certificate\n",
 		      below, above, svd_path, fast_path);
-	assert_true(below > 3000 && above > 3000 && svd_path > 300 && fast_path > 1000);
+	print_message("    closed-form bound <= SVD everywhere (ratio >= %.3g), proves sigma_min >= 0.02 in %d of 6000\n",
+		      worst_ratio, lb_proves);
+	assert_true(below > 3000 && above > 3000 && svd_path > 300 && fast_path > 1000 && lb_proves > 1500);
 }
 
 int main(void)
