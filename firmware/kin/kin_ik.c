@@ -56,7 +56,7 @@ static double round_half_away(double x)
 static double nearest_turn(double a, double n, double lo, double hi, double *t)
 {
 	double best = 0.0, best_v = -1.0, best_d = 0.0;
-	const double base = a + KIN_2PI * round_half_away((n - a) / KIN_2PI);
+	const double base = a + KIN_2PI * round_half_away((n - a) * (1.0 / KIN_2PI));
 	if (base >= lo && base <= hi) {
 		*t = base; /* the turn nearest n, within the limits */
 		return 0.0;
@@ -85,17 +85,20 @@ static double norm2(double x, double y)
 	return hypot(x, y);
 }
 
+/* c = a b^T (c distinct from a and b) */
+static void mul_t(const double a[9], const double b[9], double c[9])
+{
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			c[3 * i + j] = a[3 * i] * b[3 * j] + a[3 * i + 1] * b[3 * j + 1] + a[3 * i + 2] * b[3 * j + 2];
+}
+
 static bool finite_n(const double *x, int n)
 {
 	for (int i = 0; i < n; i++)
 		if (!isfinite(x[i]))
 			return false;
 	return true;
-}
-
-static bool frame_ok(const kin_frame_t *t)
-{
-	return finite_n(t->p, 3) && finite_n(t->r, 9);
 }
 
 /* q clamped into the limits, non-finite entries taken as 0 */
@@ -145,12 +148,11 @@ static double sigma_lower(const kin_model_t *m, double xp, double vz, double vx,
 
 /* where q stands: the wrist centre's x in the arm plane (shoulder), the
  * sine of the elbow angle, sin q5; and, when lb is not NULL, sigma_lower */
-static void config_of_lb(const kin_model_t *m, const double *q, double *xp, double *se, double *sw, double *lb)
+static void config_sc(const kin_model_t *m, const double c[KIN_NJ], const double sn[KIN_NJ], double *xp, double *se,
+		      double *sw, double *lb)
 {
 	const kin_arm_geom_t *g = &m->geom;
-	double s3, c3, s2, c2;
-	kin_sincos(q[2], &s3, &c3);
-	kin_sincos(q[1], &s2, &c2);
+	const double s3 = sn[2], c3 = c[2], s2 = sn[1], c2 = c[1];
 	/* v = upper + e^(i q3) fore, in the arm plane's z + i x */
 	const double vz = g->upper_m[1] + c3 * g->fore_m[1] - s3 * g->fore_m[0];
 	const double vx = g->upper_m[0] + s3 * g->fore_m[1] + c3 * g->fore_m[0];
@@ -160,12 +162,21 @@ static void config_of_lb(const kin_model_t *m, const double *q, double *xp, doub
 	*se = (s3 * (g->fore_m[1] * g->upper_m[1] + g->fore_m[0] * g->upper_m[0]) +
 	       c3 * (g->fore_m[0] * g->upper_m[1] - g->fore_m[1] * g->upper_m[0])) /
 	      (g->upper_len_m * g->fore_len_m);
-	double c5;
-	kin_sincos(q[4], sw, &c5);
+	*sw = sn[4];
 	if (lb) {
 		const double fz3 = c3 * g->fore_m[1] - s3 * g->fore_m[0], fx3 = s3 * g->fore_m[1] + c3 * g->fore_m[0];
-		*lb = sigma_lower(m, *xp, vz, vx, fz3, fx3, *sw, c5);
+		*lb = sigma_lower(m, *xp, vz, vx, fz3, fx3, sn[4], c[4]);
 	}
+}
+
+/* config_sc at q */
+static void config_of_lb(const kin_model_t *m, const double *q, double *xp, double *se, double *sw, double *lb)
+{
+	double c[KIN_NJ] = {0.0}, sn[KIN_NJ] = {0.0};
+	kin_sincos(q[1], &sn[1], &c[1]);
+	kin_sincos(q[2], &sn[2], &c[2]);
+	kin_sincos(q[4], &sn[4], &c[4]);
+	config_sc(m, c, sn, xp, se, sw, lb);
 }
 
 static void config_of(const kin_model_t *m, const double *q, double *xp, double *se, double *sw)
@@ -173,12 +184,9 @@ static void config_of(const kin_model_t *m, const double *q, double *xp, double 
 	config_of_lb(m, q, xp, se, sw, NULL);
 }
 
-/* the KIN_IK_*_SINGULAR flags of q and, when lb is not NULL, sigma_lower */
-static uint32_t singular_flags_lb(const kin_model_t *m, const double *q, double *lb)
+static uint32_t flags_of(const kin_model_t *m, double xp, double se, double sw)
 {
-	double xp, se, sw;
 	uint32_t f = 0;
-	config_of_lb(m, q, &xp, &se, &sw, lb);
 	if (fabs(sw) < KIN_SINGULAR_TOL)
 		f |= KIN_IK_WRIST_SINGULAR;
 	if (fabs(se) < KIN_SINGULAR_TOL)
@@ -188,9 +196,12 @@ static uint32_t singular_flags_lb(const kin_model_t *m, const double *q, double 
 	return f;
 }
 
+/* the KIN_IK_*_SINGULAR flags of q */
 static uint32_t singular_flags(const kin_model_t *m, const double *q)
 {
-	return singular_flags_lb(m, q, NULL);
+	double xp, se, sw;
+	config_of(m, q, &xp, &se, &sw);
+	return flags_of(m, xp, se, sw);
 }
 
 /* q4, q5, q6 of the wrist matrix M = Rz(q4) Ry(q5) Rz(q6) with q5 >= 0; the
@@ -281,8 +292,7 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 	ik_arm_t arm[4];
 
 	/* flange orientation and the wrist centre */
-	kin_m3_transpose(m->tool.r, r6);
-	kin_m3_mul(t->r, r6, r6);
+	mul_t(t->r, m->tool.r, r6);
 	kin_rot_apply(r6, m->wrist_offset_m, wc);
 	for (int i = 0; i < 3; i++)
 		wc[i] = t->p[i] - wc[i] - g->base_m[i];
@@ -299,25 +309,22 @@ static int ik_closed(const kin_model_t *m, const kin_frame_t *t, const double *q
 	const double ce = (g->fore_m[1] * g->upper_m[1] + g->fore_m[0] * g->upper_m[0]) / (l2 * l3);
 	const double se = (g->fore_m[0] * g->upper_m[1] - g->fore_m[1] * g->upper_m[0]) / (l2 * l3);
 	double xps[2], uz = wc[2] - g->shoulder_m[1], lws[2];
-	double cq1n, sq1n;
-	kin_sincos(q_near[0], &sq1n, &cq1n);
 
 	for (int s = 0; s < 2; s++) {
 		const double xp = (s == 0 ? 1.0 : -1.0) * sqrt(xp2);
-		double c1 = cq1n, s1 = sq1n, q1 = q_near[0];
+		double c1, s1, q1 = q_near[0];
 		/* q1 = atan2(wc y, wc x) - atan2(d, xp), its cosine and sine by the
 		 * product of the two directions */
-		if (rr > 1e-12) {
-			const double cx = wc[0] * xp + wc[1] * d, sx = wc[1] * xp - wc[0] * d;
-			const double n = norm2(cx, sx);
-			if (n > 0.0) {
-				c1 = cx / n;
-				s1 = sx / n;
-				q1 = kin_atan2(sx, cx);
-			} else {
+		const double cx = wc[0] * xp + wc[1] * d, sx = wc[1] * xp - wc[0] * d;
+		const double n = norm2(cx, sx);
+		if (rr > 1e-12 && n > 0.0) {
+			c1 = cx / n;
+			s1 = sx / n;
+			q1 = kin_atan2(sx, cx);
+		} else {
+			if (rr > 1e-12)
 				q1 = kin_atan2(wc[1], wc[0]) - kin_atan2(d, xp);
-				kin_sincos(q1, &s1, &c1);
-			}
+			kin_sincos(q1, &s1, &c1);
 		}
 		/* the wrist centre in the arm plane relative to joint 2: z + i x */
 		const double ux = xp - g->shoulder_m[0];
@@ -551,29 +558,37 @@ double kin_sigma_min_svd(const double jac[6 * KIN_NJ])
 static void pose_error(const kin_frame_t *f, const kin_frame_t *t, double e[6])
 {
 	double rt[9];
-	kin_m3_transpose(f->r, rt);
-	kin_m3_mul(t->r, rt, rt);
+	mul_t(t->r, f->r, rt);
 	for (int i = 0; i < 3; i++)
 		e[i] = t->p[i] - f->p[i];
 	kin_rot_to_rotvec(rt, &e[3]);
 }
 
+/* |p_t - p_f| and the angle of R_t R_f^T (the norm of pose_error's parts,
+ * without the rotation's axis) */
+static void pose_error_norms(const kin_frame_t *f, const kin_frame_t *t, double *pos, double *rot)
+{
+	double rt[9];
+	mul_t(t->r, f->r, rt);
+	const double d[3] = {t->p[0] - f->p[0], t->p[1] - f->p[1], t->p[2] - f->p[2]};
+	const double w[3] = {0.5 * (rt[7] - rt[5]), 0.5 * (rt[2] - rt[6]), 0.5 * (rt[3] - rt[1])};
+	*pos = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+	*rot = kin_atan2(sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), 0.5 * (rt[0] + rt[4] + rt[8] - 1.0));
+}
+
 static void fill_errors(const kin_model_t *m, const double *q, const kin_frame_t *t, kin_ik_info_t *info)
 {
 	kin_frame_t f;
-	double e[6];
 	(void)kin_fk(m, q, &f);
-	pose_error(&f, t, e);
-	info->pos_err_m = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-	info->rot_err_rad = sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]);
+	pose_error_norms(&f, t, &info->pos_err_m, &info->rot_err_rad);
 }
 
 static int check_target(const kin_frame_t *t)
 {
-	if (!frame_ok(t))
+	if (!finite_n(t->p, 3))
 		return PRIMO_ENONFINITE;
-	if (!kin_rot_valid(t->r, KIN_ROT_TOL))
-		return PRIMO_EINVAL;
+	if (!kin_rot_valid(t->r, KIN_ROT_TOL)) /* false also for a non-finite entry */
+		return finite_n(t->r, 9) ? PRIMO_EINVAL : PRIMO_ENONFINITE;
 	return 0;
 }
 
@@ -598,21 +613,22 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
 		return rc;
 	}
 	rc = ik_closed(m, target, q_near, q_out, &info->flags);
-	double jac[6 * KIN_NJ], e[6], lb;
+	double jac[6 * KIN_NJ], lb, xp, se, sw, c[KIN_NJ], sn[KIN_NJ];
 	kin_frame_t f;
-	info->flags |= singular_flags_lb(m, q_out, &lb);
+	for (int k = 0; k < KIN_NJ; k++)
+		kin_sincos(q_out[k], &sn[k], &c[k]);
+	config_sc(m, c, sn, &xp, &se, &sw, &lb);
+	info->flags |= flags_of(m, xp, se, sw);
 	/* sigma_min >= the bound: by the closed form's measures, else by the
 	 * factorization, else the SVD's value */
 	if (lb >= KIN_SIGMA_CERT) {
-		(void)kin_fk(m, q_out, &f);
+		kin_fk_sc(m, q_out, c, sn, &f);
 		info->sigma_min = KIN_SIGMA_CERT;
 	} else {
 		kin_jacobian_tool(m, q_out, jac, &f);
 		info->sigma_min = kin_sigma_at_least(jac, KIN_SIGMA_CERT) ? KIN_SIGMA_CERT : kin_sigma_min_svd(jac);
 	}
-	pose_error(&f, target, e);
-	info->pos_err_m = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-	info->rot_err_rad = sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]);
+	pose_error_norms(&f, target, &info->pos_err_m, &info->rot_err_rad);
 	return rc;
 }
 
@@ -691,10 +707,10 @@ static uint32_t bounded_step(const kin_model_t *m, const double *q_prev, const d
 static double weighted_error(const kin_model_t *m, const double *q, const kin_frame_t *t, double reach)
 {
 	kin_frame_t f;
-	double e[6];
+	double pos, rot;
 	(void)kin_fk(m, q, &f);
-	pose_error(&f, t, e);
-	return sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) + reach * sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]);
+	pose_error_norms(&f, t, &pos, &rot);
+	return pos + reach * rot;
 }
 
 int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_prev[KIN_NJ],

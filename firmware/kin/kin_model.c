@@ -208,13 +208,11 @@ static void add_rot_apply(const double r[9], const double x[3], double p[3])
 /* kin_chain for the kind kin_model_setup accepted (every joint frame
  * unrotated, axes z, y, y, z, y, z): the same products, the rotations'
  * zeros and the joint axes as columns taken as known */
-static void chain_of_kind(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
-			  double axes[KIN_NJ][3], double origins[KIN_NJ][3])
+static void chain_of_kind_sc(const kin_model_t *m, const double c[KIN_NJ], const double sn[KIN_NJ], kin_frame_t *last,
+			     double axes[KIN_NJ][3], double origins[KIN_NJ][3])
 {
 	static const int axis_col[KIN_NJ] = {2, 1, 1, 2, 1, 2};
-	double c[KIN_NJ], sn[KIN_NJ], p[3];
-	for (int k = 0; k < KIN_NJ; k++)
-		kin_sincos(q[k], &sn[k], &c[k]);
+	double p[3];
 	for (int i = 0; i < 3; i++)
 		p[i] = m->joint[0].frame.p[i];
 	/* Rz(q1) Ry(q2 + q3): joints 2 and 3 turn about the same axis */
@@ -242,6 +240,26 @@ static void chain_of_kind(const kin_model_t *m, const double q[KIN_NJ], kin_fram
 		last->p[i] = p[i];
 	for (int i = 0; i < 9; i++)
 		last->r[i] = r[i];
+}
+
+static void chain_of_kind(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
+			  double axes[KIN_NJ][3], double origins[KIN_NJ][3])
+{
+	double c[KIN_NJ], sn[KIN_NJ];
+	for (int k = 0; k < KIN_NJ; k++)
+		kin_sincos(q[k], &sn[k], &c[k]);
+	chain_of_kind_sc(m, c, sn, last, axes, origins);
+}
+
+void kin_fk_sc(const kin_model_t *m, const double q[KIN_NJ], const double c[KIN_NJ], const double sn[KIN_NJ],
+	       kin_frame_t *tool)
+{
+	kin_frame_t last;
+	if (m->geom.upper_len_m > 0.0)
+		chain_of_kind_sc(m, c, sn, &last, NULL, NULL);
+	else
+		kin_chain(m, q, &last, NULL, NULL);
+	kin_frame_mul(&last, &m->tool, tool);
 }
 
 void kin_chain(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,

@@ -28,6 +28,11 @@ double kin_atan2(double y, double x);
 void kin_chain(const kin_model_t *m, const double q[KIN_NJ], kin_frame_t *last,
 	       double axes[KIN_NJ][3], double origins[KIN_NJ][3]);
 
+/* kin_fk at q (finite) given c[k] = cos q[k], sn[k] = sin q[k] (used for a
+ * model kin_model_setup accepted) */
+void kin_fk_sc(const kin_model_t *m, const double q[KIN_NJ], const double c[KIN_NJ], const double sn[KIN_NJ],
+	       kin_frame_t *tool);
+
 /* the Jacobian and the tool frame at q in one pass (q finite) */
 void kin_jacobian_tool(const kin_model_t *m, const double q[KIN_NJ], double jac[6 * KIN_NJ], kin_frame_t *tool);
 
