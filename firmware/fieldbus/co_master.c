@@ -288,6 +288,14 @@ static void add_pdo(co_node_state_t *ns, bool tpdo, unsigned num, uint32_t cob, 
 	add_step(ns, CO_STEP_WRITE, comm, 1u, 4u, cob, slot, CO_STEPF_REMAP);
 }
 
+/* Switch off TPDO `num` (1..4), which the profile does not use: its COB-ID
+ * with bit 31 (not valid). A node without that PDO aborts: skipped. */
+static void off_tpdo(co_node_state_t *ns, unsigned num, uint32_t id)
+{
+	const uint32_t cob = 0x180u + 0x100u * (num - 1u) + id;
+	add_step(ns, CO_STEP_WRITE, (uint16_t)(0x1800u + num - 1u), 1u, 4u, cob | 0x80000000u, 0u, CO_STEPF_OPTIONAL);
+}
+
 static void add_tpdo(co_master_t *m, uint8_t node, uint16_t cob, uint8_t kind, uint8_t len)
 {
 	co_tpdo_t *t = &m->tpdo[m->n_tpdo++];
@@ -343,26 +351,34 @@ static void build_node(co_master_t *m, uint8_t i)
 			add_pdo(ns, false, 1u, 0x200u + id, map_drv_rpdo_fd, 4u, 1u);
 			add_pdo(ns, true, 1u, 0x180u + id, map_drv_t1_fd, 4u, 2u);
 			add_tpdo(m, i, (uint16_t)(0x180u + id), CO_TP_DRV_FD, 12u);
+			for (unsigned k = 2u; k <= 4u; k++)
+				off_tpdo(ns, k, id);
 		} else {
 			add_pdo(ns, false, 1u, 0x200u + id, map_drv_rpdo_c, 2u, 1u);
 			add_pdo(ns, true, 1u, 0x180u + id, map_drv_t1_c, 2u, 2u);
 			add_pdo(ns, true, 2u, 0x280u + id, map_drv_t2_c, 2u, 3u);
 			add_tpdo(m, i, (uint16_t)(0x180u + id), CO_TP_DRV_C1, 6u);
 			add_tpdo(m, i, (uint16_t)(0x280u + id), CO_TP_DRV_C2, 6u);
+			off_tpdo(ns, 3u, id);
+			off_tpdo(ns, 4u, id);
 		}
 	} else if (n->kind == CO_NODE_FT) {
 		if (fd) {
 			add_pdo(ns, true, 1u, 0x180u + id, map_ft_fd, 7u, 1u);
 			add_tpdo(m, i, (uint16_t)(0x180u + id), CO_TP_FT_FD, 25u);
+			for (unsigned k = 2u; k <= 4u; k++)
+				off_tpdo(ns, k, id);
 		} else {
 			for (unsigned k = 0; k < 3u; k++) {
 				add_pdo(ns, true, k + 1u, 0x180u + 0x100u * k + id, map_ft_c[k], 2u, (uint8_t)(k + 1u));
 				add_tpdo(m, i, (uint16_t)(0x180u + 0x100u * k + id), (uint8_t)(CO_TP_FT_C1 + k), 8u);
 			}
+			off_tpdo(ns, 4u, id);
 		}
 	} else {
 		add_pdo(ns, true, 1u, 0x180u + id, map_dist, 2u, 1u);
 		add_tpdo(m, i, (uint16_t)(0x180u + id), CO_TP_DIST, 5u);
+		/* (the distance sensor has one TPDO) */
 	}
 }
 
@@ -733,6 +749,16 @@ int co_master_poll(co_master_t *m, uint64_t now_us, co_txq_t *tx)
 	int rc = 0;
 	switch (m->phase) {
 	case CO_PHASE_INIT:
+		if (m->cfg.sync_first) {
+			/* lockstep: a SYNC first makes a lockstep plant keep simulated
+			 * time from here on (its timers otherwise run on the wall clock
+			 * until the first SYNC) */
+			co_frame_t *f = tx_slot(m, tx);
+			if (f == NULL)
+				return PRIMO_ENOSPC;
+			f->id = 0x080u;
+			f->len = 0u;
+		}
 		if (nmt(m, 0x82u, tx) != 0) /* reset communication: every node sends its boot-up */
 			return PRIMO_ENOSPC;
 		m->phase = CO_PHASE_BOOT;

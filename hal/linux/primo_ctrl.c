@@ -52,7 +52,7 @@ static void usage(FILE *f)
 {
 	fprintf(f,
 		"usage: " PROG " --can SPEC --moves FILE [options]\n"
-		"       " PROG " --replay LOG --moves FILE [the run's options]\n"
+		"       " PROG " --replay LOG --moves FILE [the run's --profile, --cycle-us, --mode]\n"
 		"  --can SPEC          simbus:PATH, socketcan:IFNAME, loopback:N\n"
 		"  --moves FILE        the moves program (joint / cart lines; see README)\n"
 		"  --profile P         classic (default: CAN 2.0A, 8-byte PDOs) or fd (CAN FD 12-byte PDOs)\n"
@@ -775,6 +775,7 @@ int main(int argc, char **argv)
 	app_cfg_default(&cfg, &g_km, o.profile, o.cycle_us);
 	if (o.max_missed)
 		cfg.bus.max_missed_tpdo = (uint8_t)o.max_missed;
+	cfg.bus.sync_first = !o.realtime;
 	for (uint16_t k = 0; k < g_prog.n; k++) {
 		const app_move_t *mv = &g_prog.move[k];
 		if (mv->kind != APP_MOVE_JOINT)

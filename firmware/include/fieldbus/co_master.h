@@ -84,6 +84,9 @@ typedef struct co_master_cfg {
 	double following_window_rad;  /* 0x6065 */
 	uint16_t following_timeout_ms;/* 0x6066 */
 	double max_abs_velocity_rad_s;/* decoded inputs beyond this are "absurd" */
+	bool sync_first;              /* lockstep: one SYNC before the NMT reset (a lockstep
+	                                 plant's timers run on the wall clock until its first
+	                                 SYNC; after it, on simulated time: deterministic) */
 } co_master_cfg_t;
 
 /* Fills cfg with the defaults of primo's cell: drives 1..6 (device type
