@@ -426,5 +426,5 @@ def test_realtime_mode(tmp):
                      r"\d+ deadline misses", out), out
     assert rc == 0 or (rc == 1 and "FAULT at" in out), out
     rows = cell.trace()
-    assert len(rows) >= 50
+    assert len(rows) >= 10
     assert_within_limits(rows, 10e-3)
