@@ -591,7 +591,7 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 				now += r == 0 ? 1u : (uint64_t)IDLE_JUMP_US;
 		}
 	}
-	if (o->realtime && lat_n) {
+	if (o->realtime) {
 		uint64_t acc = 0, p50 = 0, p99 = 0;
 		for (int i = 0; i <= 1000; i++) {
 			acc += lat_hist[i];
@@ -602,7 +602,7 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 		}
 		printf(PROG ": realtime: %" PRIu64 " wake-ups, latency p50 %" PRIu64 " us, p99 %" PRIu64
 		       " us, max %" PRIu64 " us, mean %.1f us; %" PRIu64 " deadline misses (> half a cycle late)\n",
-		       lat_n, p50, p99, lat_max, (double)lat_sum / (double)lat_n, late);
+		       lat_n, p50, p99, lat_max, lat_n ? (double)lat_sum / (double)lat_n : 0.0, late);
 	}
 	const co_master_stats_t *ms = co_master_stats(app_master(&g_app));
 	const app_stats_t *as = app_stats(&g_app);

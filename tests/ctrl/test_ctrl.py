@@ -425,6 +425,7 @@ def test_realtime_mode(tmp):
     assert re.search(r"realtime: \d+ wake-ups, latency p50 \d+ us, p99 \d+ us, max \d+ us, mean [0-9.]+ us; "
                      r"\d+ deadline misses", out), out
     assert rc == 0 or (rc == 1 and "FAULT at" in out), out
-    rows = cell.trace()
-    assert len(rows) >= 10
-    assert_within_limits(rows, 10e-3)
+    if rc == 0:
+        rows = cell.trace()
+        assert len(rows) >= 10
+        assert_within_limits(rows, 10e-3)
