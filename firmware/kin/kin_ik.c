@@ -603,14 +603,17 @@ static void info_clear(kin_ik_info_t *info)
 int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[KIN_NJ],
 	   double q_out[KIN_NJ], kin_ik_info_t *info)
 {
-	kin_ik_info_t local;
-	if (!info)
-		info = &local;
-	info_clear(info);
 	int rc = finite_n(q_near, KIN_NJ) ? check_target(target) : PRIMO_ENONFINITE;
+	if (info)
+		info_clear(info);
 	if (rc) {
 		safe_hold(m, q_near, q_out);
 		return rc;
+	}
+	if (!info) {
+		/* no report asked for: the closed form alone decides q_out and rc */
+		uint32_t flags;
+		return ik_closed(m, target, q_near, q_out, &flags);
 	}
 	rc = ik_closed(m, target, q_near, q_out, &info->flags);
 	double jac[6 * KIN_NJ], lb, xp, se, sw, c[KIN_NJ], sn[KIN_NJ];
@@ -812,7 +815,9 @@ int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_
 		}
 	}
 	flags |= lim;
-	info->flags = flags | singular_flags(m, q_out);
-	fill_errors(m, q_out, target, info);
+	if (info != &local) { /* the report only where asked for */
+		info->flags = flags | singular_flags(m, q_out);
+		fill_errors(m, q_out, target, info);
+	}
 	return (flags & (KIN_IK_UNREACHABLE | KIN_IK_LIMITED | KIN_IK_RECONFIGURE)) ? PRIMO_ERANGE : 0;
 }

@@ -1328,6 +1328,12 @@ static void test_sigma_certificate_agrees_with_svd(void **state)
 		kin_frame_t t;
 		kin_ik_info_t info;
 		kin_fk(&m, q, &t);
+		/* without info the same answer, from the closed form alone */
+		double qn[KIN_NJ], q_a[KIN_NJ], q_b[KIN_NJ];
+		for (int k = 0; k < KIN_NJ; k++)
+			qn[k] = q[k] + uni(&s, -0.3, 0.3);
+		assert_int_equal(kin_ik(&m, &t, qn, q_a, &info), kin_ik(&m, &t, qn, q_b, NULL));
+		assert_true(memcmp(q_a, q_b, sizeof q_a) == 0);
 		if (kin_ik(&m, &t, q, qo, &info) == 0 && max_abs_diff(q, qo, KIN_NJ) < 1e-9) {
 			double jo[6 * KIN_NJ];
 			kin_jacobian(&m, qo, jo);
@@ -1346,7 +1352,9 @@ static void test_sigma_certificate_agrees_with_svd(void **state)
 		const double dls[] = {0.005, 0.05};
 		for (int i = 0; i < 2; i++) {
 			const double bound = fmax(KIN_SIGMA_CERT, dls[i]);
-			kin_ik_step(&m, &t, q, dq, dls[i], qo, &info);
+			const int rc_step = kin_ik_step(&m, &t, q, dq, dls[i], qo, &info);
+			assert_int_equal(kin_ik_step(&m, &t, q, dq, dls[i], q_b, NULL), rc_step);
+			assert_true(memcmp(qo, q_b, sizeof qo) == 0);
 			if (sv < bound * (1.0 - 1e-7))
 				assert_true(fabs(info.sigma_min - sv) <= 1e-12);
 			else if (sv > bound * (1.0 + 1e-7))

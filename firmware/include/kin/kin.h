@@ -151,7 +151,9 @@ typedef struct kin_ik_info {
  * Closed-form IK for the spherical wrist: of the (up to 8) configurations
  * (shoulder, elbow, wrist) within the joint limits, the one nearest to
  * q_near (weighted joint distance, geom.weight; every joint taken modulo
- * 2 pi nearest q_near within its limits). info may be NULL.
+ * 2 pi nearest q_near within its limits). info may be NULL: then only the
+ * closed form runs (no flags, sigma_min or pose error to fill: about half
+ * the cost; q_out and the return code are the same).
  * @retval 0 a solution within limits reaching the pose (info->flags may
  *         report singularities), PRIMO_ERANGE out of reach or no
  *         configuration within the limits (q_out = the nearest admissible
@@ -179,7 +181,8 @@ int kin_ik(const kin_model_t *m, const kin_frame_t *target, const double q_near[
  * (KIN_IK_RECONFIGURE), it takes the DLS step on q_prev's branch. A
  * suggested sigma_dls for the rx60 at 1 ms: 0.005 to 0.02 (sigma_min is
  * about 0.24 |q5| near the wrist singularity, 0.11 |q3| at the stretched
- * elbow). info may be NULL.
+ * elbow). info may be NULL (then the report's singularity flags and pose
+ * error are not computed; q_out and the return code are the same).
  * @retval 0, PRIMO_ERANGE (q_out is a safe step, but toward a target that is
  *         unreachable, cut by the limits or in another configuration:
  *         info->flags say which), PRIMO_ENONFINITE,
