@@ -402,8 +402,11 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 		hal_can_close(&io.ch);
 		return 1;
 	}
+	/* the log is flushed once per step (after its frames were sent): every
+	 * line whole and on disk up to a crash, one write per cycle */
+	static char logbuf[1 << 16];
 	if (io.log)
-		setvbuf(io.log, NULL, _IOLBF, 0);
+		setvbuf(io.log, logbuf, _IOFBF, sizeof logbuf);
 	if (io.trace)
 		trace_header(io.trace);
 	int rc = app_init(&g_app, cfg, &g_km, &g_prog);
