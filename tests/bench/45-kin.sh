@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Benchmark of the kinematics (firmware/kin): ns per call of kin_fk,
-# kin_jacobian, kin_ik (closed form, 8 configurations, with the info's SVD)
-# and kin_ik_step (the cycle IK) on random joint states within the limits —
+# kin_jacobian, kin_ik (closed form, 8 configurations, with the info's
+# report: flags, sigma_min, pose error), kin_ik_noinfo (kin_ik with info
+# NULL: the closed form alone) and kin_ik_step (the cycle IK) on random
+# joint states within the limits —
 # the median and minimum of many short passes (short, so that the minimum
 # is a pass the shared machine's scheduler left alone); and instructions per
 # call counted by valgrind (callgrind, collecting only inside the function:
@@ -27,7 +29,9 @@ instr_per_call() { # function [class]
 	local cls=${2:-all}
 	local out="$tmp/cg.$1.$cls"
 	local line
-	if ! line=$(valgrind --tool=callgrind --toggle-collect="$1" --callgrind-out-file="$out" \
+	local fn=$1
+	[ "$fn" = kin_ik_noinfo ] && fn=kin_ik
+	if ! line=$(valgrind --tool=callgrind --toggle-collect="$fn" --callgrind-out-file="$out" \
 		"$bench" --inputs "$inputs" --only "$1" --count "$calls" --class "$cls" 2>"$tmp/vg.log"); then
 		echo "error"
 		return
@@ -46,7 +50,7 @@ out=$("$bench" --inputs "$inputs" --repeat "$repeat") || exit 1
 echo "firmware/kin: $inputs random joint states, median (min) of $repeat passes; instr/call: valgrind callgrind over $calls calls"
 echo "  (all inputs; regular: sigma_min >= 0.05, the common case; singular: sigma_min < 0.02, where the SVD runs)"
 printf '%-13s %10s %10s %11s %11s %11s\n' function "median ns" "min ns" instr/call regular singular
-for f in kin_fk kin_jacobian kin_ik kin_ik_step; do
+for f in kin_fk kin_jacobian kin_ik kin_ik_noinfo kin_ik_step; do
 	line=$(printf '%s\n' "$out" | grep "^fn=$f ")
 	printf '%-13s %10s %10s %11s %11s %11s\n' "$f" "$(field "$line" median_ns)" "$(field "$line" min_ns)" \
 		"$(instr_per_call "$f")" "$(instr_per_call "$f" regular)" "$(instr_per_call "$f" singular)"

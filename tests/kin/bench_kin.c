@@ -105,14 +105,20 @@ static void call(const kin_model_t *m, int fn, const input_t *in, const double *
 		kin_ik(m, &in->pose, in->q_near, q, &info);
 		sink += q[3];
 		break;
-	default:
+	case 4:
+		kin_ik(m, &in->pose, in->q_near, q, NULL);
+		sink += q[3];
+		break;
+	case 3:
 		kin_ik_step(m, &in->next, in->q, dq_max, 0.005, q, &info);
 		sink += q[3];
 		break;
 	}
 }
 
-static const char *const names[] = {"kin_fk", "kin_jacobian", "kin_ik", "kin_ik_step"};
+/* kin_ik_noinfo: kin_ik with info NULL (callgrind collects it as kin_ik) */
+#define NFN 5
+static const char *const names[NFN] = {"kin_fk", "kin_jacobian", "kin_ik", "kin_ik_step", "kin_ik_noinfo"};
 
 int main(int argc, char **argv)
 {
@@ -136,11 +142,11 @@ int main(int argc, char **argv)
 			count = atoi(argv[++i]);
 		else if (!strcmp(argv[i], "--only") && i + 1 < argc) {
 			const char *f = argv[++i];
-			for (int k = 0; k < 4; k++)
+			for (int k = 0; k < NFN; k++)
 				if (!strcmp(f, names[k]))
 					only = k;
 			if (only < 0) {
-				fprintf(stderr, "kin_bench: unknown function %s (kin_fk, kin_jacobian, kin_ik, kin_ik_step)\n", f);
+				fprintf(stderr, "kin_bench: unknown function %s (kin_fk, kin_jacobian, kin_ik, kin_ik_step, kin_ik_noinfo)\n", f);
 				return 2;
 			}
 		} else {
@@ -169,7 +175,7 @@ int main(int argc, char **argv)
 		       count + (only == 0 ? 2 * n : 0) + (only == 1 ? class_calls : 0), sink);
 		return 0;
 	}
-	for (int fn = 0; fn < 4; fn++) {
+	for (int fn = 0; fn < NFN; fn++) {
 		double t[MAX_REPEAT];
 		for (int r = 0; r < repeat; r++) {
 			const double t0 = now_ns();
