@@ -706,14 +706,20 @@ static uint32_t bounded_step(const kin_model_t *m, const double *q_prev, const d
 	return flags;
 }
 
-/* |position error| + reach * |rotation error| of q toward t */
+/* |position error| + reach * |rotation error| of the frame f toward t */
+static double weighted_error_of(const kin_frame_t *f, const kin_frame_t *t, double reach)
+{
+	double pos, rot;
+	pose_error_norms(f, t, &pos, &rot);
+	return pos + reach * rot;
+}
+
+/* the same of q */
 static double weighted_error(const kin_model_t *m, const double *q, const kin_frame_t *t, double reach)
 {
 	kin_frame_t f;
-	double pos, rot;
 	(void)kin_fk(m, q, &f);
-	pose_error_norms(&f, t, &pos, &rot);
-	return pos + reach * rot;
+	return weighted_error_of(&f, t, reach);
 }
 
 int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_prev[KIN_NJ],
@@ -792,7 +798,7 @@ int kin_ik_step(const kin_model_t *m, const kin_frame_t *target, const double q_
 		const double reach = m->geom.upper_len_m + m->geom.fore_len_m;
 		const double t = cf_ok ? clampd(2.0 * (1.0 - ratio), 0.0, 1.0) : 0.0;
 		const double alpha = t * t * (3.0 - 2.0 * t);
-		const double e0 = weighted_error(m, q_prev, target, reach);
+		const double e0 = weighted_error_of(&f, target, reach); /* f: the tool at q_prev */
 		if (alpha < 1.0 && !(cf_ok && e0 > KIN_TRACK_CYCLES * reach * dq_min)) {
 			double q_dls[KIN_NJ], d[KIN_NJ];
 			dls_step(a, v, sigma, smin, sigma_dls, &f, target, d);
