@@ -118,15 +118,15 @@ static void safe_hold(const kin_model_t *m, const double *q, double *q_out)
  * sigma(J_w) / |T^-1| (|T^-1| = sqrt(1 + |r|^2 / 4) + |r| / 2) and, from the
  * block inverse [A^-1 0; -C^-1 B A^-1 C^-1], 1 / sigma(J_w) <= max(1/a,
  * 1/c) + |B| / (a c), i.e. sigma(J_w) >= a c / (max(a, c) + |B|), with a =
- * sigma(A), c = sigma(C), |B| = sqrt 2 (axes 1, 2 = 3 perpendicular). C = [z4 z5 z6]: C^T C has eigenvalues 1, 1 +- cos q5, so c
- * = |sin q5| / sqrt(1 + |cos q5|). A, rows permuted, is [xp 0; (-d, 0)^T P]
- * with xp the wrist centre's distance in the arm plane from axis 1, d the
- * lateral offset and P the planar 2 x 2 of joints 2 and 3 (columns the
- * vectors from them to w: |P|_F^2 = |v|^2 + l3^2, det P = v x forearm), so
- * likewise a >= |xp| p / (max(|xp|, p) + |d|) with p = sigma(P) in closed
- * form. A margin of
- * 1e-6 covers rounding and the table's 1e-9 (tests/kin checks it against
- * the SVD).
+ * sigma(A), c = sigma(C), |B| = sqrt 2 (axes 1, 2 = 3 perpendicular).
+ * C = [z4 z5 z6]: C^T C has eigenvalues 1, 1 +- cos q5, so c = |sin q5| /
+ * sqrt(1 + |cos q5|). A, rows permuted, is [xp 0; (-d, 0)^T P] with xp the
+ * wrist centre's distance in the arm plane from axis 1, d the lateral
+ * offset and P the planar 2 x 2 of joints 2 and 3 (columns the vectors from
+ * them to w: |P|_F^2 = |v|^2 + l3^2, det P = v x forearm), so likewise a >=
+ * |xp| p / (max(|xp|, p) + |d|) with p = sigma(P) in closed form. A margin
+ * of 1e-6 covers rounding and the table's 1e-9 (tests/kin checks the bound
+ * against the SVD).
  */
 static double sigma_lower(const kin_model_t *m, double xp, double vz, double vx, double fz3, double fx3,
 			  double s5, double c5)
