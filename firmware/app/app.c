@@ -504,10 +504,9 @@ static double cart_joint_ratio(const app_t *a)
 		for (int m = 0; m < 3; m++) {
 			otg_state_t s;
 			kin_frame_t pose;
-			kin_ik_info_t info;
 			otg_traj_at(&a->tr, t + (double)(m - 1) * h, &s);
 			task_pose(a, s.p, &pose);
-			if (kin_ik(a->km, &pose, qn, q[m], &info) != 0)
+			if (kin_ik(a->km, &pose, qn, q[m], (kin_ik_info_t *)0) != 0)
 				return 1e9; /* unreachable on the way: refuse (slowing cannot help) */
 		}
 		/* a configuration change between the three (a wrist flip at a
