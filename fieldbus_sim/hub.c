@@ -19,6 +19,7 @@
 #define NS_PER_S 1000000000u
 #define HUB_LOG_IFACE "simbus"
 #define HUB_MAX_STEPS 100000u /* frames per round / per ADVANCE, bounds every loop */
+#define HUB_OUTQ_MARGIN 4u    /* messages one frame can cause per client (RX, STATE, error) */
 
 /* SocketCAN error-frame payload bytes (linux/can/error.h). */
 #define ERR_CRTL_RX_WARNING 0x04u
@@ -45,6 +46,18 @@ static uint64_t mono_ns(void)
 	struct timespec ts;
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (uint64_t)ts.tv_sec * NS_PER_S + (uint64_t)ts.tv_nsec;
+}
+
+static uint64_t wall_ns(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (uint64_t)ts.tv_sec * NS_PER_S + (uint64_t)ts.tv_nsec;
+}
+
+uint64_t hub_epoch_ns(const hub_t *h)
+{
+	return h->cfg.epoch_ns;
 }
 
 uint64_t hub_now_ns(const hub_t *h)
@@ -74,6 +87,7 @@ static bool chance(hub_t *h, double p)
 	return p > 0.0 && (p >= 1.0 || rng_unit(h) < p);
 }
 
+
 static const char *node_name(const hub_t *h, uint32_t i)
 {
 	return h->node[i].name[0] ? h->node[i].name : "(no HELLO yet)";
@@ -88,7 +102,7 @@ static void drop_client(hub_t *h, uint32_t i, const char *why, bool counted);
 static bool client_send(hub_t *h, uint32_t i, const uint8_t *msg, size_t n)
 {
 	hub_node_t *c = &h->node[i];
-	if (c->fd < 0 || c->st == HUB_FREE) {
+	if (c->fd < 0 || c->st == HUB_FREE || c->st == HUB_CLOSING) {
 		return false;
 	}
 	if (c->out_count == 0u) {
@@ -102,9 +116,21 @@ static bool client_send(hub_t *h, uint32_t i, const uint8_t *msg, size_t n)
 			return false;
 		}
 	}
-	if (c->out_count >= HUB_OUTQ_LEN || n > SIMBUS_MAX_MSG) {
-		h->stats.c.queue_overflows++;
-		drop_client(h, i, "receive queue overflow (the client does not read)", true);
+	if (n > SIMBUS_MAX_MSG) {
+		return false; /* cannot happen: every message is built here */
+	}
+	if (c->out_count >= HUB_OUTQ_LEN) {
+		/* Realtime: the client misses it, as a full SocketCAN receive
+		 * queue drops frames; counted and told with DROPPED. (With the
+		 * virtual clock the bus waits before a queue can fill.) */
+		if (c->rx_missed == 0u) {
+			report(h, "client %u '%s': receive queue full, frames missed (it does not keep up)",
+			       i, node_name(h, i));
+		}
+		if (c->rx_missed < UINT32_MAX) {
+			c->rx_missed++;
+		}
+		h->stats.c.rx_missed++;
 		return false;
 	}
 	const uint32_t slot = (c->out_head + c->out_count) % HUB_OUTQ_LEN;
@@ -154,9 +180,31 @@ static void flush_out(hub_t *h, uint32_t i)
 		}
 		c->out_head = (c->out_head + 1u) % HUB_OUTQ_LEN;
 		c->out_count--;
+		c->stall_since_ns = 0;
+		if (c->rx_missed > 0u && c->out_count < HUB_OUTQ_LEN / 2u) {
+			uint8_t msg[SIMBUS_MAX_MSG];
+			const int m = simbus_wire_encode(msg, sizeof(msg), SIMBUS_MSG_DROPPED, 0,
+			                                 c->rx_missed, hub_now_ns(h), NULL, 0);
+			c->rx_missed = 0;
+			if (m > 0) {
+				(void)client_send(h, i, msg, (size_t)m);
+			}
+		}
 	}
 	if (c->out_count == 0u && c->stats_pending) {
 		send_stats(h, i);
+	}
+}
+
+/* Best-effort BYE with a reason (and payload) straight to the socket. */
+static void send_bye(hub_t *h, uint32_t i, uint32_t reason, const void *pl, size_t plen)
+{
+	hub_node_t *c = &h->node[i];
+	uint8_t msg[SIMBUS_MAX_MSG];
+	const int m = simbus_wire_encode(msg, sizeof(msg), SIMBUS_MSG_BYE, 0, reason, hub_now_ns(h),
+	                                 pl, plen);
+	if (c->fd >= 0 && m > 0) {
+		(void)send(c->fd, msg, (size_t)m, MSG_DONTWAIT | MSG_NOSIGNAL);
 	}
 }
 
@@ -189,16 +237,31 @@ static void log_frame(hub_t *h, const hal_can_frame_t *f)
 	if (h->log == NULL) {
 		return;
 	}
-	char line[HAL_CAN_TEXT_MAX];
-	if (hal_can_text_format_log(line, sizeof(line), f, HUB_LOG_IFACE) > 0) {
-		fputs(line, h->log);
-		fputc('\n', h->log);
+	char line[HAL_CAN_TEXT_MAX + 1u];
+	hal_can_frame_t g = *f;
+	g.ts_ns += h->cfg.epoch_ns;
+	const int n = hal_can_text_format_log(line, sizeof(line) - 1u, &g, HUB_LOG_IFACE);
+	if (n > 0) {
+		/* The log is line-buffered: each line reaches the file whole, at
+		 * once (tail -f, a SIGKILL keeps every frame logged). */
+		line[n] = '\n';
+		(void)fwrite(line, 1, (size_t)n + 1u, h->log);
 	}
 }
 
 static void send_frame_to(hub_t *h, uint32_t i, const hal_can_frame_t *f)
 {
 	uint8_t msg[SIMBUS_MAX_MSG];
+	if (f->ts_ns < h->last_rx_ns) {
+		hal_can_frame_t g = *f; /* never before a frame already delivered */
+		g.ts_ns = h->last_rx_ns;
+		const int k = simbus_wire_encode_frame(msg, sizeof(msg), SIMBUS_MSG_RX, &g);
+		if (k > 0) {
+			(void)client_send(h, i, msg, (size_t)k);
+		}
+		return;
+	}
+	h->last_rx_ns = f->ts_ns;
 	const int n = simbus_wire_encode_frame(msg, sizeof(msg), SIMBUS_MSG_RX, f);
 	if (n > 0) {
 		(void)client_send(h, i, msg, (size_t)n);
@@ -235,8 +298,11 @@ static void send_state(hub_t *h, uint32_t i)
 
 static void flush_txq(hub_t *h, uint32_t i)
 {
-	h->stats.c.tx_discarded += h->node[i].tx_count;
-	h->node[i].tx_count = 0;
+	hub_node_t *c = &h->node[i];
+	h->stats.c.tx_discarded += c->tx_count;
+	c->tx_lost += c->tx_count;
+	c->tx_lost_total += c->tx_count;
+	c->tx_count = 0;
 }
 
 /* Enters bus-off: no more transmission or reception for this client. */
@@ -352,6 +418,37 @@ static int arbitrate(hub_t *h)
 	return best;
 }
 
+static bool same_frame(const hal_can_frame_t *a, const hal_can_frame_t *b)
+{
+	return a->id == b->id && a->flags == b->flags && a->len == b->len &&
+	       ((a->flags & HAL_CAN_FLAG_RTR) != 0u || memcmp(a->data, b->data, a->len) == 0);
+}
+
+/* Other nodes whose head frame starts at the same time with the same
+ * identifier (arbitration cannot tell them apart): with the same content
+ * they send one frame together; with other data their bits clash (bit
+ * error, an error frame, both retransmit), as on a real bus. */
+static void find_same_id(hub_t *h, uint32_t src, uint64_t start)
+{
+	const hal_can_frame_t *f = tx_head(h, src);
+	const uint64_t key = arb_key(f);
+	h->inflight_n_also = 0;
+	h->inflight_collision = false;
+	for (uint32_t i = 0; i < HUB_NODES; i++) {
+		hub_node_t *c = &h->node[i];
+		if (i == src || c->tx_count == 0u || c->bus_off || arb_key(tx_head(h, i)) != key ||
+		    c->tx_arrival_ns[c->tx_head] > start) {
+			continue;
+		}
+		h->inflight_also[h->inflight_n_also] = i;
+		h->inflight_also_gen[h->inflight_n_also] = c->gen;
+		h->inflight_n_also++;
+		if (!same_frame(f, tx_head(h, i))) {
+			h->inflight_collision = true;
+		}
+	}
+}
+
 /* Puts the head frame of node src on the bus from bus time start. */
 static void begin_tx(hub_t *h, uint32_t src, uint64_t start)
 {
@@ -366,7 +463,8 @@ static void begin_tx(hub_t *h, uint32_t src, uint64_t start)
 		memset(&bt, 0, sizeof(bt)); /* cannot happen: frames are checked on entry */
 	}
 	h->inflight_bits = simbus_bittime_total(&bt);
-	h->inflight_corrupt = chance(h, h->cfg.corrupt_p);
+	find_same_id(h, src, start);
+	h->inflight_corrupt = chance(h, h->cfg.corrupt_p) || h->inflight_collision;
 	if (h->inflight_corrupt) {
 		/* Destroyed at a random bit before the ACK delimiter, followed by
 		 * an error flag, error delimiter and intermission. */
@@ -381,6 +479,20 @@ static void begin_tx(hub_t *h, uint32_t src, uint64_t start)
 	h->inflight_end_ns = start + simbus_bittime_ns(&bt, h->cfg.bitrate, h->cfg.dbitrate);
 }
 
+/* True when node i was one of the transmitters of the frame in flight. */
+static bool was_transmitter(const hub_t *h, uint32_t i, uint32_t src)
+{
+	if (i == src) {
+		return true;
+	}
+	for (uint32_t k = 0; k < h->inflight_n_also; k++) {
+		if (h->inflight_also[k] == i && h->node[i].gen == h->inflight_also_gen[k]) {
+			return true;
+		}
+	}
+	return false;
+}
+
 static void deliver_error_all(hub_t *h, uint32_t src, uint64_t ts)
 {
 	hal_can_frame_t e;
@@ -391,7 +503,7 @@ static void deliver_error_all(hub_t *h, uint32_t src, uint64_t ts)
 		if (!is_receiver(h, i)) {
 			continue;
 		}
-		if (i == src) {
+		if (was_transmitter(h, i, src)) {
 			h->node[i].tec = (uint16_t)(h->node[i].tec + 8u);
 		} else if (h->node[i].rec < 255u) {
 			h->node[i].rec++;
@@ -413,29 +525,58 @@ static void deliver_frame(hub_t *h, uint32_t src, const hal_can_frame_t *f)
 	}
 }
 
-static void queue_delayed(hub_t *h, uint32_t src, const hal_can_frame_t *f, uint64_t due)
+/* One sender per standard identifier: a second connected node sending an
+ * identifier another connected node sends is counted and reported once. */
+static void note_sender(hub_t *h, uint32_t src, const hal_can_frame_t *f)
 {
-	for (uint32_t k = 0; k < HUB_DELAYQ_LEN; k++) {
-		if (!h->delayq[k].used) {
-			h->delayq[k].used = true;
-			h->delayq[k].f = *f;
-			h->delayq[k].src = src;
-			h->delayq[k].due_ns = due;
-			h->delay_count++;
-			return;
+	if (src >= HUB_MAX_CLIENTS || (f->flags & HAL_CAN_FLAG_EFF) != 0u || f->id > 0x7FFu) {
+		return;
+	}
+	const uint32_t id = f->id;
+	const uint32_t o = h->id_owner[id];
+	if (o != 0u && o - 1u != src && h->node[o - 1u].gen == h->id_owner_gen[id] &&
+	    h->node[o - 1u].st == HUB_ACTIVE) {
+		h->stats.c.id_conflicts++;
+		if ((h->id_reported[id / 8u] & (1u << (id % 8u))) == 0u) {
+			h->id_reported[id / 8u] = (uint8_t)(h->id_reported[id / 8u] | (1u << (id % 8u)));
+			report(h, "identifier 0x%03X is sent by both '%s' and '%s' (two nodes with the same ID?)",
+			       (unsigned)id, node_name(h, o - 1u), node_name(h, src));
 		}
 	}
-	deliver_frame(h, src, f); /* full: deliver now rather than lose it */
+	h->id_owner[id] = (uint8_t)(src + 1u);
+	h->id_owner_gen[id] = h->node[src].gen;
+}
+
+static void queue_delayed(hub_t *h, uint32_t src, const hal_can_frame_t *f, uint64_t due)
+{
+	if (h->delay_count >= HUB_DELAYQ_LEN) {
+		deliver_frame(h, src, f); /* full: deliver now rather than lose it */
+		return;
+	}
+	if (h->delay_count > 0u) {
+		const uint32_t last = (h->delay_head + h->delay_count - 1u) % HUB_DELAYQ_LEN;
+		if (due < h->delayq[last].due_ns) {
+			due = h->delayq[last].due_ns; /* frames keep their order on the bus */
+		}
+	}
+	hub_delayed_t *d = &h->delayq[(h->delay_head + h->delay_count) % HUB_DELAYQ_LEN];
+	d->f = *f;
+	d->f.ts_ns = due;
+	d->src = src;
+	d->due_ns = due;
+	h->delay_count++;
 }
 
 static void deliver_due(hub_t *h, uint64_t now)
 {
 	for (uint32_t k = 0; k < HUB_DELAYQ_LEN && h->delay_count > 0u; k++) {
-		if (h->delayq[k].used && h->delayq[k].due_ns <= now) {
-			h->delayq[k].used = false;
-			h->delay_count--;
-			deliver_frame(h, h->delayq[k].src, &h->delayq[k].f);
+		hub_delayed_t *d = &h->delayq[h->delay_head];
+		if (d->due_ns > now) {
+			return;
 		}
+		h->delay_head = (h->delay_head + 1u) % HUB_DELAYQ_LEN;
+		h->delay_count--;
+		deliver_frame(h, d->src, &d->f);
 	}
 }
 
@@ -451,7 +592,15 @@ static void complete_tx(hub_t *h)
 	if (h->inflight_corrupt || !alive) {
 		/* Corrupted, or the transmitter vanished mid-frame: an error frame
 		 * for everyone; a live transmitter retries automatically. */
-		if (h->inflight_corrupt) {
+		if (h->inflight_collision) {
+			h->stats.c.id_collisions++;
+			if (!h->cfg.quiet && h->stats.c.id_collisions == 1u) {
+				report(h, "identifier 0x%X sent with different data by '%s' and '%s' at once: "
+				          "bit errors (two nodes with the same ID?)",
+				       (unsigned)h->inflight_f.id, node_name(h, src),
+				       node_name(h, h->inflight_also[0]));
+			}
+		} else if (h->inflight_corrupt) {
 			h->stats.c.corruptions++;
 		}
 		hub_stats_error(&h->stats, end - h->inflight_start_ns, end);
@@ -461,6 +610,14 @@ static void complete_tx(hub_t *h)
 	hal_can_frame_t f = h->inflight_f;
 	f.ts_ns = end;
 	tx_pop(h, src);
+	for (uint32_t k = 0; k < h->inflight_n_also; k++) {
+		const uint32_t o = h->inflight_also[k];
+		if (h->node[o].gen == h->inflight_also_gen[k] && h->node[o].tx_count > 0u) {
+			tx_pop(h, o); /* the same frame, sent together */
+			h->stats.c.id_merged++;
+		}
+	}
+	note_sender(h, src, &f);
 	hub_stats_frame(&h->stats, f.id, (f.flags & HAL_CAN_FLAG_EFF) != 0u, h->inflight_bits,
 	                end - h->inflight_start_ns, end);
 	if (src == HUB_NODE_BABBLE) {
@@ -469,9 +626,10 @@ static void complete_tx(hub_t *h)
 	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
 		if (is_receiver(h, i)) {
 			hub_node_t *c = &h->node[i];
-			if (i == src && c->tec > 0u) {
+			const bool tx = was_transmitter(h, i, src);
+			if (tx && c->tec > 0u) {
 				c->tec--;
-			} else if (i != src && c->rec > 0u) {
+			} else if (!tx && c->rec > 0u) {
 				c->rec = (uint16_t)(c->rec > 127u ? 119u : c->rec - 1u);
 			}
 			update_state(h, i, end);
@@ -537,40 +695,87 @@ static void tick(hub_t *h, uint64_t now)
 	hub_stats_tick(&h->stats, now);
 }
 
+/* Virtual clock back-pressure: a frame may go on the bus only when every
+ * receiver has room for what it causes (the frame, a state change, an
+ * error frame). Clients holding the bus are timed from the first wait. */
+static bool receivers_have_room(hub_t *h)
+{
+	bool room = true;
+	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
+		hub_node_t *c = &h->node[i];
+		if (is_receiver(h, i) && c->out_count + HUB_OUTQ_MARGIN > HUB_OUTQ_LEN) {
+			room = false;
+			if (c->stall_since_ns == 0u) {
+				c->stall_since_ns = mono_ns();
+			}
+		}
+	}
+	return room;
+}
+
 /* Virtual clock: transmits every pending frame, one at a time, each round
- * re-arbitrating among the queue heads. */
-static void run_bus_virtual(hub_t *h)
+ * re-arbitrating among the queue heads. Returns false when it stopped
+ * because a receiver's queue is full (the bus waits for it). */
+static bool run_bus_virtual(hub_t *h)
 {
 	for (uint32_t step = 0; step < HUB_MAX_STEPS; step++) {
 		bus_off_check(h, h->bus_ns);
 		babble_inject(h, h->bus_ns);
 		const int w = arbitrate(h);
 		if (w < 0) {
-			return;
+			break;
+		}
+		if (!receivers_have_room(h)) {
+			if (!h->stalled) {
+				h->stalled = true;
+				h->stats.c.stalls++;
+			}
+			return false;
 		}
 		const uint64_t arrival = h->node[w].tx_arrival_ns[h->node[w].tx_head];
 		begin_tx(h, (uint32_t)w, arrival > h->bus_ns ? arrival : h->bus_ns);
 		complete_tx(h);
 		tick(h, h->bus_ns);
 	}
+	h->stalled = false;
+	return true;
 }
 
-/* Virtual clock ADVANCE: the bus is idle until t (babbling node excepted). */
-static void advance_virtual(hub_t *h, uint64_t t)
+/* Virtual clock ADVANCE: the bus is idle until t (babbling node excepted).
+ * Returns false when the bus had to wait for a reader first (call again). */
+static bool advance_virtual(hub_t *h, uint64_t t)
 {
-	run_bus_virtual(h);
+	if (!run_bus_virtual(h)) {
+		return false;
+	}
 	for (uint32_t step = 0; step < HUB_MAX_STEPS && h->cfg.babble && h->babble_next_ns <= t;
 	     step++) {
 		if (h->babble_next_ns > h->bus_ns) {
 			h->bus_ns = h->babble_next_ns;
 		}
-		run_bus_virtual(h);
+		if (!run_bus_virtual(h)) {
+			return false;
+		}
 	}
 	if (t > h->bus_ns) {
 		h->bus_ns = t;
 	}
 	bus_off_check(h, h->bus_ns);
 	tick(h, h->bus_ns);
+	return true;
+}
+
+/* Completes a waiting ADVANCE once the bus can run; then its clients are
+ * read again. */
+static void advance_pending(hub_t *h)
+{
+	if (!h->adv_pending || !advance_virtual(h, h->adv_ns)) {
+		return;
+	}
+	h->adv_pending = false;
+	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
+		h->node[i].adv_wait = false;
+	}
 }
 
 /* Realtime clock: frames occupy the bus in wall-clock time. */
@@ -600,13 +805,88 @@ static void run_bus_realtime(hub_t *h)
 
 /* ---- client input ---- */
 
-/* Virtual clock: frames a client queued before closing still go out (the
- * bus is run first). In realtime they are discarded with the client. */
-static void flush_before_close(hub_t *h)
+/* A client that said BYE or hung up: it receives nothing more, its queued
+ * frames still go on the bus (both clocks); once they are out, a BYE
+ * answer (for a BYE) and the slot is freed (reap_closing). */
+static void begin_close(hub_t *h, uint32_t i, bool bye)
 {
-	if (h->cfg.clock == HUB_CLOCK_VIRTUAL) {
-		run_bus_virtual(h);
+	hub_node_t *c = &h->node[i];
+	c->st = HUB_CLOSING;
+	c->bye_reply = bye;
+	c->out_count = 0;
+	c->stats_pending = false;
+	c->flush_pending = false;
+	if (!bye && c->fd >= 0) {
+		close(c->fd);
+		c->fd = -1;
 	}
+}
+
+/* Frees the closing clients whose frames are all out; answers FLUSH. */
+static void reap_closing(hub_t *h)
+{
+	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
+		hub_node_t *c = &h->node[i];
+		if (c->st == HUB_ACTIVE && c->flush_pending && c->tx_count == 0u) {
+			uint8_t msg[SIMBUS_MAX_MSG];
+			const int m = simbus_wire_encode(msg, sizeof(msg), SIMBUS_MSG_FLUSHED, 0, c->tx_lost,
+			                                 hub_now_ns(h), NULL, 0);
+			c->flush_pending = false;
+			c->tx_lost = 0;
+			if (m > 0) {
+				(void)client_send(h, i, msg, (size_t)m);
+			}
+		}
+		if (c->st != HUB_CLOSING || c->tx_count > 0u) {
+			continue;
+		}
+		if (c->bye_reply) {
+			uint8_t pl[4];
+			simbus_put_u32(pl, c->tx_lost_total);
+			send_bye(h, i, SIMBUS_BYE_ORDERLY, pl, sizeof(pl));
+		}
+		drop_client(h, i, NULL, false);
+	}
+}
+
+/* Connections without HELLO in time, and (virtual clock) clients that hold
+ * the bus for longer than --stall-timeout without reading. */
+static void check_timeouts(hub_t *h)
+{
+	const uint64_t now = mono_ns();
+	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
+		hub_node_t *c = &h->node[i];
+		if (c->st == HUB_CONNECTED && now >= c->hello_deadline_ns) {
+			h->stats.c.no_hello++;
+			send_bye(h, i, SIMBUS_BYE_NO_HELLO, NULL, 0);
+			drop_client(h, i, "no HELLO within 2 s", true);
+		} else if (c->st == HUB_ACTIVE && h->stalled && h->cfg.stall_timeout_ns > 0u &&
+		           c->stall_since_ns != 0u && now - c->stall_since_ns >= h->cfg.stall_timeout_ns) {
+			char why[128];
+			snprintf(why, sizeof(why),
+			         "read nothing for %.1f s while the bus waited for it (receive queue full)",
+			         (double)h->cfg.stall_timeout_ns / 1e9);
+			h->stats.c.queue_overflows++;
+			send_bye(h, i, SIMBUS_BYE_STALLED, NULL, 0);
+			drop_client(h, i, why, true);
+		}
+	}
+}
+
+/* Monotonic time of the next timeout check, or UINT64_MAX. */
+static uint64_t next_timeout(const hub_t *h)
+{
+	uint64_t dl = UINT64_MAX;
+	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
+		const hub_node_t *c = &h->node[i];
+		if (c->st == HUB_CONNECTED && c->hello_deadline_ns < dl) {
+			dl = c->hello_deadline_ns;
+		} else if (c->st == HUB_ACTIVE && h->stalled && h->cfg.stall_timeout_ns > 0u &&
+		           c->stall_since_ns != 0u && c->stall_since_ns + h->cfg.stall_timeout_ns < dl) {
+			dl = c->stall_since_ns + h->cfg.stall_timeout_ns;
+		}
+	}
+	return dl;
 }
 
 static void malformed(hub_t *h, uint32_t i, const char *why)
@@ -642,12 +922,13 @@ static void on_hello(hub_t *h, uint32_t i, const simbus_msg_t *m)
 	}
 	c->recv_own = (m->flags & SIMBUS_HELLO_RECV_OWN) != 0u;
 	c->st = HUB_ACTIVE;
-	uint8_t pl[16];
+	uint8_t pl[SIMBUS_WELCOME_LEN];
 	uint8_t msg[SIMBUS_MAX_MSG];
 	const uint64_t now = hub_now_ns(h);
 	simbus_put_u32(pl, h->cfg.bitrate);
 	simbus_put_u32(pl + 4, h->cfg.dbitrate);
 	simbus_put_u64(pl + 8, now);
+	simbus_put_u64(pl + 16, h->cfg.epoch_ns);
 	const int n = simbus_wire_encode(msg, sizeof(msg), SIMBUS_MSG_WELCOME, 0, i, now, pl, sizeof(pl));
 	if (n > 0 && client_send(h, i, msg, (size_t)n)) {
 		if (h->cfg.bus_off && h->bus_off_done && strcmp(c->name, h->cfg.bus_off_name) == 0) {
@@ -687,14 +968,33 @@ static bool on_datagram(hub_t *h, uint32_t i, const uint8_t *buf, size_t n)
 		}
 		break;
 	}
-	case SIMBUS_MSG_ADVANCE:
+	case SIMBUS_MSG_ADVANCE: {
 		if (m.payload_len != 8u) {
 			malformed(h, i, "ADVANCE without its 8-byte time");
 			return false;
 		}
-		if (h->cfg.clock == HUB_CLOCK_VIRTUAL) {
-			advance_virtual(h, simbus_get_u64(m.payload));
+		const uint64_t t = simbus_get_u64(m.payload);
+		if (t > SIMBUS_MAX_BUS_NS) {
+			malformed(h, i, "ADVANCE beyond the bus clock's range (2^62 ns)");
+			return false;
 		}
+		if (h->cfg.clock != HUB_CLOCK_VIRTUAL) {
+			break;
+		}
+		if (h->adv_pending || !advance_virtual(h, t)) {
+			/* the bus waits for a reader: this client's next messages
+			 * are read once the ADVANCE is done */
+			if (!h->adv_pending || t > h->adv_ns) {
+				h->adv_ns = t;
+			}
+			h->adv_pending = true;
+			c->adv_wait = true;
+		}
+		break;
+	}
+	case SIMBUS_MSG_FLUSH:
+		c->flush_pending = true;
+		reap_closing(h);
 		break;
 	case SIMBUS_MSG_STATS_REQ:
 		if (c->out_count > 0u) {
@@ -704,8 +1004,11 @@ static bool on_datagram(hub_t *h, uint32_t i, const uint8_t *buf, size_t n)
 		}
 		break;
 	case SIMBUS_MSG_BYE:
-		flush_before_close(h);
-		drop_client(h, i, NULL, false);
+		if (c->st == HUB_CONNECTED) {
+			drop_client(h, i, NULL, false);
+		} else {
+			begin_close(h, i, true);
+		}
 		return false;
 	default: {
 		char t[40];
@@ -722,7 +1025,8 @@ static void read_client(hub_t *h, uint32_t i)
 	uint8_t buf[SIMBUS_MAX_MSG + 1u];
 	for (uint32_t k = 0; k < HUB_READ_BURST; k++) {
 		hub_node_t *c = &h->node[i];
-		if (c->st == HUB_FREE || c->tx_count >= HUB_TXQ_LEN) {
+		if (c->st == HUB_FREE || c->st == HUB_CLOSING || c->adv_wait ||
+		    c->tx_count >= HUB_TXQ_LEN) {
 			return; /* full: leave the rest in the socket (back-pressure) */
 		}
 		const ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_DONTWAIT | MSG_TRUNC);
@@ -740,8 +1044,8 @@ static void read_client(hub_t *h, uint32_t i)
 				return;
 			}
 			h->stats.c.clients_lost++;
-			flush_before_close(h);
-			drop_client(h, i, "closed without BYE", false);
+			report(h, "client %u '%s': closed without BYE", i, node_name(h, i));
+			begin_close(h, i, false);
 			return;
 		}
 		if ((size_t)n > SIMBUS_MAX_MSG) {
@@ -773,6 +1077,13 @@ static void accept_clients(hub_t *h)
 		if (slot == HUB_MAX_CLIENTS) {
 			report(h, "refusing a client: all %u slots in use", HUB_MAX_CLIENTS);
 			h->stats.c.clients_dropped++;
+			h->stats.c.refused_full++;
+			uint8_t msg[SIMBUS_MAX_MSG];
+			const int m = simbus_wire_encode(msg, sizeof(msg), SIMBUS_MSG_BYE, 0, SIMBUS_BYE_FULL,
+			                                 hub_now_ns(h), NULL, 0);
+			if (m > 0) {
+				(void)send(fd, msg, (size_t)m, MSG_DONTWAIT | MSG_NOSIGNAL);
+			}
 			close(fd);
 			continue;
 		}
@@ -782,6 +1093,7 @@ static void accept_clients(hub_t *h)
 		c->gen = gen;
 		c->fd = fd;
 		c->st = HUB_CONNECTED;
+		c->hello_deadline_ns = mono_ns() + (uint64_t)SIMBUS_HELLO_TIMEOUT_MS * 1000000u;
 	}
 }
 
@@ -887,6 +1199,7 @@ int hub_init(hub_t *h, const hub_cfg_t *cfg)
 			hub_fini(h);
 			return PRIMO_EIO;
 		}
+		(void)setvbuf(h->log, NULL, _IOLBF, BUFSIZ);
 	}
 	if (cfg->bridge_spec != NULL) {
 		const hal_can_config_t cc = {cfg->bridge_spec, "primo-bus", false};
@@ -900,6 +1213,9 @@ int hub_init(hub_t *h, const hub_cfg_t *cfg)
 		h->bridge_open = true;
 	}
 	h->mono_start_ns = mono_ns();
+	if (!cfg->epoch_set) {
+		h->cfg.epoch_ns = wall_ns();
+	}
 	return 0;
 }
 
@@ -923,11 +1239,11 @@ int hub_run(hub_t *h)
 		who[n++] = HUB_NODES;
 		for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
 			hub_node_t *c = &h->node[i];
-			if (c->st == HUB_FREE) {
+			if (c->st == HUB_FREE || c->st == HUB_CLOSING) {
 				continue;
 			}
 			pfd[n].fd = c->fd;
-			pfd[n].events = (short)((c->tx_count < HUB_TXQ_LEN ? POLLIN : 0) |
+			pfd[n].events = (short)((c->tx_count < HUB_TXQ_LEN && !c->adv_wait ? POLLIN : 0) |
 			                        (c->out_count > 0u || c->stats_pending ? POLLOUT : 0));
 			who[n++] = i;
 		}
@@ -938,6 +1254,14 @@ int hub_run(hub_t *h)
 		}
 		struct timespec tmo;
 		const struct timespec *ptmo = NULL;
+		const uint64_t tdl = next_timeout(h);
+		if (tdl != UINT64_MAX) {
+			const uint64_t m = mono_ns();
+			const uint64_t wait = tdl > m ? tdl - m : 0u;
+			tmo.tv_sec = (time_t)(wait / NS_PER_S);
+			tmo.tv_nsec = (long)(wait % NS_PER_S);
+			ptmo = &tmo;
+		}
 		if (h->cfg.clock == HUB_CLOCK_REALTIME) {
 			const uint64_t now = hub_now_ns(h);
 			uint64_t dl = now + NS_PER_S;
@@ -952,13 +1276,14 @@ int hub_run(hub_t *h)
 			if (h->cfg.bus_off && !h->bus_off_done) {
 				next_deadline(&dl, h->cfg.bus_off_ns);
 			}
-			for (uint32_t k = 0; k < HUB_DELAYQ_LEN && h->delay_count > 0u; k++) {
-				if (h->delayq[k].used) {
-					next_deadline(&dl, h->delayq[k].due_ns);
-				}
+			if (h->delay_count > 0u) {
+				next_deadline(&dl, h->delayq[h->delay_head].due_ns);
 			}
 			next_deadline(&dl, h->stats.window_start_ns + h->stats.window_ns);
-			const uint64_t wait = dl > now ? dl - now : 0u;
+			uint64_t wait = dl > now ? dl - now : 0u;
+			if (ptmo != NULL && (uint64_t)tmo.tv_sec * NS_PER_S + (uint64_t)tmo.tv_nsec < wait) {
+				wait = (uint64_t)tmo.tv_sec * NS_PER_S + (uint64_t)tmo.tv_nsec;
+			}
 			tmo.tv_sec = (time_t)(wait / NS_PER_S);
 			tmo.tv_nsec = (long)(wait % NS_PER_S);
 			ptmo = &tmo;
@@ -994,11 +1319,13 @@ int hub_run(hub_t *h)
 				}
 			}
 		}
+		check_timeouts(h);
 		if (h->cfg.clock == HUB_CLOCK_REALTIME) {
 			run_bus_realtime(h);
-		} else {
-			run_bus_virtual(h);
+		} else if (run_bus_virtual(h)) {
+			advance_pending(h);
 		}
+		reap_closing(h);
 	}
 	return 0;
 }
@@ -1017,6 +1344,9 @@ void hub_fini(hub_t *h)
 {
 	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
 		if (h->node[i].st != HUB_FREE) {
+			if (h->node[i].st != HUB_CLOSING) {
+				send_bye(h, i, SIMBUS_BYE_SHUTDOWN, NULL, 0);
+			}
 			drop_client(h, i, NULL, false);
 		}
 	}

@@ -55,9 +55,15 @@ typedef struct hub_cfg {
 	bool stats_at_exit;
 	uint64_t stats_interval_ns; /* 0: no periodic lines */
 	bool quiet;               /* no per-event lines on stderr */
+	bool epoch_set;           /* --epoch given */
+	uint64_t epoch_ns;        /* wall-clock time of bus time 0 (ns since 1970) */
+	uint64_t stall_timeout_ns; /* virtual clock: drop a client that reads nothing this
+	                              long while the bus waits for it; 0: wait forever */
 } hub_cfg_t;
 
-enum hub_client_state { HUB_FREE = 0, HUB_CONNECTED, HUB_ACTIVE };
+/* FREE -> CONNECTED (accepted) -> ACTIVE (HELLO) -> CLOSING (BYE or EOF:
+ * its queued frames still go out) -> FREE */
+enum hub_client_state { HUB_FREE = 0, HUB_CONNECTED, HUB_ACTIVE, HUB_CLOSING };
 
 typedef struct hub_node {
 	int fd; /* socket clients; -1 for internal nodes */
@@ -70,6 +76,14 @@ typedef struct hub_node {
 	uint16_t tec;
 	uint16_t rec;
 	bool stats_pending;
+	bool bye_reply;        /* CLOSING after a BYE: answer BYE when drained */
+	bool flush_pending;    /* FLUSH asked: answer FLUSHED when the txq is empty */
+	bool adv_wait;         /* its ADVANCE waits for the bus: read nothing more */
+	uint64_t hello_deadline_ns; /* CONNECTED: monotonic time HELLO must come by */
+	uint64_t stall_since_ns;    /* monotonic time its full queue began to hold the bus */
+	uint32_t tx_lost;      /* frames accepted but not transmitted (since FLUSHED) */
+	uint32_t tx_lost_total;
+	uint32_t rx_missed;    /* realtime: frames it missed since the last DROPPED */
 	/* frames waiting for the bus, FIFO */
 	hal_can_frame_t txq[HUB_TXQ_LEN];
 	uint64_t tx_arrival_ns[HUB_TXQ_LEN];
@@ -86,7 +100,6 @@ typedef struct hub_delayed {
 	hal_can_frame_t f;
 	uint32_t src;
 	uint64_t due_ns;
-	bool used;
 } hub_delayed_t;
 
 typedef struct hub {
@@ -104,6 +117,10 @@ typedef struct hub {
 	uint32_t inflight_gen;
 	hal_can_frame_t inflight_f;
 	bool inflight_corrupt;
+	bool inflight_collision;  /* same identifier, different data from another node */
+	uint32_t inflight_n_also; /* other nodes sending the same frame at once */
+	uint32_t inflight_also[HUB_NODES];
+	uint32_t inflight_also_gen[HUB_NODES];
 	uint64_t inflight_start_ns;
 	uint64_t inflight_end_ns;
 	uint32_t inflight_bits;
@@ -111,9 +128,19 @@ typedef struct hub {
 	uint64_t babble_next_ns;
 	uint32_t babble_seq;
 	bool bus_off_done;
-	/* realtime delayed delivery */
+	/* realtime delayed delivery: FIFO, due times non-decreasing */
 	hub_delayed_t delayq[HUB_DELAYQ_LEN];
+	uint32_t delay_head;
 	uint32_t delay_count;
+	uint64_t last_rx_ns; /* receivers' timestamps never go back */
+	/* virtual clock back-pressure */
+	bool stalled;          /* a receiver's queue is full: the bus waits */
+	bool adv_pending;      /* an ADVANCE waits for the bus */
+	uint64_t adv_ns;
+	/* one sender per standard identifier */
+	uint8_t id_owner[2048];     /* node + 1, 0: none yet */
+	uint32_t id_owner_gen[2048];
+	uint8_t id_reported[2048 / 8];
 	/* bridge */
 	bool bridge_open;
 	hal_can_chan_t bridge;
@@ -140,6 +167,9 @@ int hub_run(hub_t *h);
 /* Async-signal-safe: ask hub_run() to return / to print the stats. */
 void hub_request_stop(hub_t *h);
 void hub_request_stats(hub_t *h);
+
+/* Wall-clock time of the start (ns since 1970), or --epoch. */
+uint64_t hub_epoch_ns(const hub_t *h);
 
 /* Current bus time in ns. */
 uint64_t hub_now_ns(const hub_t *h);

@@ -129,12 +129,15 @@ static void put_counters(out_buf_t *o, const hub_counters_t *c)
 {
 	put(o,
 	    "\"malformed\":%" PRIu64 ",\"clients_dropped\":%" PRIu64 ",\"clients_lost\":%" PRIu64
-	    ",\"queue_overflows\":%" PRIu64 ",\"faults\":{\"dropped\":%" PRIu64
+	    ",\"queue_overflows\":%" PRIu64 ",\"rx_missed\":%" PRIu64 ",\"stalls\":%" PRIu64
+	    ",\"id_collisions\":%" PRIu64 ",\"id_merged\":%" PRIu64 ",\"id_conflicts\":%" PRIu64
+	    ",\"no_hello\":%" PRIu64 ",\"refused_full\":%" PRIu64 ",\"faults\":{\"dropped\":%" PRIu64
 	    ",\"corrupted\":%" PRIu64 ",\"delayed\":%" PRIu64 ",\"babble\":%" PRIu64
 	    ",\"bus_off\":%" PRIu64 ",\"tx_discarded\":%" PRIu64 "},\"bridge\":{\"rx\":%" PRIu64
 	    ",\"tx\":%" PRIu64 ",\"errors\":%" PRIu64 "}",
-	    c->malformed, c->clients_dropped, c->clients_lost, c->queue_overflows, c->drops,
-	    c->corruptions, c->delayed, c->babble_frames, c->bus_off_events, c->tx_discarded,
+	    c->malformed, c->clients_dropped, c->clients_lost, c->queue_overflows, c->rx_missed,
+	    c->stalls, c->id_collisions, c->id_merged, c->id_conflicts, c->no_hello, c->refused_full,
+	    c->drops, c->corruptions, c->delayed, c->babble_frames, c->bus_off_events, c->tx_discarded,
 	    c->bridge_rx, c->bridge_tx, c->bridge_errors);
 }
 
@@ -177,12 +180,17 @@ void hub_stats_print(const hub_stats_t *st, uint64_t now_ns, FILE *out)
 	        "  load: total %.2f%%, last %.3f s window %.2f%%, peak window %.2f%%\n"
 	        "  malformed %" PRIu64 ", clients dropped %" PRIu64 ", lost %" PRIu64
 	        ", queue overflows %" PRIu64 "\n"
+	        "  flow: stalls %" PRIu64 ", frames missed by slow readers %" PRIu64
+	        "; no HELLO %" PRIu64 ", refused (full) %" PRIu64 "\n"
+	        "  identifiers: collisions %" PRIu64 ", merged %" PRIu64 ", two senders %" PRIu64 "\n"
 	        "  faults: dropped %" PRIu64 ", corrupted %" PRIu64 ", delayed %" PRIu64
 	        ", babble %" PRIu64 ", bus-off %" PRIu64 " (frames discarded %" PRIu64 ")\n",
 	        (double)now_ns / 1e9, st->frames, st->bits, st->error_frames,
 	        100.0 * ratio(st->busy_ns, now_ns), (double)st->window_ns / 1e9,
 	        100.0 * st->last_window_load, 100.0 * st->peak_window_load, c->malformed,
-	        c->clients_dropped, c->clients_lost, c->queue_overflows, c->drops, c->corruptions,
+	        c->clients_dropped, c->clients_lost, c->queue_overflows, c->stalls, c->rx_missed,
+	        c->no_hello, c->refused_full, c->id_collisions, c->id_merged, c->id_conflicts,
+	        c->drops, c->corruptions,
 	        c->delayed, c->babble_frames, c->bus_off_events, c->tx_discarded);
 	if (c->bridge_rx || c->bridge_tx || c->bridge_errors) {
 		fprintf(out, "  bridge: rx %" PRIu64 ", tx %" PRIu64 ", errors %" PRIu64 "\n",

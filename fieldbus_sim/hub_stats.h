@@ -23,7 +23,14 @@ typedef struct hub_counters {
 	uint64_t malformed;        /* malformed datagrams (client dropped) */
 	uint64_t clients_dropped;  /* clients dropped for malformed input / overflow / errors */
 	uint64_t clients_lost;     /* clients that closed without BYE */
-	uint64_t queue_overflows;  /* receive queues that overflowed (client dropped) */
+	uint64_t queue_overflows;  /* clients dropped for not reading (virtual: stalled) */
+	uint64_t rx_missed;        /* realtime: frames clients missed (queue full; counted, DROPPED) */
+	uint64_t stalls;           /* virtual: times the bus waited for a reader */
+	uint64_t id_collisions;    /* same identifier, different data, at once: error frames */
+	uint64_t id_merged;        /* same frame from two nodes at once: one frame on the wire */
+	uint64_t id_conflicts;     /* a standard identifier sent by two connected nodes */
+	uint64_t no_hello;         /* connections dropped for sending no HELLO in time */
+	uint64_t refused_full;     /* connections refused: every slot in use */
 	uint64_t drops;            /* --drop: frames lost for all receivers */
 	uint64_t corruptions;      /* --corrupt: frames destroyed (error frames) */
 	uint64_t delayed;          /* --delay-us: frames delivered late */

@@ -43,7 +43,13 @@ static void usage(FILE *out)
 	    "                         every PERIOD_US from START_US of bus time\n"
 	    "  --bus-off NAME[@T_MS]  the client named NAME goes bus-off at bus time T ms\n"
 	    "                         (default 0): STATE BUS_OFF, its frames are discarded\n"
-	    "  --log FILE             candump -L log of every frame (interface \"simbus\")\n"
+	    "  --log FILE             candump -L log of every frame (interface \"simbus\"),\n"
+	    "                         line-buffered; timestamps: epoch + bus time\n"
+	    "  --epoch S              wall-clock time of bus time 0, seconds since 1970\n"
+	    "                         (default: the hub's start; 0 for logs in bus time)\n"
+	    "  --stall-timeout S      virtual clock: the bus waits for a client whose\n"
+	    "                         receive queue is full; one that reads nothing for S\n"
+	    "                         seconds (wall clock) is dropped (default 10; 0: never)\n"
 	    "  --stats                print the load report at exit (always on SIGUSR1)\n"
 	    "  --stats-interval S     print the bus load every S seconds of bus time\n"
 	    "  --bridge socketcan:IF  forward frames both ways to a SocketCAN interface\n"
@@ -107,7 +113,8 @@ static int parse_args(int argc, char **argv, hub_cfg_t *cfg)
 {
 	enum {
 		O_SOCKET = 256, O_BITRATE, O_DBITRATE, O_CLOCK, O_SEED, O_DROP, O_DELAY, O_CORRUPT,
-		O_BABBLE, O_BUSOFF, O_LOG, O_STATS, O_INTERVAL, O_BRIDGE, O_QUIET, O_HELP
+		O_BABBLE, O_BUSOFF, O_LOG, O_STATS, O_INTERVAL, O_BRIDGE, O_QUIET, O_HELP, O_EPOCH,
+		O_STALL
 	};
 	static const struct option opts[] = {
 	    {"socket", required_argument, NULL, O_SOCKET},
@@ -126,12 +133,15 @@ static int parse_args(int argc, char **argv, hub_cfg_t *cfg)
 	    {"bridge", required_argument, NULL, O_BRIDGE},
 	    {"quiet", no_argument, NULL, O_QUIET},
 	    {"help", no_argument, NULL, O_HELP},
+	    {"epoch", required_argument, NULL, O_EPOCH},
+	    {"stall-timeout", required_argument, NULL, O_STALL},
 	    {NULL, 0, NULL, 0},
 	};
 	memset(cfg, 0, sizeof(*cfg));
 	cfg->bitrate = 1000000u;
 	cfg->dbitrate = 5000000u;
 	cfg->seed = 1;
+	cfg->stall_timeout_ns = 10u * 1000000000u;
 	opterr = 0;
 	for (int guard = 0; guard < 4 * argc + 4; guard++) {
 		const int o = getopt_long(argc, argv, "", opts, NULL);
@@ -246,6 +256,25 @@ static int parse_args(int argc, char **argv, hub_cfg_t *cfg)
 		case O_QUIET:
 			cfg->quiet = true;
 			break;
+		case O_EPOCH: {
+			char *end = NULL;
+			const double s = strtod(a, &end);
+			if (end == a || *end != '\0' || !isfinite(s) || s < 0.0 || s > 4e9) {
+				return bad("--epoch", a, "expected seconds since 1970 between 0 and 4e9");
+			}
+			cfg->epoch_set = true;
+			cfg->epoch_ns = (uint64_t)llround(s * 1e6) * 1000u; /* us: what logs show */
+			break;
+		}
+		case O_STALL: {
+			char *end = NULL;
+			const double s = strtod(a, &end);
+			if (end == a || *end != '\0' || !isfinite(s) || s < 0.0 || s > 86400.0) {
+				return bad("--stall-timeout", a, "expected seconds between 0 and 86400");
+			}
+			cfg->stall_timeout_ns = (uint64_t)(s * 1e9);
+			break;
+		}
 		case O_HELP:
 			usage(stdout);
 			exit(0);

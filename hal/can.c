@@ -338,6 +338,33 @@ int hal_can_get_fd(const hal_can_chan_t *ch)
 	return ch->ops->get_fd(ch);
 }
 
+int hal_can_flush(hal_can_chan_t *ch, int32_t timeout_us)
+{
+	if (ch == NULL || ch->ops == NULL) {
+		return PRIMO_ECLOSED;
+	}
+	if (ch->ops->flush == NULL) {
+		return PRIMO_ENOTSUP;
+	}
+	return ch->ops->flush(ch, timeout_us);
+}
+
+uint64_t hal_can_epoch_ns(const hal_can_chan_t *ch)
+{
+	if (ch == NULL || ch->ops == NULL || ch->ops->epoch_ns == NULL) {
+		return 0;
+	}
+	return ch->ops->epoch_ns(ch);
+}
+
+const char *hal_can_closed_why(const hal_can_chan_t *ch)
+{
+	if (ch == NULL || ch->ops == NULL || ch->ops->closed_why == NULL) {
+		return "";
+	}
+	return ch->ops->closed_why(ch);
+}
+
 void hal_can_close(hal_can_chan_t *ch)
 {
 	if (ch == NULL || ch->ops == NULL) {

@@ -130,6 +130,14 @@ static void lb_close(hal_can_chan_t *ch)
 	n->head = 0;
 }
 
+/* Sends are delivered at once: nothing is ever waiting. */
+static int lb_flush(hal_can_chan_t *ch, int32_t timeout_us)
+{
+	(void)ch;
+	(void)timeout_us;
+	return 0;
+}
+
 static const struct hal_can_ops lb_ops = {
 	.name = "loopback",
 	.send = lb_send,
@@ -138,6 +146,7 @@ static const struct hal_can_ops lb_ops = {
 	.set_filters = lb_set_filters,
 	.get_status = lb_get_status,
 	.get_fd = NULL,
+	.flush = lb_flush,
 };
 
 int hal_can_loopback_open(hal_can_chan_t *ch, unsigned bus, const hal_can_config_t *cfg,

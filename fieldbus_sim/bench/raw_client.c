@@ -111,7 +111,7 @@ int raw_join(raw_client_t *c, const char *path, const char *name, uint8_t hello_
 	if (r != 0) {
 		return r;
 	}
-	if (m.type != SIMBUS_MSG_WELCOME || m.payload_len != 16u) {
+	if (m.type != SIMBUS_MSG_WELCOME || m.payload_len < 16u) {
 		return PRIMO_EINVAL;
 	}
 	c->index = m.id;

@@ -6,8 +6,12 @@
  * SIMBUS_HELLO_RECV_OWN) and wait up to HAL_CAN_SIMBUS_HELLO_TIMEOUT_MS
  * for WELCOME. recv: RX messages become frames (filters applied here, error
  * frames counted and passed through), STATE messages update the status kept
- * for get_status, STATS and unknown hub messages are skipped, BYE or a hang-up
- * closes the session (PRIMO_ECLOSED). close: BYE, then close the socket.
+ * for get_status, DROPPED adds to rx_dropped, STATS and unknown hub messages
+ * are skipped, BYE (its reason kept for closed_why) or a hang-up closes the
+ * session (PRIMO_ECLOSED). flush: FLUSH, then wait for FLUSHED (frames that
+ * arrive meanwhile are kept for recv). close: BYE, wait (bounded) for the
+ * hub's BYE, which comes once the frames this client queued are on the bus,
+ * then close the socket.
  */
 #include <errno.h>
 #include <poll.h>
@@ -65,7 +69,15 @@ static int send_dgram(struct hal_can_simbus *s, const uint8_t *buf, size_t n, in
  * PRIMO_EAGAIN, PRIMO_ECLOSED or PRIMO_EIO. */
 static int read_dgram(struct hal_can_simbus *s, uint8_t *buf, size_t size, size_t *n)
 {
-	const ssize_t r = recv(s->fd, buf, size, MSG_DONTWAIT | MSG_TRUNC);
+	ssize_t r = recv(s->fd, buf, size, MSG_DONTWAIT | MSG_TRUNC);
+	if (r < 0 && errno == ECONNRESET) {
+		/* the hub closed with our messages unread: the error comes
+		 * first, what it sent before (its BYE) is still queued */
+		r = recv(s->fd, buf, size, MSG_DONTWAIT | MSG_TRUNC);
+		if (r < 0 && errno == EAGAIN) {
+			r = 0;
+		}
+	}
 	if (r < 0) {
 		if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) {
 			return PRIMO_EAGAIN;
@@ -84,8 +96,13 @@ static int read_dgram(struct hal_can_simbus *s, uint8_t *buf, size_t size, size_
 	return 0;
 }
 
+static void add_sat(uint32_t *c, uint32_t n)
+{
+	*c = *c > UINT32_MAX - n ? UINT32_MAX : *c + n;
+}
+
 /* Handles one hub message. @retval 0 (frame in *f), PRIMO_EAGAIN (consumed,
- * no frame for the caller), PRIMO_ECLOSED */
+ * no frame for the caller), PRIMO_ECLOSED; FLUSHED: 1 (lost count in f->id) */
 static int on_msg(struct hal_can_simbus *s, const uint8_t *buf, size_t n, hal_can_frame_t *f)
 {
 	if (n < SIMBUS_HDR_SIZE) {
@@ -120,8 +137,15 @@ static int on_msg(struct hal_can_simbus *s, const uint8_t *buf, size_t n, hal_ca
 			s->st.rx_err = simbus_get_u16(buf + SIMBUS_HDR_SIZE + 2);
 		}
 		return PRIMO_EAGAIN;
+	case SIMBUS_MSG_DROPPED:
+		add_sat(&s->st.rx_dropped, simbus_get_u32(buf + 4));
+		return PRIMO_EAGAIN;
+	case SIMBUS_MSG_FLUSHED:
+		f->id = simbus_get_u32(buf + 4);
+		return 1;
 	case SIMBUS_MSG_BYE:
 		s->peer_closed = true;
+		s->bye_reason = (int32_t)(simbus_get_u32(buf + 4) & 0x7FFFFFFFu);
 		return PRIMO_ECLOSED;
 	default:
 		return PRIMO_EAGAIN; /* WELCOME again, STATS, or newer types */
@@ -145,6 +169,88 @@ static void take_control_msgs(struct hal_can_simbus *s)
 		}
 		hal_can_frame_t f;
 		(void)on_msg(s, buf, n, &f);
+	}
+}
+
+/* The frames a flush kept, FIFO. */
+static void pend_push(struct hal_can_simbus *s, const hal_can_frame_t *f)
+{
+	if (s->pend_n >= HAL_CAN_SIMBUS_PEND) {
+		add_sat(&s->st.rx_dropped, 1u);
+		return;
+	}
+	s->pend[(s->pend_head + s->pend_n) % HAL_CAN_SIMBUS_PEND] = *f;
+	s->pend_n++;
+}
+
+static int sb_flush(hal_can_chan_t *ch, int32_t timeout_us)
+{
+	struct hal_can_simbus *s = &ch->u.sb;
+	if (s->peer_closed) {
+		return PRIMO_ECLOSED;
+	}
+	const int64_t deadline = hal_linux_deadline_us(timeout_us);
+	uint8_t buf[SIMBUS_MAX_MSG];
+	const int n = simbus_wire_encode(buf, sizeof(buf), SIMBUS_MSG_FLUSH, 0, 0, 0, NULL, 0);
+	int rc = send_dgram(s, buf, (size_t)n, deadline, false);
+	if (rc != 0) {
+		return rc;
+	}
+	for (uint32_t k = 0; k < UINT32_MAX; k++) { /* ends by deadline or FLUSHED */
+		size_t m = 0;
+		rc = read_dgram(s, buf, sizeof(buf), &m);
+		if (rc == 0) {
+			hal_can_frame_t f;
+			rc = on_msg(s, buf, m, &f);
+			if (rc == 1) {
+				return f.id == 0u ? 0 : PRIMO_EIO;
+			}
+			if (rc == 0) {
+				pend_push(s, &f);
+			} else if (rc == PRIMO_ECLOSED) {
+				return rc;
+			}
+			continue;
+		}
+		if (rc != PRIMO_EAGAIN) {
+			return rc;
+		}
+		const int ms = hal_linux_poll_ms(deadline);
+		if (ms == 0) {
+			return PRIMO_ETIMEDOUT;
+		}
+		struct pollfd p = {.fd = s->fd, .events = POLLIN, .revents = 0};
+		if (poll(&p, 1, ms) < 0 && errno != EINTR) {
+			return PRIMO_EIO;
+		}
+	}
+	return PRIMO_ETIMEDOUT;
+}
+
+static uint64_t sb_epoch_ns(const hal_can_chan_t *ch)
+{
+	return ch->u.sb.epoch_ns;
+}
+
+static const char *sb_closed_why(const hal_can_chan_t *ch)
+{
+	const struct hal_can_simbus *s = &ch->u.sb;
+	if (!s->peer_closed) {
+		return "";
+	}
+	switch (s->bye_reason) {
+	case SIMBUS_BYE_FULL:
+		return "the bus hub is full (every client slot in use)";
+	case SIMBUS_BYE_NO_HELLO:
+		return "the bus hub dropped this client (no HELLO in time)";
+	case SIMBUS_BYE_STALLED:
+		return "the bus hub dropped this client: it read nothing while the bus waited for it";
+	case SIMBUS_BYE_SHUTDOWN:
+		return "the bus hub stopped";
+	case SIMBUS_BYE_ORDERLY:
+		return "the bus hub ended the session";
+	default:
+		return "the connection to the bus hub was lost (the hub died or dropped this client; see its log)";
 	}
 }
 
@@ -176,6 +282,12 @@ static int sb_recv(hal_can_chan_t *ch, hal_can_frame_t *f, int32_t timeout_us)
 	if (s->peer_closed) {
 		return PRIMO_ECLOSED;
 	}
+	if (s->pend_n > 0u) {
+		*f = s->pend[s->pend_head];
+		s->pend_head = (uint8_t)((s->pend_head + 1u) % HAL_CAN_SIMBUS_PEND);
+		s->pend_n--;
+		return 0;
+	}
 	const int64_t deadline = hal_linux_deadline_us(timeout_us);
 	uint8_t buf[SIMBUS_MAX_MSG];
 	for (uint32_t k = 0; k < UINT32_MAX; k++) { /* ends by deadline or data */
@@ -183,7 +295,7 @@ static int sb_recv(hal_can_chan_t *ch, hal_can_frame_t *f, int32_t timeout_us)
 		int rc = read_dgram(s, buf, sizeof(buf), &n);
 		if (rc == 0) {
 			rc = on_msg(s, buf, n, f);
-			if (rc != PRIMO_EAGAIN) {
+			if (rc == 0 || rc == PRIMO_ECLOSED) {
 				return rc;
 			}
 			continue; /* consumed a non-frame message: look again */
@@ -231,9 +343,31 @@ static void sb_close(hal_can_chan_t *ch)
 		return;
 	}
 	if (!s->peer_closed) {
-		uint8_t buf[SIMBUS_HDR_SIZE];
+		uint8_t buf[SIMBUS_MAX_MSG];
 		const int n = simbus_wire_encode(buf, sizeof(buf), SIMBUS_MSG_BYE, 0, 0, 0, NULL, 0);
-		(void)send(s->fd, buf, (size_t)n, MSG_DONTWAIT | MSG_NOSIGNAL);
+		const int64_t deadline =
+		    hal_linux_mono_us() + 1000 * (int64_t)HAL_CAN_SIMBUS_BYE_TIMEOUT_MS;
+		/* The hub answers BYE once this client's queued frames are on the
+		 * bus; until then (bounded) whatever else arrives is discarded. */
+		if (send_dgram(s, buf, (size_t)n, deadline, false) == 0) {
+			for (uint32_t k = 0; k < 1000000u; k++) {
+				size_t m = 0;
+				const int rc = read_dgram(s, buf, sizeof(buf), &m);
+				if (rc == PRIMO_ECLOSED || rc == PRIMO_EIO ||
+				    (rc == 0 && m >= SIMBUS_HDR_SIZE && buf[0] == SIMBUS_MSG_BYE)) {
+					break;
+				}
+				if (rc == 0) {
+					continue;
+				}
+				const int ms = hal_linux_poll_ms(deadline);
+				if (ms == 0) {
+					break;
+				}
+				struct pollfd p = {.fd = s->fd, .events = POLLIN, .revents = 0};
+				(void)poll(&p, 1, ms);
+			}
+		}
 	}
 	(void)close(s->fd);
 	s->fd = -1;
@@ -247,6 +381,9 @@ static const struct hal_can_ops sb_ops = {
 	.set_filters = sb_set_filters,
 	.get_status = sb_get_status,
 	.get_fd = sb_get_fd,
+	.flush = sb_flush,
+	.closed_why = sb_closed_why,
+	.epoch_ns = sb_epoch_ns,
 };
 
 static int fail(struct hal_can_simbus *s, char *msg, size_t msg_size, const char *path,
@@ -279,18 +416,23 @@ static int await_welcome(struct hal_can_simbus *s, char *msg, size_t msg_size, c
 			return fail(s, msg, msg_size, path, "reading WELCOME", errno);
 		}
 		if (rc == 0 && n >= SIMBUS_HDR_SIZE && buf[0] == SIMBUS_MSG_WELCOME) {
-			if (buf[2] != 16u || n != SIMBUS_HDR_SIZE + 16u) {
+			if ((buf[2] != 16u && buf[2] != SIMBUS_WELCOME_LEN) || n != SIMBUS_HDR_SIZE + buf[2]) {
 				return fail(s, msg, msg_size, path, "malformed WELCOME from the hub", 0);
 			}
 			s->client_index = simbus_get_u32(buf + 4);
 			s->bitrate = simbus_get_u32(buf + SIMBUS_HDR_SIZE);
 			s->dbitrate = simbus_get_u32(buf + SIMBUS_HDR_SIZE + 4);
+			s->epoch_ns = buf[2] >= 24u ? simbus_get_u64(buf + SIMBUS_HDR_SIZE + 16) : 0u;
 			return 0;
 		}
 		if (rc == 0) {
 			hal_can_frame_t f;
 			if (on_msg(s, buf, n, &f) == PRIMO_ECLOSED) {
-				return fail(s, msg, msg_size, path, "the hub said BYE during HELLO", 0);
+				return fail(s, msg, msg_size, path,
+				            s->bye_reason == SIMBUS_BYE_FULL
+				                ? "hub full: every client slot is in use (64 clients)"
+				                : "the hub said BYE during HELLO",
+				            0);
 			}
 			continue;
 		}
@@ -310,6 +452,7 @@ int hal_can_simbus_open(hal_can_chan_t *ch, const char *path, const hal_can_conf
 	struct hal_can_simbus *s = &ch->u.sb;
 	memset(s, 0, sizeof(*s));
 	s->fd = -1;
+	s->bye_reason = -1;
 	struct sockaddr_un addr;
 	memset(&addr, 0, sizeof(addr));
 	addr.sun_family = AF_UNIX;
@@ -338,9 +481,11 @@ int hal_can_simbus_open(hal_can_chan_t *ch, const char *path, const hal_can_conf
 	                                 cfg->recv_own ? SIMBUS_HELLO_RECV_OWN : 0u, SIMBUS_VERSION, 0,
 	                                 name, nlen);
 	const int64_t deadline = hal_linux_mono_us() + 1000 * (int64_t)HAL_CAN_SIMBUS_HELLO_TIMEOUT_MS;
-	if (send_dgram(s, buf, (size_t)n, deadline, false) != 0) {
+	const int hr = send_dgram(s, buf, (size_t)n, deadline, false);
+	if (hr != 0 && hr != PRIMO_ECLOSED) {
 		return fail(s, msg, msg_size, path, "sending HELLO failed", 0);
 	}
+	/* PRIMO_ECLOSED: the hub closed at once; its BYE says why */
 	s->st.state = HAL_CAN_STATE_ERROR_ACTIVE;
 	const int rc = await_welcome(s, msg, msg_size, path);
 	if (rc != 0) {

@@ -9,6 +9,7 @@
  * Exit status: 0 success, 1 run-time failure (cannot open, send failed,
  * dump --count not reached within --timeout-ms), 2 bad arguments.
  */
+#include <ctype.h>
 #include <errno.h>
 #include <signal.h>
 #include <inttypes.h>
@@ -23,6 +24,7 @@
 #include "primo/err.h"
 
 #define SEND_TIMEOUT_US 5000000 /* per frame */
+#define FLUSH_TIMEOUT_US 10000000 /* all frames on the bus */
 
 static const char usage_text[] =
 	"usage: primo-can send   --can SPEC [--gap-us N] FRAME...\n"
@@ -163,12 +165,76 @@ static const char *iface_of(const char *spec, char *buf, size_t size)
 	return "simbus";
 }
 
+static bool all_hex(const char *s, size_t n)
+{
+	for (size_t i = 0; i < n; i++) {
+		if (!isxdigit((unsigned char)s[i])) {
+			return false;
+		}
+	}
+	return true;
+}
+
+/* Why s is not a frame in cansend syntax (for the error message). */
+static const char *frame_error(const char *s, char *buf, size_t size)
+{
+	const char *hash = strchr(s, '#');
+	if (hash == NULL) {
+		return "no '#' between identifier and data";
+	}
+	const size_t idn = (size_t)(hash - s);
+	if (!all_hex(s, idn) || (idn != 3u && idn != 8u)) {
+		return "the identifier must be 3 hex digits (standard) or 8 (extended)";
+	}
+	if (idn == 3u && strtoul(s, NULL, 16) > 0x7FFu) {
+		return "a standard identifier is at most 7FF";
+	}
+	if (idn == 8u && strtoul(s, NULL, 16) > 0x1FFFFFFFu) {
+		return "an extended identifier is at most 1FFFFFFF";
+	}
+	const bool fd = hash[1] == '#';
+	const char *d = hash + (fd ? 3 : 1);
+	if (fd && (hash[2] == '\0' || !all_hex(hash + 2, 1))) {
+		return "CAN FD needs the flags nibble after '##' (0..F)";
+	}
+	if (!fd && (d[0] == 'R' || d[0] == 'r')) {
+		return "a remote frame is ID#R or ID#R0..ID#R8";
+	}
+	size_t digits = 0;
+	for (const char *p = d; *p != '\0'; p++) {
+		if (*p == '.') {
+			continue;
+		}
+		if (!isxdigit((unsigned char)*p)) {
+			(void)snprintf(buf, size, "'%c' is not a hex digit", *p);
+			return buf;
+		}
+		digits++;
+	}
+	if (digits % 2u != 0u) {
+		return "an odd number of hex digits (two per byte)";
+	}
+	const size_t bytes = digits / 2u;
+	if (!fd && bytes > 8u) {
+		(void)snprintf(buf, size, "%zu data bytes in a classic frame (at most 8; CAN FD: ID##F...)",
+		               bytes);
+		return buf;
+	}
+	if (fd && bytes > 64u) {
+		(void)snprintf(buf, size, "%zu data bytes (CAN FD carries at most 64)", bytes);
+		return buf;
+	}
+	return "not cansend syntax";
+}
+
 static int cmd_send(const char *spec, uint64_t gap_us, char **frames, int n)
 {
 	hal_can_frame_t fr[1];
 	for (int i = 0; i < n; i++) { /* check everything before sending anything */
 		if (hal_can_text_parse_frame(frames[i], &fr[0]) != 0) {
-			return usage("invalid frame \"%s\" (cansend syntax, e.g. 123#1122)", frames[i]);
+			char why[96];
+			return usage("invalid frame \"%s\": %s (cansend syntax, e.g. 123#1122)", frames[i],
+			             frame_error(frames[i], why, sizeof(why)));
 		}
 	}
 	hal_can_chan_t ch;
@@ -185,9 +251,23 @@ static int cmd_send(const char *spec, uint64_t gap_us, char **frames, int n)
 		}
 		const int rc = hal_can_send(&ch, &fr[0], SEND_TIMEOUT_US);
 		if (rc != 0) {
-			fprintf(stderr, "primo-can: sending %s failed: %s\n", frames[i], primo_strerror(rc));
+			fprintf(stderr, "primo-can: sending %s failed: %s%s%s\n", frames[i], primo_strerror(rc),
+			        rc == PRIMO_ECLOSED ? ": " : "", rc == PRIMO_ECLOSED ? hal_can_closed_why(&ch) : "");
 			status = 1;
 			break;
+		}
+	}
+	if (status == 0) {
+		/* every frame accepted must be on the bus before we say so */
+		const int rc = hal_can_flush(&ch, FLUSH_TIMEOUT_US);
+		if (rc == PRIMO_EIO) {
+			fprintf(stderr, "primo-can: not every frame was transmitted (bus-off)\n");
+			status = 1;
+		} else if (rc != 0 && rc != PRIMO_ENOTSUP) {
+			fprintf(stderr, "primo-can: the frames were not confirmed on the bus: %s%s%s\n",
+			        primo_strerror(rc), rc == PRIMO_ECLOSED ? ": " : "",
+			        rc == PRIMO_ECLOSED ? hal_can_closed_why(&ch) : "");
+			status = 1;
 		}
 	}
 	hal_can_close(&ch);
@@ -214,6 +294,7 @@ static int cmd_dump(const char *spec, uint64_t count, int64_t timeout_ms,
 	const int64_t deadline = timeout_ms >= 0 ? mono_ms() + timeout_ms : -1;
 	uint64_t got = 0;
 	int status = 0;
+	const uint64_t epoch = hal_can_epoch_ns(&ch);
 	catch_signals();
 	while ((count == 0u || got < count) && !stop_requested) {
 		int32_t wait_us = 200000;
@@ -235,10 +316,12 @@ static int cmd_dump(const char *spec, uint64_t count, int64_t timeout_ms,
 			continue;
 		}
 		if (rc != 0) {
-			fprintf(stderr, "primo-can: receive failed: %s\n", primo_strerror(rc));
+			fprintf(stderr, "primo-can: receive failed: %s%s%s\n", primo_strerror(rc),
+			        rc == PRIMO_ECLOSED ? ": " : "", rc == PRIMO_ECLOSED ? hal_can_closed_why(&ch) : "");
 			status = 1;
 			break;
 		}
+		f.ts_ns += epoch; /* a real date (simbus: the hub's epoch + bus time) */
 		char line[HAL_CAN_TEXT_MAX + 64];
 		if (hal_can_text_format_log(line, sizeof(line), &f, iface) < 0) {
 			fprintf(stderr, "primo-can: cannot format a received frame (id 0x%" PRIX32 ")\n", f.id);

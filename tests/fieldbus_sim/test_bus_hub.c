@@ -196,6 +196,19 @@ static long json_num(const char *json, const char *key)
 	return strtol(p + strlen(k), NULL, 10);
 }
 
+static bool file_has(const char *path, const char *needle)
+{
+	static char text[65536];
+	FILE *fp = fopen(path, "r");
+	if (fp == NULL) {
+		return false;
+	}
+	const size_t n = fread(text, 1, sizeof(text) - 1u, fp);
+	fclose(fp);
+	text[n] = '\0';
+	return strstr(text, needle) != NULL;
+}
+
 static uint64_t dur_ns(const hal_can_frame_t *f, uint32_t br, uint32_t dbr)
 {
 	simbus_bittime_t bt;
@@ -397,7 +410,7 @@ static void test_arbitration_virtual(void **state)
 	    mk(0x300, 0, 2, 0x01),
 	    mk(0x100, 0, 2, 0x02),
 	    mk(0x040u << 18 | 0x5, HAL_CAN_FLAG_EFF, 2, 0x03),
-	    mk(0x100, 0, 2, 0x04), /* same id as c2: c2 (lower index) first */
+	    mk(0x101, 0, 2, 0x04),
 	    mk(0x040, HAL_CAN_FLAG_FD | HAL_CAN_FLAG_BRS, 16, 0x05),
 	};
 	assert_int_equal(kill(g_hub.pid, SIGSTOP), 0);
@@ -405,7 +418,7 @@ static void test_arbitration_virtual(void **state)
 		assert_int_equal(raw_send_frame(&c[i], &f[i]), 0);
 	}
 	assert_int_equal(kill(g_hub.pid, SIGCONT), 0);
-	static const int order[5] = {4, 2, 1, 3, 0};
+	static const int order[5] = {4, 2, 1, 3, 0}; /* 0x040 FD, 0x040 ext, 0x100, 0x101, 0x300 */
 	uint64_t t = 0;
 	for (int k = 0; k < 5; k++) {
 		hal_can_frame_t g;
@@ -626,15 +639,108 @@ static void test_garbage(void **state)
 
 /* A client that never reads is dropped when its queue overflows; the
  * others keep going. */
+/* Virtual clock: the bus waits for a reader whose queue is full (nothing
+ * is lost, bus time does not move); one that reads nothing for
+ * --stall-timeout is dropped with BYE STALLED, and the bus goes on. */
 static void test_queue_overflow(void **state)
 {
 	(void)state;
-	hub_start(NULL);
+	hub_start("--stall-timeout", "0.3", NULL);
 	raw_client_t a, b, s;
 	join(&a, "a", 0);
 	join(&b, "b", 0);
 	join(&s, "sleeper", 0);
 	const int total = 20000;
+	uint64_t last = 0;
+	for (int i = 0; i < total; i += 50) {
+		for (int k = 0; k < 50; k++) {
+			hal_can_frame_t f = mk(0x100, 0, 8, (uint8_t)k);
+			assert_int_equal(raw_send_frame(&a, &f), 0);
+		}
+		for (int k = 0; k < 50; k++) {
+			hal_can_frame_t g;
+			expect_frame(&b, 0x100, &g);
+			assert_int_equal(g.data[0], (uint8_t)k); /* none lost, in order */
+			assert_true(g.ts_ns > last);
+			last = g.ts_ns;
+		}
+	}
+	const char *js = stats(&b);
+	assert_int_equal(json_num(js, "queue_overflows"), 1);
+	assert_int_equal(json_num(js, "clients_dropped"), 1);
+	assert_int_equal(json_num(js, "rx_missed"), 0);
+	assert_true(json_num(js, "stalls") >= 1);
+	assert_int_equal(json_num(js, "frames"), total);
+	/* the sleeper still finds its queued frames, then the BYE, then EOF */
+	simbus_msg_t m;
+	int frames = 0, byes = 0;
+	for (int k = 0; k < 100000; k++) {
+		const int r = raw_recv(&s, &m, T_MS);
+		if (r != 0) {
+			assert_int_equal(r, PRIMO_ECLOSED);
+			break;
+		}
+		frames += m.type == SIMBUS_MSG_RX;
+		if (m.type == SIMBUS_MSG_BYE) {
+			byes++;
+			assert_int_equal(m.id, SIMBUS_BYE_STALLED);
+		}
+	}
+	assert_true(frames > 100);
+	assert_true(byes <= 1); /* best effort: its socket may be full */
+	assert_true(file_has(g_hub.err, "'sleeper': read nothing for 0.3 s"));
+	raw_close(&a);
+	raw_close(&b);
+	raw_close(&s);
+}
+
+/* A reader that keeps up, however slowly, loses nothing with the virtual
+ * clock: the bus waits for it (here it pauses 50 ms every 1000 frames). */
+static void test_backpressure_slow_reader(void **state)
+{
+	(void)state;
+	hub_start(NULL);
+	raw_client_t a, slow;
+	join(&a, "a", 0);
+	join(&slow, "slow", 0);
+	const int total = 5000;
+	int got = 0;
+	for (int i = 0; i < total; i++) {
+		hal_can_frame_t f = mk(0x200, 0, 2, 0);
+		f.data[0] = (uint8_t)i;
+		f.data[1] = (uint8_t)(i >> 8);
+		assert_int_equal(raw_send_frame(&a, &f), 0);
+		if (i % 200 == 199) { /* the sender may run ahead; the reader drains */
+			for (; got <= i; got++) {
+				hal_can_frame_t g;
+				expect_frame(&slow, 0x200, &g);
+				assert_int_equal(g.data[0] | g.data[1] << 8, got & 0xFFFF);
+				if (got % 1000 == 999) {
+					sleep_ms(50);
+				}
+			}
+		}
+	}
+	const char *js = stats(&slow);
+	assert_int_equal(json_num(js, "frames"), total);
+	assert_int_equal(json_num(js, "clients_dropped"), 0);
+	assert_int_equal(json_num(js, "rx_missed"), 0);
+	raw_close(&a);
+	raw_close(&slow);
+}
+
+/* Realtime clock: the bus does not wait. A reader that does not keep up
+ * misses frames (counted, told with DROPPED), as on SocketCAN, and is not
+ * dropped. */
+static void test_realtime_slow_reader(void **state)
+{
+	(void)state;
+	hub_start("--clock", "realtime", NULL);
+	raw_client_t a, b, s;
+	join(&a, "a", 0);
+	join(&b, "b", 0);
+	join(&s, "sleeper", 0);
+	const int total = 3000;
 	for (int i = 0; i < total; i += 50) {
 		for (int k = 0; k < 50; k++) {
 			hal_can_frame_t f = mk(0x100, 0, 8, (uint8_t)k);
@@ -645,10 +751,24 @@ static void test_queue_overflow(void **state)
 		}
 	}
 	const char *js = stats(&b);
-	assert_int_equal(json_num(js, "queue_overflows"), 1);
-	assert_int_equal(json_num(js, "clients_dropped"), 1);
-	assert_int_equal(json_num(js, "frames"), total);
-	assert_true(raw_wait_closed(&s, T_MS)); /* queued frames, then EOF */
+	assert_int_equal(json_num(js, "clients_dropped"), 0);
+	const long missed = json_num(js, "rx_missed");
+	assert_true(missed > 0);
+	simbus_msg_t m;
+	long frames = 0, told = 0;
+	for (;;) {
+		const int r = raw_recv(&s, &m, QUIET_MS);
+		if (r != 0) {
+			assert_int_equal(r, PRIMO_ETIMEDOUT); /* still connected */
+			break;
+		}
+		frames += m.type == SIMBUS_MSG_RX;
+		if (m.type == SIMBUS_MSG_DROPPED) {
+			told += (long)m.id;
+		}
+	}
+	assert_int_equal(told, missed);
+	assert_int_equal(frames + missed, total);
 	raw_close(&a);
 	raw_close(&b);
 	raw_close(&s);
@@ -660,7 +780,7 @@ static void test_log(void **state)
 	(void)state;
 	char logp[256];
 	snprintf(logp, sizeof(logp), "%s/bus%u.log", g_tmp, g_seq + 1u);
-	hub_start("--log", logp, NULL);
+	hub_start("--log", logp, "--epoch", "1000000000.5", NULL);
 	raw_client_t a, b;
 	join(&a, "a", 0);
 	join(&b, "b", 0);
@@ -696,7 +816,8 @@ static void test_log(void **state)
 		assert_int_equal(g.flags, frames[k].flags);
 		assert_int_equal(g.len, frames[k].len);
 		assert_memory_equal(g.data, frames[k].data, g.len);
-		assert_int_equal(g.ts_ns / 1000u, ts[k] / 1000u); /* candump has us */
+		/* candump has us; epoch + bus time */
+		assert_int_equal(g.ts_ns / 1000u, (ts[k] + 1000000000500000000ull) / 1000u);
 		k++;
 	}
 	fclose(fp);
@@ -767,17 +888,17 @@ static void test_dies_mid_frame(void **state)
 	hal_can_frame_t f = mk(0x123, 0, 8, 0), g;
 	assert_int_equal(raw_send_frame(&a, &f), 0); /* ~55 ms on the bus */
 	sleep_ms(10);
-	raw_close(&a);
+	raw_close(&a); /* the frame it sent was accepted: it still completes */
 	assert_int_equal(raw_recv_frame(&b, &g, T_MS), 0);
-	assert_int_equal(g.flags, HAL_CAN_FLAG_ERR);
-	assert_int_equal(g.id, HAL_CAN_ERR_PROT);
+	assert_int_equal(g.flags, 0);
+	assert_int_equal(g.id, 0x123);
 	f.id = 0x124;
 	f.len = 0;
 	assert_int_equal(raw_send_frame(&c, &f), 0);
 	expect_frame(&b, 0x124, NULL);
 	const char *js = stats(&b);
 	assert_int_equal(json_num(js, "clients_lost"), 1);
-	assert_int_equal(json_num(js, "error_frames"), 1);
+	assert_int_equal(json_num(js, "error_frames"), 0);
 	raw_close(&b);
 	raw_close(&c);
 }
@@ -800,18 +921,6 @@ static void test_delay(void **state)
 	raw_close(&b);
 }
 
-static bool file_has(const char *path, const char *needle)
-{
-	static char text[65536];
-	FILE *fp = fopen(path, "r");
-	if (fp == NULL) {
-		return false;
-	}
-	const size_t n = fread(text, 1, sizeof(text) - 1u, fp);
-	fclose(fp);
-	text[n] = '\0';
-	return strstr(text, needle) != NULL;
-}
 
 /* --stats at exit, SIGUSR1 on request, --stats-interval lines per window
  * of bus time. */
@@ -867,6 +976,312 @@ static void test_realtime_clock(void **state)
 	raw_close(&b);
 }
 
+/* Realtime clock: frames queued right before BYE still reach the bus; the
+ * hub answers the BYE (0 frames not transmitted) once they are out. */
+static void test_realtime_bye_flush(void **state)
+{
+	(void)state;
+	hub_start("--clock", "realtime", NULL);
+	raw_client_t a, b;
+	join(&a, "a", 0);
+	join(&b, "b", 0);
+	for (int i = 0; i < 20; i++) {
+		hal_can_frame_t f = mk(0x300, 0, 1, (uint8_t)i);
+		assert_int_equal(raw_send_frame(&a, &f), 0);
+	}
+	assert_int_equal(raw_send_msg(&a, SIMBUS_MSG_BYE, 0, 0, NULL, 0), 0);
+	simbus_msg_t m;
+	int r = 0;
+	for (int k = 0; k < 100 && (r = raw_recv(&a, &m, T_MS)) == 0 && m.type != SIMBUS_MSG_BYE; k++) {
+	}
+	assert_int_equal(r, 0);
+	assert_int_equal(m.type, SIMBUS_MSG_BYE);
+	assert_int_equal(m.id, SIMBUS_BYE_ORDERLY);
+	assert_int_equal(m.payload_len, 4);
+	assert_int_equal(simbus_get_u32(m.payload), 0);
+	raw_close(&a);
+	for (int i = 0; i < 20; i++) {
+		hal_can_frame_t g;
+		expect_frame(&b, 0x300, &g);
+		assert_int_equal(g.data[0], i);
+	}
+	/* a client that closes without BYE: its frames go out too */
+	join(&a, "a2", 0);
+	for (int i = 0; i < 20; i++) {
+		hal_can_frame_t f = mk(0x301, 0, 1, (uint8_t)i);
+		assert_int_equal(raw_send_frame(&a, &f), 0);
+	}
+	raw_close(&a);
+	for (int i = 0; i < 20; i++) {
+		expect_frame(&b, 0x301, NULL);
+	}
+	raw_close(&b);
+}
+
+/* FLUSH is answered by FLUSHED once the client's frames are on the bus:
+ * 0 lost; a bus-off client learns how many were not transmitted. */
+static void test_flush(void **state)
+{
+	(void)state;
+	hub_start("--clock", "realtime", "--bitrate", "10000", NULL);
+	raw_client_t a, b;
+	join(&a, "a", 0);
+	join(&b, "b", 0);
+	for (int i = 0; i < 3; i++) {
+		hal_can_frame_t f = mk(0x310, 0, 8, (uint8_t)i);
+		assert_int_equal(raw_send_frame(&a, &f), 0);
+	}
+	assert_int_equal(raw_send_msg(&a, SIMBUS_MSG_FLUSH, 0, 0, NULL, 0), 0);
+	simbus_msg_t m;
+	assert_int_equal(raw_recv(&a, &m, T_MS), 0);
+	assert_int_equal(m.type, SIMBUS_MSG_FLUSHED);
+	assert_int_equal(m.id, 0);
+	/* by then all 3 frames were on the bus */
+	for (int i = 0; i < 3; i++) {
+		hal_can_frame_t g;
+		assert_int_equal(raw_recv_frame(&b, &g, 0), 0);
+	}
+	raw_close(&a);
+	raw_close(&b);
+}
+
+static void test_bus_off_flush_lost(void **state)
+{
+	(void)state;
+	hub_start("--clock", "realtime", "--bitrate", "10000", "--bus-off", "victim@30", NULL);
+	raw_client_t a, b;
+	join(&a, "victim", 0);
+	join(&b, "b", 0);
+	for (int i = 0; i < 5; i++) { /* 13 ms each at 10 kbit/s: bus-off at 30 ms */
+		hal_can_frame_t f = mk(0x320, 0, 8, (uint8_t)i);
+		assert_int_equal(raw_send_frame(&a, &f), 0);
+	}
+	assert_int_equal(raw_send_msg(&a, SIMBUS_MSG_FLUSH, 0, 0, NULL, 0), 0);
+	simbus_msg_t m;
+	int r = 0;
+	for (int k = 0; k < 100 && (r = raw_recv(&a, &m, T_MS)) == 0 && m.type != SIMBUS_MSG_FLUSHED; k++) {
+	}
+	assert_int_equal(r, 0);
+	assert_true(m.id >= 2 && m.id <= 3); /* 2 or 3 sent before bus-off */
+	raw_close(&a);
+	raw_close(&b);
+}
+
+/* Connections that never say HELLO are dropped after 2 s; while every slot
+ * is taken, a new client gets BYE "hub full". */
+static void test_hello_timeout_full(void **state)
+{
+	(void)state;
+	hub_start(NULL);
+	sleep_ms(100); /* hub_start's probe connection is gone */
+	static raw_client_t idle[64];
+	for (int i = 0; i < 64; i++) {
+		assert_int_equal(raw_connect(&idle[i], g_hub.path), 0);
+	}
+	sleep_ms(100);
+	raw_client_t c;
+	assert_int_equal(raw_connect(&c, g_hub.path), 0);
+	simbus_msg_t m;
+	assert_int_equal(raw_recv(&c, &m, T_MS), 0);
+	assert_int_equal(m.type, SIMBUS_MSG_BYE);
+	assert_int_equal(m.id, SIMBUS_BYE_FULL);
+	raw_close(&c);
+	assert_true(raw_wait_closed(&idle[0], 4000));
+	assert_int_equal(raw_join(&c, g_hub.path, "late", 0, T_MS), 0);
+	const char *js = stats(&c);
+	assert_true(json_num(js, "no_hello") >= 63); /* hub_start's probe may hold a slot */
+	assert_true(json_num(js, "refused_full") >= 1);
+	raw_close(&c);
+	for (int i = 0; i < 64; i++) {
+		raw_close(&idle[i]);
+	}
+}
+
+/* Bus time is monotonic: an ADVANCE beyond the clock's range is malformed
+ * (it would wrap); an ADVANCE into the past does nothing. */
+static void test_advance_range(void **state)
+{
+	(void)state;
+	hub_start(NULL);
+	raw_client_t a, b;
+	join(&a, "a", 0);
+	join(&b, "b", 0);
+	assert_int_equal(raw_advance(&a, 5000000u), 0);
+	hal_can_frame_t f = mk(0x123, 0, 1, 0), g;
+	assert_int_equal(raw_send_frame(&a, &f), 0);
+	expect_frame(&b, 0x123, &g);
+	const uint64_t t1 = g.ts_ns;
+	assert_true(t1 > 5000000u);
+	assert_int_equal(raw_advance(&a, 1000u), 0); /* the past: nothing */
+	assert_int_equal(raw_send_frame(&a, &f), 0);
+	expect_frame(&b, 0x123, &g);
+	assert_true(g.ts_ns > t1);
+	const uint64_t t2 = g.ts_ns;
+	assert_int_equal(raw_advance(&a, UINT64_MAX - 1000u), 0);
+	assert_true(raw_wait_closed(&a, T_MS));
+	raw_close(&a);
+	join(&a, "a2", 0);
+	assert_int_equal(raw_send_frame(&a, &f), 0);
+	expect_frame(&b, 0x123, &g);
+	assert_true(g.ts_ns > t2);
+	assert_true(file_has(g_hub.err, "ADVANCE beyond the bus clock's range"));
+	raw_close(&a);
+	raw_close(&b);
+}
+
+/* --delay-us N:J keeps the receivers' timestamps in order, both clocks. */
+static void delay_monotonic(const char *clock)
+{
+	hub_start("--clock", clock, "--delay-us", "1000:500", "--seed", "7", NULL);
+	raw_client_t a, b;
+	join(&a, "a", 0);
+	join(&b, "b", 0);
+	uint64_t last = 0;
+	for (int i = 0; i < 200; i += 20) {
+		for (int k = 0; k < 20; k++) {
+			hal_can_frame_t f = mk(0x222, 0, 1, (uint8_t)(i + k));
+			assert_int_equal(raw_send_frame(&a, &f), 0);
+		}
+		for (int k = 0; k < 20; k++) {
+			hal_can_frame_t g;
+			expect_frame(&b, 0x222, &g);
+			assert_int_equal(g.data[0], (uint8_t)(i + k)); /* in bus order */
+			assert_true(g.ts_ns >= last);
+			last = g.ts_ns;
+		}
+	}
+	raw_close(&a);
+	raw_close(&b);
+}
+
+static void test_delay_monotonic_virtual(void **state)
+{
+	(void)state;
+	delay_monotonic("virtual");
+}
+
+static void test_delay_monotonic_realtime(void **state)
+{
+	(void)state;
+	delay_monotonic("realtime");
+}
+
+/* Two nodes sending the same identifier at once: with different data
+ * their bits clash (error frames, both retransmit until bus-off); with the
+ * same data they are one frame. A second sender of an identifier is
+ * reported. */
+static void test_same_id(void **state)
+{
+	(void)state;
+	hub_start("--clock", "realtime", "--bitrate", "10000", NULL);
+	raw_client_t lis, blk, a, b;
+	join(&lis, "listener", 0);
+	join(&blk, "blocker", 0);
+	join(&a, "node5", 0);
+	join(&b, "node5-twin", 0);
+	hal_can_frame_t blocker = mk(0x001, 0, 8, 0);
+	hal_can_frame_t fa = mk(0x585, 0, 8, 0x10), fb = mk(0x585, 0, 8, 0x20), g;
+	/* same data: one frame */
+	assert_int_equal(raw_send_frame(&blk, &blocker), 0); /* 13 ms on the bus */
+	sleep_ms(2);
+	assert_int_equal(raw_send_frame(&a, &fa), 0);
+	assert_int_equal(raw_send_frame(&b, &fa), 0);
+	expect_frame(&lis, 0x001, NULL);
+	expect_frame(&lis, 0x585, &g);
+	assert_int_equal(g.data[0], 0x10);
+	expect_nothing(&lis);
+	/* different data: error frames */
+	assert_int_equal(raw_send_frame(&blk, &blocker), 0);
+	sleep_ms(2);
+	assert_int_equal(raw_send_frame(&a, &fa), 0);
+	assert_int_equal(raw_send_frame(&b, &fb), 0);
+	expect_frame(&lis, 0x001, NULL);
+	assert_int_equal(raw_recv_frame(&lis, &g, T_MS), 0);
+	assert_int_equal(g.flags, HAL_CAN_FLAG_ERR);
+	assert_int_equal(g.id, HAL_CAN_ERR_PROT);
+	int errors = 1;
+	while (raw_recv_frame(&lis, &g, 500) == 0) { /* until both are bus-off */
+		errors += (g.flags & HAL_CAN_FLAG_ERR) != 0u;
+	}
+	assert_int_equal(errors, 32); /* TEC +8 per clash: bus-off at 256 */
+	const char *js = stats(&lis);
+	assert_int_equal(json_num(js, "id_collisions"), 32);
+	assert_int_equal(json_num(js, "id_merged"), 1);
+	raw_close(&a);
+	raw_close(&b);
+	/* the same identifier from two connected nodes at different times */
+	join(&a, "drive1", 0);
+	join(&b, "drive1-again", 0);
+	hal_can_frame_t t = mk(0x181, 0, 2, 0);
+	assert_int_equal(raw_send_frame(&a, &t), 0);
+	expect_frame(&lis, 0x181, NULL);
+	assert_int_equal(raw_send_frame(&b, &t), 0);
+	expect_frame(&lis, 0x181, NULL);
+	js = stats(&lis);
+	assert_int_equal(json_num(js, "id_conflicts"), 1);
+	assert_true(file_has(g_hub.err, "identifier 0x181 is sent by both 'drive1' and 'drive1-again'"));
+	raw_close(&a);
+	raw_close(&b);
+	raw_close(&blk);
+	raw_close(&lis);
+}
+
+/* SIGTERM: clients get BYE SHUTDOWN. */
+static void test_shutdown_bye(void **state)
+{
+	(void)state;
+	hub_start(NULL);
+	raw_client_t a;
+	join(&a, "a", 0);
+	hub_stop(NULL);
+	simbus_msg_t m;
+	assert_int_equal(raw_recv(&a, &m, T_MS), 0);
+	assert_int_equal(m.type, SIMBUS_MSG_BYE);
+	assert_int_equal(m.id, SIMBUS_BYE_SHUTDOWN);
+	raw_close(&a);
+}
+
+/* The log after SIGKILL: every frame delivered before the kill, each line
+ * whole (line-buffered). */
+static void test_log_sigkill(void **state)
+{
+	(void)state;
+	char logp[256];
+	snprintf(logp, sizeof(logp), "%s/bus%u.log", g_tmp, g_seq + 1u);
+	hub_start("--log", logp, NULL);
+	raw_client_t a, b;
+	join(&a, "a", 0);
+	join(&b, "b", 0);
+	for (int i = 0; i < 300; i++) {
+		hal_can_frame_t f = mk(0x123, 0, 8, (uint8_t)i);
+		assert_int_equal(raw_send_frame(&a, &f), 0);
+		expect_frame(&b, 0x123, NULL);
+	}
+	kill(g_hub.pid, SIGKILL);
+	waitpid(g_hub.pid, NULL, 0);
+	g_hub.pid = 0;
+	unlink(g_hub.path);
+	FILE *fp = fopen(logp, "r");
+	assert_non_null(fp);
+	char line[512];
+	int k = 0;
+	const uint64_t now_s = (uint64_t)time(NULL);
+	while (fgets(line, sizeof(line), fp) != NULL) {
+		hal_can_frame_t g;
+		char iface[32];
+		assert_non_null(strchr(line, '\n'));
+		assert_int_equal(hal_can_text_parse_log(line, &g, iface, sizeof(iface)), 0);
+		assert_int_equal(g.data[0], (uint8_t)k);
+		/* the default epoch: the hub's start, a real date */
+		assert_true(g.ts_ns / 1000000000u + 60u > now_s && g.ts_ns / 1000000000u <= now_s);
+		k++;
+	}
+	fclose(fp);
+	assert_int_equal(k, 300);
+	raw_close(&a);
+	raw_close(&b);
+}
+
 int main(int argc, char **argv)
 {
 	if (argc != 3) {
@@ -897,6 +1312,18 @@ int main(int argc, char **argv)
 	    cmocka_unit_test_teardown(test_delay, hub_stop),
 	    cmocka_unit_test_teardown(test_stats_report, hub_stop),
 	    cmocka_unit_test_teardown(test_realtime_clock, hub_stop),
+	    cmocka_unit_test_teardown(test_backpressure_slow_reader, hub_stop),
+	    cmocka_unit_test_teardown(test_realtime_slow_reader, hub_stop),
+	    cmocka_unit_test_teardown(test_realtime_bye_flush, hub_stop),
+	    cmocka_unit_test_teardown(test_flush, hub_stop),
+	    cmocka_unit_test_teardown(test_bus_off_flush_lost, hub_stop),
+	    cmocka_unit_test_teardown(test_hello_timeout_full, hub_stop),
+	    cmocka_unit_test_teardown(test_advance_range, hub_stop),
+	    cmocka_unit_test_teardown(test_delay_monotonic_virtual, hub_stop),
+	    cmocka_unit_test_teardown(test_delay_monotonic_realtime, hub_stop),
+	    cmocka_unit_test_teardown(test_same_id, hub_stop),
+	    cmocka_unit_test_teardown(test_shutdown_bye, hub_stop),
+	    cmocka_unit_test_teardown(test_log_sigkill, hub_stop),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }

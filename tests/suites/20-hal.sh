@@ -125,5 +125,42 @@ expect_rc 2 'unknown option' dump --can "simbus:$SOCK" --bogus 1
 expect_rc 1 'no bus hub' status --can "simbus:$tmp/none.sock"
 expect_rc 1 'socketcan:primo-nx0: ' status --can socketcan:primo-nx0
 expect_rc 1 'timeout: 0 of 1 frames' dump --can "simbus:$SOCK" --count 1 --timeout-ms 50 --filter 7FF:7FF
+expect_rc 2 '9 data bytes in a classic frame' send --can "simbus:$SOCK" 123#1122334455667788AA
+expect_rc 2 'an odd number of hex digits' send --can "simbus:$SOCK" 123#112
+expect_rc 2 'at most 7FF' send --can "simbus:$SOCK" 923#11
+
+# A realtime hub: every frame primo-can send accepted reaches the bus
+# before it exits (it waits for FLUSHED; the hub drains a client's queue
+# on BYE), 20 runs of two frames each.
+echo "--- primo-can send on a --clock realtime hub"
+SOCK3="$tmp/rt.sock"
+"$hub" --socket "$SOCK3" --quiet --clock realtime 2>"$tmp/hub3.err" &
+hub2_pid=$!
+for _ in $(seq 1 100); do
+	[ -S "$SOCK3" ] && break
+	sleep 0.1
+done
+"$cli" dump --can "simbus:$SOCK3" --count 40 --timeout-ms 20000 >"$tmp/rt.out" 2>"$tmp/rt.err" &
+dump_pid=$!
+sleep 0.5 # the dumper joins (a frame sent before it joins is not for it)
+for _ in $(seq 1 20); do
+	"$cli" send --can "simbus:$SOCK3" 000#0100 080# || cli_fail "send on the realtime hub failed"
+done
+if wait "$dump_pid" && [ "$(wc -l <"$tmp/rt.out")" -eq 40 ]; then
+	echo "ok: 40 of 40 frames of 20 primo-can send runs reached a realtime bus"
+else
+	cli_fail "realtime hub: $(wc -l <"$tmp/rt.out") of 40 frames: $(cat "$tmp/rt.err")"
+fi
+# the dump's timestamps are real dates (the hub's epoch + bus time)
+now=$(date +%s)
+first=$(sed -E -n '1s/^\(([0-9]+)\..*/\1/p' "$tmp/rt.out")
+if [ -n "$first" ] && [ "$first" -le "$now" ] && [ "$first" -gt $((now - 120)) ]; then
+	echo "ok: dump timestamps are wall-clock dates ($first)"
+else
+	cli_fail "dump timestamp $first is not near now ($now)"
+fi
+kill "$hub2_pid" 2>/dev/null
+wait "$hub2_pid" 2>/dev/null
+hub2_pid=
 
 exit $rc

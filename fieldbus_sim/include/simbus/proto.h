@@ -24,8 +24,11 @@
  * Session:
  *   client -> HELLO   id = SIMBUS_VERSION, flags = SIMBUS_HELLO_*,
  *                     payload = client name (UTF-8, no NUL, <= 64 bytes)
- *   hub    -> WELCOME id = client index, payload = 16 bytes:
- *                     u32 bitrate, u32 dbitrate, u64 bus time (ns)
+ *   hub    -> WELCOME id = client index, payload = 24 bytes:
+ *                     u32 bitrate, u32 dbitrate, u64 bus time (ns),
+ *                     u64 epoch: wall-clock time (ns since 1970, UTC) of
+ *                     bus time 0 (--epoch; the hub's start by default).
+ *                     Logs and python-can show epoch + bus time.
  *   client -> TX      a frame to send (queued, then arbitrated by id).
  *                     Remote frames (RTR): len = the requested length, and
  *                     the datagram still carries len bytes (zeros, ignored)
@@ -40,10 +43,32 @@
  *                     good one; a bus-off client neither sends nor receives
  *                     frames until it reconnects)
  *   client -> ADVANCE virtual clock only: the bus is idle until ts_ns
- *                     (the payload carries that time as u64; ts field 0)
+ *                     (the payload carries that time as u64; ts field 0).
+ *                     A time beyond SIMBUS_MAX_BUS_NS is malformed; a time
+ *                     in the past does nothing (bus time is monotonic).
+ *   client -> FLUSH   hub -> FLUSHED once every frame this client queued
+ *                     before the FLUSH has left the hub: id = the number of
+ *                     them that were not transmitted (bus-off)
+ *   hub    -> DROPPED realtime clock: id = frames this client missed since
+ *                     the last DROPPED because it did not read them in time
+ *                     (its queue of SIMBUS_OUTQ frames was full), sent when
+ *                     the queue has room again. A SocketCAN socket drops
+ *                     and counts the same way; the client is not dropped.
  *   client -> STATS_REQ; hub -> STATS with a JSON object as payload
  *                     (bus load, frames and bits per identifier)
- *   either -> BYE     orderly close
+ *   client -> BYE     orderly close: the hub transmits the frames this
+ *                     client queued, then answers BYE (id SIMBUS_BYE_ORDERLY,
+ *                     payload u32: how many of them were not transmitted)
+ *                     and closes the connection
+ *   hub    -> BYE     the hub ends the session: id = SIMBUS_BYE_* reason
+ *
+ * Flow control (the receive side of every client):
+ *   virtual clock: back-pressure. The bus waits (in bus time nothing
+ *     happens) while any client's queue is full, so a reader that keeps up
+ *     never loses a frame. A client that reads nothing for --stall-timeout
+ *     seconds of wall-clock time is dropped with BYE SIMBUS_BYE_STALLED.
+ *   realtime clock: the bus does not wait. A client whose queue is full
+ *     misses frames, counted and reported to it with DROPPED.
  */
 #ifndef SIMBUS_PROTO_H
 #define SIMBUS_PROTO_H
@@ -62,12 +87,28 @@ enum simbus_msg_type {
 	SIMBUS_MSG_TX = 0x02,
 	SIMBUS_MSG_ADVANCE = 0x03,
 	SIMBUS_MSG_STATS_REQ = 0x04,
+	SIMBUS_MSG_FLUSH = 0x05,
 	SIMBUS_MSG_BYE = 0x0F,
 	SIMBUS_MSG_WELCOME = 0x81,
 	SIMBUS_MSG_RX = 0x82,
 	SIMBUS_MSG_STATE = 0x85,
-	SIMBUS_MSG_STATS = 0x86
+	SIMBUS_MSG_STATS = 0x86,
+	SIMBUS_MSG_FLUSHED = 0x87,
+	SIMBUS_MSG_DROPPED = 0x88
 };
+
+/* BYE reasons (id of a BYE from the hub) */
+enum simbus_bye_reason {
+	SIMBUS_BYE_ORDERLY = 0,  /* answer to the client's BYE */
+	SIMBUS_BYE_FULL = 1,     /* every client slot is in use */
+	SIMBUS_BYE_NO_HELLO = 2, /* no HELLO within SIMBUS_HELLO_TIMEOUT_MS */
+	SIMBUS_BYE_STALLED = 3,  /* the client did not read (virtual clock) */
+	SIMBUS_BYE_SHUTDOWN = 4  /* the hub is stopping */
+};
+
+#define SIMBUS_WELCOME_LEN 24u
+#define SIMBUS_HELLO_TIMEOUT_MS 2000u      /* a connection must say HELLO within this */
+#define SIMBUS_MAX_BUS_NS (1ull << 62)     /* bus time never exceeds this (146 years) */
 
 /* HELLO flags */
 #define SIMBUS_HELLO_RECV_OWN 0x01u /* echo this client's own frames as RX */

@@ -108,6 +108,9 @@ struct hal_can_ops {
 	int (*set_filters)(struct hal_can_chan *ch, const hal_can_filter_t *flt, size_t n);
 	int (*get_status)(struct hal_can_chan *ch, hal_can_status_t *st);
 	int (*get_fd)(const struct hal_can_chan *ch); /* pollable fd, for event loops */
+	int (*flush)(struct hal_can_chan *ch, int32_t timeout_us);
+	const char *(*closed_why)(const struct hal_can_chan *ch);
+	uint64_t (*epoch_ns)(const struct hal_can_chan *ch);
 };
 
 #include "hal/can_backends.h" /* backend state structs (caller-owned storage) */
@@ -156,7 +159,30 @@ int hal_can_get_status(hal_can_chan_t *ch, hal_can_status_t *st);
 /* Pollable file descriptor of the channel, or PRIMO_ENOTSUP. */
 int hal_can_get_fd(const hal_can_chan_t *ch);
 
-/* Closes the channel; safe to call on a closed channel. */
+/*
+ * Waits until every frame that hal_can_send() accepted has left the
+ * channel: transmitted on the bus, or known to be lost. Frames received
+ * meanwhile are kept for hal_can_recv() (a few; beyond that they count as
+ * rx_dropped).
+ * @retval 0             all transmitted
+ * @retval PRIMO_EIO     some were not transmitted (bus-off)
+ * @retval PRIMO_ETIMEDOUT, PRIMO_ECLOSED, PRIMO_ENOTSUP
+ */
+int hal_can_flush(hal_can_chan_t *ch, int32_t timeout_us);
+
+/* After PRIMO_ECLOSED: why the other end closed the channel, one line
+ * (e.g. "the bus hub stopped"); "" when it did not or nobody knows. */
+const char *hal_can_closed_why(const hal_can_chan_t *ch);
+
+/* Wall-clock time (ns since 1970) of timestamp 0 of the received frames:
+ * add it to ts_ns for a real date. simbus: the hub's epoch (its start, or
+ * primo-bus --epoch); 0 for socketcan (kernel timestamps are wall-clock
+ * already) and loopback. */
+uint64_t hal_can_epoch_ns(const hal_can_chan_t *ch);
+
+/* Closes the channel; safe to call on a closed channel. A simbus channel
+ * first lets the hub transmit what it queued (waits for the hub's BYE, at
+ * most HAL_CAN_SIMBUS_BYE_TIMEOUT_MS). */
 void hal_can_close(hal_can_chan_t *ch);
 
 /* True when f is a well-formed frame to send (id range, len, flags). */

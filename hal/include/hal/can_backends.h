@@ -11,6 +11,8 @@
 
 #define HAL_CAN_IFNAME_MAX 16u              /* IFNAMSIZ, NUL included */
 #define HAL_CAN_SIMBUS_HELLO_TIMEOUT_MS 3000 /* WELCOME must come within this */
+#define HAL_CAN_SIMBUS_BYE_TIMEOUT_MS 5000   /* close: longest wait for the hub's BYE */
+#define HAL_CAN_SIMBUS_PEND 32u /* frames received while flush waits, kept for recv */
 
 /* Linux SocketCAN raw socket ("socketcan:IFNAME"). Bus state and error
  * counters come from the error frames the kernel delivers. */
@@ -29,8 +31,13 @@ struct hal_can_simbus {
 	uint32_t client_index; /* from WELCOME */
 	uint32_t bitrate;      /* from WELCOME, bit/s */
 	uint32_t dbitrate;     /* from WELCOME, FD data phase bit/s */
+	uint64_t epoch_ns;     /* from WELCOME: wall-clock time of bus time 0 */
 	hal_can_status_t st;   /* last STATE message, error frame count */
 	bool peer_closed;      /* the hub sent BYE or hung up */
+	int32_t bye_reason;    /* the hub's BYE reason (SIMBUS_BYE_*), -1: none */
+	uint8_t pend_head;     /* frames kept by flush for recv, FIFO */
+	uint8_t pend_n;
+	hal_can_frame_t pend[HAL_CAN_SIMBUS_PEND];
 	uint8_t n_filters;
 	hal_can_filter_t filters[HAL_CAN_MAX_FILTERS];
 };
