@@ -496,7 +496,7 @@ static bool was_transmitter(const hub_t *h, uint32_t i, uint32_t src)
 static void deliver_error_all(hub_t *h, uint32_t src, uint64_t ts)
 {
 	hal_can_frame_t e;
-	error_frame(&e, HAL_CAN_ERR_PROT, ts);
+	error_frame(&e, HAL_CAN_ERR_PROT | HAL_CAN_ERR_BUSERROR, ts); /* as SocketCAN reports bus errors */
 	e.data[2] = ERR_PROT_STUFF;
 	log_frame(h, &e);
 	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {

@@ -34,7 +34,7 @@ static void usage(FILE *out)
 	    "  --drop P               probability 0..1 that a frame is lost for all receivers\n"
 	    "  --delay-us N[:J]       deliver frames N us (+ uniform 0..J us) late\n"
 	    "  --corrupt P            probability 0..1 that a frame is destroyed: every client\n"
-	    "                         gets an error frame (HAL_CAN_ERR_PROT), the bus time up\n"
+	    "                         gets an error frame (PROT|BUSERROR), the bus time up\n"
 	    "                         to the error and the error frame is consumed, and the\n"
 	    "                         frame is retransmitted automatically as real CAN does\n"
 	    "                         (TEC +8 per error: error passive, then bus-off)\n"

@@ -470,7 +470,7 @@ static void test_corrupt_always(void **state)
 		assert_int_equal(raw_recv(&a, &m, T_MS), 0);
 		if (m.type == SIMBUS_MSG_RX) {
 			assert_true(m.flags & HAL_CAN_FLAG_ERR);
-			if (m.id == HAL_CAN_ERR_PROT) {
+			if (m.id == (HAL_CAN_ERR_PROT | HAL_CAN_ERR_BUSERROR)) {
 				errors++;
 			}
 		} else if (m.type == SIMBUS_MSG_STATE) {
@@ -486,7 +486,7 @@ static void test_corrupt_always(void **state)
 		hal_can_frame_t g;
 		assert_int_equal(raw_recv_frame(&b, &g, T_MS), 0);
 		assert_int_equal(g.flags, HAL_CAN_FLAG_ERR);
-		assert_int_equal(g.id, HAL_CAN_ERR_PROT);
+		assert_int_equal(g.id, HAL_CAN_ERR_PROT | HAL_CAN_ERR_BUSERROR);
 		assert_int_equal(g.len, 8);
 	}
 	expect_nothing(&b);
@@ -512,7 +512,7 @@ static int corrupt_run(const char *seed, int *pattern, int n)
 			if ((g.flags & HAL_CAN_FLAG_ERR) == 0u) {
 				break;
 			}
-			assert_int_equal(g.id, HAL_CAN_ERR_PROT);
+			assert_int_equal(g.id, HAL_CAN_ERR_PROT | HAL_CAN_ERR_BUSERROR);
 			pattern[i]++;
 			errors++;
 		}
@@ -1198,7 +1198,7 @@ static void test_same_id(void **state)
 	expect_frame(&lis, 0x001, NULL);
 	assert_int_equal(raw_recv_frame(&lis, &g, T_MS), 0);
 	assert_int_equal(g.flags, HAL_CAN_FLAG_ERR);
-	assert_int_equal(g.id, HAL_CAN_ERR_PROT);
+	assert_int_equal(g.id, HAL_CAN_ERR_PROT | HAL_CAN_ERR_BUSERROR);
 	int errors = 1;
 	while (raw_recv_frame(&lis, &g, 500) == 0) { /* until both are bus-off */
 		errors += (g.flags & HAL_CAN_FLAG_ERR) != 0u;

@@ -531,3 +531,148 @@ def test_hub_log_is_read_by_python_can(hub_factory, tmp_path):
     live = {m.arbitration_id: m.timestamp for m in got_live}
     for m in logged:  # the log carries the bus clock, as the clients see it
         assert m.timestamp == pytest.approx(live[m.arbitration_id], abs=1e-6)
+
+
+# ---- issue 10: no frame lost, no failure silent, logs with real dates ----
+
+
+def test_send_then_close_on_a_realtime_hub_delivers_every_frame(hub_factory):
+    """A frame a send accepted reaches the bus although the bus closes right
+    after it (the realtime hub used to discard the queue on BYE: 0 of 20)."""
+    hub = hub_factory(["--clock", "realtime"])
+    with can.Bus(interface="primo", channel=hub.path, client_name="reader") as rd:
+        for i in range(20):
+            with can.Bus(interface="primo", channel=hub.path) as b:
+                b.send(can.Message(arbitration_id=0x000, is_extended_id=False, data=b"\x01\x00"))
+                b.send(can.Message(arbitration_id=0x080, is_extended_id=False, data=b""))
+        got = recv_exactly(rd, 40)
+        assert [m.arbitration_id for m in got] == [0x000, 0x080] * 20
+        assert rd.recv(0.2) is None
+
+
+def test_can_player_sends_its_last_frame(hub_factory, tmp_path, python):
+    hub = hub_factory(["--clock", "realtime"])
+    trace = tmp_path / "in.log"
+    trace.write_text("".join(f"({1.0 + i * 0.001:.6f}) can0 12{i}#0{i}\n" for i in range(5)))
+    with can.Bus(interface="primo", channel=hub.path, client_name="reader") as rd:
+        r = subprocess.run([python, "-m", "can.player", "-i", "primo", "-c", hub.path, str(trace)],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        got = recv_exactly(rd, 5)
+        assert [m.arbitration_id for m in got] == [0x120 + i for i in range(5)]
+
+
+def test_tight_loop_reader_gets_a_20000_frame_burst(hub):
+    """Virtual clock back-pressure: a reader that keeps up is never dropped
+    (it was, after 487 frames)."""
+    n = 20000
+    got: list[int] = []
+    with can.Bus(interface="primo", channel=hub.path, client_name="reader") as rd, \
+            can.Bus(interface="primo", channel=hub.path, client_name="burst") as tx:
+        def read():
+            for _ in range(n):
+                m = rd.recv(RECV_TIMEOUT)
+                if m is None:
+                    return
+                got.append(int.from_bytes(m.data, "little"))
+
+        t = threading.Thread(target=read)
+        t.start()
+        for i in range(n):
+            tx.send(can.Message(arbitration_id=0x321, is_extended_id=False, data=i.to_bytes(2, "little")))
+        t.join(120)
+        stats = rd.stats()
+    assert got == list(range(n))
+    assert stats["clients_dropped"] == 0 and stats["rx_missed"] == 0
+
+
+def test_realtime_slow_reader_counts_drops_and_stays(hub_factory):
+    hub = hub_factory(["--clock", "realtime"])
+    with can.Bus(interface="primo", channel=hub.path, client_name="sleeper") as slow, \
+            can.Bus(interface="primo", channel=hub.path, client_name="reader") as rd, \
+            can.Bus(interface="primo", channel=hub.path, client_name="burst") as tx:
+        for i in range(3000):
+            tx.send(can.Message(arbitration_id=0x321, is_extended_id=False, data=b"\x00"))
+            if i % 100 == 99:
+                recv_exactly(rd, 100)
+        tx.flush()
+        n = 0
+        while slow.recv(0.3) is not None:
+            n += 1
+        assert slow.rx_dropped > 0
+        assert n + slow.rx_dropped == 3000
+        assert slow.state == can.BusState.ACTIVE  # still connected
+        slow.send(can.Message(arbitration_id=0x322, is_extended_id=False, data=b""))
+        assert recv_exactly(rd, 1)[0].arbitration_id == 0x322
+
+
+@pytest.mark.hub_complaints_expected
+def test_hub_full_is_reported_as_such(hub):
+    import socket
+
+    idle = []
+    time.sleep(0.2)  # the fixture's probe connection is gone
+    try:
+        for _ in range(64):
+            s = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+            s.connect(hub.path)
+            idle.append(s)
+        time.sleep(0.1)
+        with pytest.raises(can.CanInitializationError, match="hub full"):
+            can.Bus(interface="primo", channel=hub.path)
+        # slots without HELLO time out: a client gets in after ~2 s
+        deadline = time.monotonic() + 10
+        while True:
+            try:
+                can.Bus(interface="primo", channel=hub.path).shutdown()
+                break
+            except can.CanInitializationError:
+                assert time.monotonic() < deadline, "the idle connections were never dropped"
+                time.sleep(0.2)
+    finally:
+        for s in idle:
+            s.close()
+
+
+def test_error_frames_in_the_hub_log_are_error_frames_for_python_can(hub_factory, tmp_path):
+    """The hub logs a destroyed frame as a bus error (CAN_ERR_PROT |
+    CAN_ERR_BUSERROR), which can.LogReader reads as an error frame, not as a
+    data frame with the extended id 0x00000008."""
+    log = tmp_path / "bus.log"
+    hub = hub_factory(["--corrupt", "1", "--log", str(log)])
+    with can.Bus(interface="primo", channel=hub.path, client_name="tx") as tx, \
+            can.Bus(interface="primo", channel=hub.path, client_name="rx") as rx:
+        tx.send(can.Message(arbitration_id=0x123, is_extended_id=False, data=b"\x01"))
+        live = []
+        while (m := rx.recv(0.5)) is not None:
+            live.append(m)
+    stop_process(hub.proc)
+    logged = list(can.LogReader(str(log)))
+    assert live and all(m.is_error_frame for m in live)
+    assert len(logged) == len(live)
+    assert all(m.is_error_frame for m in logged), logged[:3]
+
+
+def test_timestamps_are_dates_and_channels_short_names(bus_factory, tmp_path):
+    a = bus_factory()
+    b = bus_factory(channel_name="cell0")
+    raw = bus_factory(epoch=False)
+    a.send(can.Message(arbitration_id=0x10, is_extended_id=False, data=b"\x01"))
+    m, r = b.recv(RECV_TIMEOUT), raw.recv(RECV_TIMEOUT)
+    assert abs(m.timestamp - time.time()) < 120  # the hub's start + bus time
+    assert m.timestamp - r.timestamp == pytest.approx(b.epoch_ns / 1e9, abs=1e-6)
+    assert r.timestamp < 10  # bus time
+    assert m.channel == "cell0"
+    assert a.channel == "simbus0"
+    # a log written from the bus: a short interface name, a real date
+    out = tmp_path / "t.log"
+    with can.Logger(str(out)) as w:
+        w(m)
+    line = out.read_text().split()
+    assert line[1] == "cell0"
+    asc = tmp_path / "t.asc"
+    with can.ASCWriter(str(asc)) as w:
+        w(m)
+    assert time.strftime("%Y") in asc.read_text().splitlines()[0]  # "date ... 2026", not 1970
+    with pytest.raises(can.CanInitializationError, match="not an interface name"):
+        bus_factory(channel_name="/tmp/a/very/long/socket/path.sock")

@@ -5,14 +5,18 @@
 
 The channel is the hub's socket path (a leading ``simbus:`` as in the C
 HAL's channel strings is accepted too). Classic and FD frames, remote
-frames, extended ids and error frames are carried; timestamps are the bus
-clock in seconds.
+frames, extended ids and error frames are carried. Timestamps are the
+hub's epoch (wall-clock time of bus time 0: its start, or ``primo-bus
+--epoch``) plus the bus time, in seconds, so that logs written from the bus
+carry real dates. Received messages name their channel ``simbus0`` (or
+``channel_name=``): a short interface name that canplayer accepts.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import re
 import stat
 from typing import Any, Optional
 
@@ -25,6 +29,9 @@ LOG = logging.getLogger(__name__)
 
 #: environment variable listing hub sockets for interface auto-detection
 ENV_BUS = "PRIMO_BUS"
+#: the channel name received messages carry (an interface name: <= 15 chars)
+DEFAULT_CHANNEL_NAME = "simbus0"
+_IFNAME = re.compile(r"[A-Za-z0-9_.-]{1,15}")
 
 _STATE_MAP = {
     simbus.STATE_ERROR_ACTIVE: BusState.ACTIVE,
@@ -76,9 +83,9 @@ def message_to_frame(msg: can.Message) -> simbus.Frame:
     return frame
 
 
-def frame_to_message(frame: simbus.Frame, channel: Any = None) -> can.Message:
-    """python-can message of a received frame (timestamp: bus clock in seconds)."""
-    ts = frame.ts_ns / 1e9
+def frame_to_message(frame: simbus.Frame, channel: Any = None, epoch_ns: int = 0) -> can.Message:
+    """python-can message of a received frame (timestamp: epoch_ns + bus clock, in seconds)."""
+    ts = (epoch_ns + frame.ts_ns) / 1e9
     if frame.flags & simbus.FLAG_ERR:
         return can.Message(
             timestamp=ts,
@@ -117,6 +124,10 @@ class PrimoBus(can.BusABC):
     :param bitrate, data_bitrate: checked against the hub's (warning only:
         the hub's bit rates are set when it starts)
     :param fd: accepted for compatibility; the hub always carries FD frames
+    :param channel_name: the channel name of received messages (default
+        ``simbus0``; 1..15 letters, digits, ``_.-``), what logs record
+    :param epoch: False gives timestamps in bus time (seconds since the
+        hub's bus time 0) instead of wall-clock dates
     """
 
     def __init__(
@@ -129,9 +140,17 @@ class PrimoBus(can.BusABC):
         fd: bool = True,
         bitrate: Optional[int] = None,
         data_bitrate: Optional[int] = None,
+        channel_name: str = DEFAULT_CHANNEL_NAME,
+        epoch: bool = True,
         **kwargs: object,
     ) -> None:
         path = _channel_path(channel)
+        channel_name = str(channel_name)
+        if not _IFNAME.fullmatch(channel_name):
+            raise can.CanInitializationError(
+                f"interface primo: channel_name {channel_name!r} is not an interface name "
+                "(1..15 letters, digits, '_', '.', '-')"
+            )
         try:
             self._client = simbus.SimbusClient(
                 path,
@@ -141,20 +160,22 @@ class PrimoBus(can.BusABC):
             )
         except (simbus.SimbusError, ValueError) as exc:
             raise can.CanInitializationError(str(exc)) from None
-        self.channel = path
+        self.path = path
+        self.channel = channel_name
         self.receive_own_messages = bool(receive_own_messages)
         w = self._client.welcome
+        self._epoch_ns = w.epoch_ns if epoch else 0
         self.hub_bitrate = w.bitrate
         self.hub_data_bitrate = w.dbitrate
         for asked, have, what in ((bitrate, w.bitrate, "bitrate"), (data_bitrate, w.dbitrate, "data_bitrate")):
             if asked is not None and have and int(asked) != have:
                 LOG.warning("primo: %s %s asked, the hub at %s runs at %s", what, asked, path, have)
         self.channel_info = (
-            f"primo simbus hub {path} (client {w.client_index}, "
+            f"primo simbus hub {path} as {channel_name} (client {w.client_index}, "
             f"{w.bitrate} bit/s, data {w.dbitrate} bit/s)"
         )
         self._can_protocol = CanProtocol.CAN_FD if fd else CanProtocol.CAN_20
-        super().__init__(channel=path, can_filters=can_filters, **kwargs)
+        super().__init__(channel=channel_name, can_filters=can_filters, **kwargs)
 
     def _recv_internal(self, timeout: Optional[float]) -> tuple[Optional[can.Message], bool]:
         try:
@@ -163,7 +184,7 @@ class PrimoBus(can.BusABC):
             raise can.CanOperationError(f"primo: {exc}") from None
         if frame is None:
             return None, False
-        return frame_to_message(frame, self.channel), False
+        return frame_to_message(frame, self.channel, self._epoch_ns), False
 
     def send(self, msg: can.Message, timeout: Optional[float] = None) -> None:
         try:
@@ -176,6 +197,28 @@ class PrimoBus(can.BusABC):
             raise can.CanOperationError(f"primo: send timed out: {exc}") from None
         except simbus.SimbusError as exc:
             raise can.CanOperationError(f"primo: {exc}") from None
+
+    def flush(self, timeout: float = 10.0) -> None:
+        """Waits until every message sent so far is on the bus.
+        CanOperationError when some were not transmitted (bus-off) or the
+        hub does not answer within timeout seconds."""
+        try:
+            lost = self._client.flush(timeout)
+        except (simbus.SimbusError, TimeoutError) as exc:
+            raise can.CanOperationError(f"primo: {exc}") from None
+        if lost:
+            raise can.CanOperationError(f"primo: {lost} frame(s) sent were not transmitted (bus-off)")
+
+    @property
+    def rx_dropped(self) -> int:
+        """Frames the hub could not deliver to this bus in time (realtime clock:
+        this reader did not keep up), as a SocketCAN socket counts drops."""
+        return self._client.rx_dropped
+
+    @property
+    def epoch_ns(self) -> int:
+        """Wall-clock time (ns since 1970) of the hub's bus time 0."""
+        return self._client.welcome.epoch_ns
 
     def fileno(self) -> int:
         try:
@@ -214,7 +257,10 @@ class PrimoBus(can.BusABC):
         super().shutdown()
         client = getattr(self, "_client", None)
         if client is not None:
-            client.close()
+            client.close()  # waits until the frames this bus sent are on the bus
+            if client.tx_lost:
+                LOG.warning("primo: %d frame(s) sent on %s were not transmitted (bus-off)",
+                            client.tx_lost, self.path)
 
     @staticmethod
     def _detect_available_configs() -> list[can.typechecking.AutoDetectedConfig]:

@@ -32,18 +32,35 @@ MAX_PAYLOAD = 64
 MAX_MSG = HDR_SIZE + MAX_PAYLOAD
 MAX_STATS_MSG = 65536
 MAX_NAME = 64
-BYE_WAIT_S = 1.0  # close(): longest wait for the hub to end the session after BYE
+BYE_WAIT_S = 5.0  # close(): longest wait for the hub's BYE (it comes once our frames are out)
 
 # message types
 MSG_HELLO = 0x01
 MSG_TX = 0x02
 MSG_ADVANCE = 0x03
 MSG_STATS_REQ = 0x04
+MSG_FLUSH = 0x05
 MSG_BYE = 0x0F
 MSG_WELCOME = 0x81
 MSG_RX = 0x82
 MSG_STATE = 0x85
 MSG_STATS = 0x86
+MSG_FLUSHED = 0x87
+MSG_DROPPED = 0x88
+
+# BYE reasons (id of a BYE from the hub)
+BYE_ORDERLY = 0
+BYE_FULL = 1
+BYE_NO_HELLO = 2
+BYE_STALLED = 3
+BYE_SHUTDOWN = 4
+BYE_REASONS = {
+    BYE_ORDERLY: "the hub ended the session",
+    BYE_FULL: "hub full: every client slot is in use (64 clients)",
+    BYE_NO_HELLO: "the hub dropped this client (no HELLO in time)",
+    BYE_STALLED: "the hub dropped this client: it read nothing while the bus waited for it",
+    BYE_SHUTDOWN: "the hub stopped",
+}
 
 HELLO_RECV_OWN = 0x01
 
@@ -89,6 +106,10 @@ class SimbusClosed(SimbusError):
     """The hub closed the session (BYE or end of connection)."""
 
 
+class SimbusHubFull(SimbusConnectError):
+    """Every client slot of the hub is in use."""
+
+
 @dataclasses.dataclass
 class Frame:
     """A CAN frame as carried by TX / RX messages."""
@@ -111,6 +132,8 @@ class Welcome:
     bitrate: int
     dbitrate: int
     bus_time_ns: int
+    #: wall-clock time (ns since 1970) of bus time 0; 0 from an older hub
+    epoch_ns: int = 0
 
 
 @dataclasses.dataclass
@@ -211,6 +234,12 @@ class SimbusClient:
         self.tec = 0
         self.rec = 0
         self.closed = False
+        #: frames the hub could not deliver to us in time (realtime clock; DROPPED)
+        self.rx_dropped = 0
+        #: frames we queued that the hub did not transmit (told by BYE / FLUSHED)
+        self.tx_lost = 0
+        self.bye_reason: Optional[int] = None
+        self._flushed: Optional[int] = None
         self._pending: Deque[Event] = collections.deque()
         self._sock: Optional[socket.socket] = None
         name_b = name.encode("utf-8")
@@ -250,7 +279,10 @@ class SimbusClient:
                     why = exc.strerror or str(exc)
                 raise SimbusConnectError(f"cannot connect to simbus hub at {path}: {why}") from None
             flags = HELLO_RECV_OWN if self.recv_own else 0
-            sock.sendall(pack(MSG_HELLO, flags, VERSION, name_b))
+            try:
+                sock.sendall(pack(MSG_HELLO, flags, VERSION, name_b))
+            except (BrokenPipeError, ConnectionResetError):
+                pass  # the hub closed at once: its BYE (still queued) says why
             deadline = time.monotonic() + timeout
             while True:
                 left = deadline - time.monotonic()
@@ -263,6 +295,13 @@ class SimbusClient:
                     data = sock.recv(MAX_STATS_MSG)
                 except socket.timeout:
                     continue
+                except ConnectionResetError:
+                    # the hub closed with our HELLO unread: the error comes
+                    # first, then what it sent before (a BYE) is readable
+                    try:
+                        data = sock.recv(MAX_STATS_MSG, socket.MSG_DONTWAIT)
+                    except OSError:
+                        data = b""
                 except OSError as exc:
                     raise SimbusConnectError(
                         f"simbus hub at {path} dropped the connection during the handshake: "
@@ -278,6 +317,10 @@ class SimbusClient:
                 except SimbusProtocolError as exc:
                     raise SimbusConnectError(f"{path}: {exc}") from None
                 if msg_type == MSG_BYE:
+                    if msg_id == BYE_FULL:
+                        raise SimbusHubFull(f"simbus hub at {path}: {BYE_REASONS[BYE_FULL]}")
+                    if msg_id in BYE_REASONS and msg_id != BYE_ORDERLY:
+                        raise SimbusConnectError(f"simbus hub at {path}: {BYE_REASONS[msg_id]}")
                     raise SimbusConnectError(
                         f"simbus hub at {path} refused the session (BYE; protocol version "
                         f"mismatch? client speaks version {VERSION})"
@@ -287,18 +330,19 @@ class SimbusClient:
                         f"{path}: expected WELCOME (0x{MSG_WELCOME:02X}), got message type "
                         f"0x{msg_type:02X}: not a simbus hub of version {VERSION}?"
                     )
-                if len(payload) != 16:
+                if len(payload) not in (16, 24):
                     raise SimbusConnectError(
-                        f"{path}: WELCOME payload of {len(payload)} bytes, expected 16"
+                        f"{path}: WELCOME payload of {len(payload)} bytes, expected 24"
                     )
-                bitrate, dbitrate, bus_time = struct.unpack("<IIQ", payload)
+                bitrate, dbitrate, bus_time = struct.unpack_from("<IIQ", payload)
+                epoch = struct.unpack_from("<Q", payload, 16)[0] if len(payload) == 24 else 0
                 break
             sock.settimeout(None)
         except BaseException:
             sock.close()
             raise
         self._sock = sock
-        return Welcome(msg_id, bitrate, dbitrate, bus_time)
+        return Welcome(msg_id, bitrate, dbitrate, bus_time, epoch)
 
     def fileno(self) -> int:
         """Pollable descriptor: readable when a message from the hub is waiting.
@@ -313,28 +357,43 @@ class SimbusClient:
     def has_pending(self) -> bool:
         return bool(self._pending)
 
-    def close(self) -> None:
-        """Sends BYE (best effort) and closes the socket; idempotent."""
+    def close(self) -> bool:
+        """Sends BYE and waits (at most BYE_WAIT_S) for the hub's BYE, which
+        comes once every frame this client queued is on the bus; then closes
+        the socket. Idempotent. Returns True when the hub confirmed that
+        every frame was transmitted (self.tx_lost counts those that were not)."""
         sock, self._sock = self._sock, None
+        if sock is None or self.closed:
+            self.closed = True
+            if sock is not None:
+                sock.close()
+            return False
         self.closed = True
-        if sock is None:
-            return
+        confirmed = False
         try:
-            sock.setblocking(False)
+            sock.setblocking(True)
+            sock.settimeout(BYE_WAIT_S)
             sock.send(pack(MSG_BYE))
-            # Wait (bounded) for the hub to close its end, discarding what
-            # still comes: a Unix socket closed with unread data makes the
-            # peer's next recv fail with ECONNRESET before it sees the BYE.
+            # Discard what still comes until the hub's BYE: a Unix socket
+            # closed with unread data makes the peer's next recv fail with
+            # ECONNRESET before it sees the BYE.
             deadline = time.monotonic() + BYE_WAIT_S
-            for _ in range(10000):
+            for _ in range(1000000):
                 left = deadline - time.monotonic()
                 if left <= 0 or not select.select([sock], [], [], left)[0]:
                     break
-                if not sock.recv(MAX_STATS_MSG):
+                data = sock.recv(MAX_STATS_MSG)
+                if not data:
+                    break
+                if len(data) >= HDR_SIZE and data[0] == MSG_BYE:
+                    if len(data) >= HDR_SIZE + 4:
+                        self.tx_lost += struct.unpack_from("<I", data, HDR_SIZE)[0]
+                        confirmed = self.tx_lost == 0
                     break
         except OSError:
             pass
         sock.close()
+        return confirmed
 
     def __enter__(self) -> "SimbusClient":
         return self
@@ -366,6 +425,27 @@ class SimbusClient:
         TimeoutError when the socket stays full, SimbusClosed when the hub left."""
         self._send_raw(frame_to_tx(frame), timeout)
 
+    def flush(self, timeout: float = 10.0) -> int:
+        """Waits until every frame sent so far has left the hub; returns how
+        many of them were not transmitted (bus-off). Frames and state changes
+        arriving meanwhile are kept for recv(). TimeoutError, SimbusClosed."""
+        self._send_raw(pack(MSG_FLUSH), None)
+        self._flushed = None
+        deadline = time.monotonic() + timeout
+        while self._flushed is None:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError(f"no FLUSHED answer from {self.path} within {timeout:g} s")
+            msg = self._read_one(left)
+            if msg is None:
+                continue
+            ev = self._decode(msg)
+            if isinstance(ev, (Frame, StateChange)):
+                self._pending.append(ev)
+        lost, self._flushed = self._flushed, None
+        self.tx_lost += lost
+        return lost
+
     def advance(self, ts_ns: int) -> None:
         """Virtual clock: tells the hub the bus may idle until ts_ns."""
         self._send_raw(pack(MSG_ADVANCE, 0, 0, struct.pack("<Q", ts_ns)), None)
@@ -383,10 +463,16 @@ class SimbusClient:
         except BlockingIOError:
             return None
         except ConnectionResetError:
-            data = b""
+            try:  # what the hub sent before it closed (its BYE) is still queued
+                data = self._sock.recv(MAX_STATS_MSG, socket.MSG_DONTWAIT)
+            except OSError:
+                data = b""
         if not data:
             self.closed = True
-            raise SimbusClosed(f"simbus hub at {self.path} closed the connection")
+            raise SimbusClosed(
+                f"simbus hub at {self.path} closed the connection (the hub died or dropped "
+                "this client; see its log)"
+            )
         return unpack(data)
 
     def _decode(self, msg: tuple[int, int, int, int, bytes]) -> Optional[Union[Event, dict]]:
@@ -409,9 +495,20 @@ class SimbusClient:
                 return json.loads(text)
             except ValueError as exc:
                 raise SimbusProtocolError(f"STATS payload is not JSON: {exc}") from None
+        if msg_type == MSG_DROPPED:
+            self.rx_dropped += msg_id
+            return None
+        if msg_type == MSG_FLUSHED:
+            self._flushed = msg_id
+            return None
         if msg_type == MSG_BYE:
-            self.close()
-            raise SimbusClosed(f"simbus hub at {self.path} ended the session (BYE)")
+            self.bye_reason = msg_id
+            self.closed = True
+            sock, self._sock = self._sock, None
+            if sock is not None:
+                sock.close()
+            why = BYE_REASONS.get(msg_id, f"reason {msg_id}")
+            raise SimbusClosed(f"simbus hub at {self.path} ended the session (BYE): {why}")
         raise SimbusProtocolError(f"unexpected message type 0x{msg_type:02X} from the hub")
 
     def recv_event(self, timeout: Optional[float] = None) -> Optional[Event]:
