@@ -9,6 +9,8 @@ PLANT_ALL_LIBS := -lode -ltinyxml2 -lm
 PLANT_MAIN_CPPFLAGS := $(HOST_CPPFLAGS) -Iplant -I/usr/include/eigen3
 
 $(OBJ)/plant/main/%.o: EXTRA_CPPFLAGS := $(PLANT_MAIN_CPPFLAGS)
+# primo-plant finds its default URDF and scene here, from any directory
+$(OBJ)/plant/main/primo_plant.o: EXTRA_CPPFLAGS := $(PLANT_MAIN_CPPFLAGS) -DPRIMO_DATA_DIR='"$(CURDIR)/plant"'
 $(OBJ)/tests/plant/main/%.o: EXTRA_CPPFLAGS := $(PLANT_MAIN_CPPFLAGS) -DPRIMO_SOURCE_DIR='"$(CURDIR)"'
 
 $(eval $(call cxx_program,$(BIN)/primo-plant,plant/main/primo_plant.cpp $(PLANT_ALL_SRC),$(PLANT_ALL_LIBS)))

@@ -422,6 +422,7 @@ static int await_welcome(struct hal_can_simbus *s, char *msg, size_t msg_size, c
 			s->client_index = simbus_get_u32(buf + 4);
 			s->bitrate = simbus_get_u32(buf + SIMBUS_HDR_SIZE);
 			s->dbitrate = simbus_get_u32(buf + SIMBUS_HDR_SIZE + 4);
+			s->welcome_ns = simbus_get_u64(buf + SIMBUS_HDR_SIZE + 8);
 			s->epoch_ns = buf[2] >= 24u ? simbus_get_u64(buf + SIMBUS_HDR_SIZE + 16) : 0u;
 			return 0;
 		}

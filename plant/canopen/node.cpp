@@ -705,6 +705,28 @@ void Node::trigger_tpdo(unsigned n, uint64_t now_ns)
 	}
 }
 
+void Node::rebase_time(uint64_t now_ns)
+{
+	now_ = now_ns;
+	hb_next_ = now_ns + hb_ms_ * NS_PER_MS;
+	for (auto &h : hb_) {
+		if (h.armed) {
+			h.deadline = now_ns + (h.param & 0xFFFFu) * NS_PER_MS;
+		}
+	}
+	if (sdo_state_ != Sdo::IDLE) {
+		sdo_deadline_ = now_ns + cfg_.sdo_timeout_ms * NS_PER_MS;
+	}
+	for (unsigned n = 0; n < cfg_.n_rpdo; n++) {
+		rpdo_p_[n].deadline = now_ns + rpdo_p_[n].event_ms * NS_PER_MS;
+		rpdo_p_[n].inhibit_until = now_ns;
+	}
+	for (unsigned n = 0; n < cfg_.n_tpdo; n++) {
+		tpdo_p_[n].deadline = now_ns + tpdo_p_[n].event_ms * NS_PER_MS;
+		tpdo_p_[n].inhibit_until = now_ns;
+	}
+}
+
 void Node::tick(uint64_t now_ns)
 {
 	now_ = std::max(now_, now_ns);

@@ -152,6 +152,12 @@ public:
 	/* Heartbeat producer/consumer, SDO timeout, RPDO deadlines, event-driven
 	 * TPDO timers and inhibit times. Call at least once per millisecond. */
 	void tick(uint64_t now_ns);
+	/* Moves the node's clock to now_ns, which may be earlier than the time
+	 * it has seen (the plant's wall-clock time before the first SYNC, then
+	 * simulated time): every running timer (heartbeat producer and
+	 * consumers, SDO timeout, PDO deadlines, inhibit times) restarts at
+	 * now_ns, as at power-on. */
+	void rebase_time(uint64_t now_ns);
 
 	/* Application event for TPDO n (type 0: sent at the next SYNC; 254/255:
 	 * sent now, or when its inhibit time has passed). */

@@ -200,6 +200,10 @@ Plant::~Plant() = default;
 void Plant::send(const hal_can_frame_t &f)
 {
 	stats_.frames_out++;
+	// every EMCY any node sends, from the drives, the sensors or the CANopen stack
+	if ((f.flags & (HAL_CAN_FLAG_EFF | HAL_CAN_FLAG_RTR | HAL_CAN_FLAG_ERR)) == 0 && f.id > 0x080 &&
+	    f.id <= 0x0FF && f.len == 8)
+		stats_.emcy_sent++;
 	if (send_)
 		send_(f);
 }
@@ -267,7 +271,7 @@ void Plant::build_drive(int j)
 		t1.map = {0x60410010, 0x60640020};               // statusword, position actual
 		t2.map = {0x606C0020, 0x60770010};               // velocity actual, torque actual
 		t3.map = {0x60610008, 0x603F0010, 0x60F40020};   // mode display, error code, following error
-		t3.valid = false;
+		t3.trans_type = kModeTpdoEverySyncs;  // slow status: every 10th SYNC (canopen finds 0x6061)
 	} else {
 		// one frame each way per axis: set-points with offsets, actual values
 		r1.map = {0x60400010, 0x607A0020, 0x60B10020, 0x60B20010};
@@ -275,7 +279,7 @@ void Plant::build_drive(int j)
 		r3.map = {0x60400010, 0x60710010, 0x60600008};
 		t1.map = {0x60410010, 0x60640020, 0x606C0020, 0x60770010};
 		t2.map = {0x60610008, 0x603F0010, 0x60F40020};
-		t2.valid = false;
+		t2.trans_type = kModeTpdoEverySyncs;  // as the classic profile's TPDO3
 		t3.map = {0x60740010, 0x60780010};
 		t3.valid = false;
 	}
@@ -289,9 +293,11 @@ void Plant::build_drive(int j)
 	node.on_event([this, j, drv](const co::NodeEvent &ev) {
 		switch (ev.kind) {
 		case co::NodeEvent::HEARTBEAT_LOST:
+			conn_emcy_[static_cast<size_t>(j)] = drive::kErrHeartbeat;
 			drv->connection_lost(drive::ConnectionLoss::heartbeat);
 			break;
 		case co::NodeEvent::RPDO_LOST:
+			conn_emcy_[static_cast<size_t>(j)] = drive::kErrRpdoTimeout;
 			drv->connection_lost(drive::ConnectionLoss::rpdo_timeout);
 			break;
 		case co::NodeEvent::RESET_NODE: {
@@ -561,7 +567,6 @@ void Plant::sample_sensors()
 		if (bad[s] && !sensor_fault_reported_[s]) {
 			sensor_fault_reported_[s] = true;
 			nodes[s]->emcy(kEmcySensorFault, co::err_reg::MANUFACTURER);
-			stats_.emcy_sent++;
 		} else if (!bad[s] && sensor_fault_reported_[s]) {
 			sensor_fault_reported_[s] = false;
 			nodes[s]->error_reset();
@@ -576,9 +581,10 @@ void Plant::flush_emcy()
 		while (drives_[j]->pop_emcy(&code)) {
 			if (code == 0) {
 				drive_nodes_[j]->error_reset();
+			} else if (code == conn_emcy_[j]) {
+				conn_emcy_[j] = 0;  // the CANopen stack sent this EMCY when it saw the loss
 			} else {
 				drive_nodes_[j]->emcy(code, drives_[j]->error_register());
-				stats_.emcy_sent++;
 			}
 		}
 	}
@@ -611,10 +617,27 @@ void Plant::on_frame(const hal_can_frame_t &f)
 	stats_.frames_in++;
 	const bool sync = f.id == kSyncCobId && (f.flags & (HAL_CAN_FLAG_EFF | HAL_CAN_FLAG_RTR | HAL_CAN_FLAG_ERR)) == 0;
 	if (sync) {
+		if (!synced_) {
+			// from the first SYNC on, time is simulated: the nodes' timers
+			// restart at simulated time 0, as if the SYNC came at power-on
+			synced_ = true;
+			for (auto &n : drive_nodes_)
+				n->rebase_time(now_ns_);
+			ft_node_->rebase_time(now_ns_);
+			dist_node_->rebase_time(now_ns_);
+		}
 		stats_.syncs++;
 		run_cycle();
 	}
-	deliver(f, now_ns_);
+	deliver(f, synced_ ? now_ns_ : presync_ns_);
+}
+
+void Plant::presync_tick(uint64_t wall_ns)
+{
+	if (synced_ || wall_ns <= presync_ns_)
+		return;
+	presync_ns_ = wall_ns;
+	tick(wall_ns);
 }
 
 void Plant::on_frame_at(const hal_can_frame_t &f, uint64_t now_ns)

@@ -87,6 +87,12 @@ constexpr uint16_t DISTANCE_REAL = 0x2102; ///< REAL32 m; ro, PDO
 constexpr uint16_t RANGE = 0x2103;         ///< subs 1, 2 UNSIGNED32: min, max (um); ro
 constexpr uint8_t ST_FAULT = 0x01, ST_NO_TARGET = 0x02;
 }
+/// Transmission type of the drives' TPDO of 0x6061 (mode display), 0x603F
+/// (error code), 0x60F4 (following error): classic TPDO3, fd TPDO2. Enabled
+/// so that masters find 0x6061 in a PDO (canopen's BaseNode402 warns when it
+/// does not); slow status, so every 10th SYNC only (1/10 of a frame per
+/// drive per cycle on the bus).
+constexpr uint8_t kModeTpdoEverySyncs = 10;
 /// EMCY error code of a sensor fault (CiA 301: device hardware).
 constexpr uint16_t kEmcySensorFault = 0x5000;
 
@@ -98,7 +104,7 @@ struct PlantStats {
 	uint64_t physics_nonfinite = 0;    ///< non-finite rotor/arm states caught (drive faulted / rolled back)
 	uint64_t torque_clamps = 0;        ///< motor and link torques limited to the URDF effort (steps x joints)
 	double peak_motor_torque_nm[kJoints] = {};  ///< largest |motor torque| at the gear output, per joint
-	uint64_t emcy_sent = 0;
+	uint64_t emcy_sent = 0;            ///< EMCY frames sent by any node (drives, sensors, CANopen stack)
 	uint64_t rpdo_length = 0;          ///< wrong-length RPDOs (EMCY 0x8210), all nodes
 	uint64_t ignored = 0;              ///< frames ignored by the nodes (malformed / not for them)
 	uint64_t sdo_aborts = 0;
@@ -127,6 +133,15 @@ public:
 	/// then every node handles the frame at the simulated time; any other
 	/// frame is handled at the present simulated time. Nodes' timers run.
 	void on_frame(const hal_can_frame_t &f);
+	/// Lockstep before the first SYNC: the nodes' timers (heartbeat, SDO
+	/// timeout) run at wall_ns, the wall-clock time since start(), so that a
+	/// master that knows nothing of lockstep sees heartbeats; frames are
+	/// handled at that time too. The physics and the drives advance only with
+	/// SYNC. At the first SYNC the timers restart at simulated time (0), so
+	/// that what follows is independent of the wall clock (deterministic).
+	void presync_tick(uint64_t wall_ns);
+	/// True once a SYNC came (lockstep: time is simulated from then on).
+	bool synced() const { return synced_; }
 	/// Realtime input: the frame is handled at now_ns (no physics).
 	void on_frame_at(const hal_can_frame_t &f, uint64_t now_ns);
 	/// Timers (heartbeat, SDO timeout, RPDO deadlines) at now_ns.
@@ -209,6 +224,9 @@ private:
 	std::array<double, kJoints> rot_q_{}, rot_qd_{}, jr_{}, k_{}, c_{}, effort_{};
 	std::array<double, kJoints> q_{}, qd_{}, tau_{};
 	int inject_nan_ = -1;
+	bool synced_ = false;              ///< a SYNC came (lockstep)
+	uint64_t presync_ns_ = 0;          ///< wall-clock time of the nodes before it
+	std::array<uint16_t, kJoints> conn_emcy_{};   ///< connection-loss EMCY the stack already sent
 
 	// sensor values (bound into the sensor dictionaries)
 	int32_t ft_i_[6] = {};

@@ -1,6 +1,8 @@
 // primo-plant — the emulated cell on a CAN channel: six CiA 402 drives, an
 // F/T sensor and a distance sensor (primo::plant::Plant) over the HAL.
 // Run `primo-plant --help` for the options.
+#include <poll.h>
+
 #include <cerrno>
 #include <memory>
 #include <cinttypes>
@@ -39,8 +41,9 @@ const char kUsage[] =
 	"  --profile P         classic (default, CAN 2.0A) | fd (CAN FD + BRS PDOs)\n"
 	"  --cycle-us N        expected SYNC period, 100..100000 (default 1000; 0x60C2)\n"
 	"  --physics-hz N      physics rate, a multiple of the cycle rate (default 8000)\n"
-	"  --urdf FILE         robot model (default plant/robot/rx60.urdf)\n"
-	"  --scene FILE        scene (default plant/scene/table.scene)\n"
+	"  --urdf FILE         robot model (default: robot/rx60.urdf of the plant's data\n"
+	"                      directory, " PRIMO_DATA_DIR ")\n"
+	"  --scene FILE        scene (default: scene/table.scene there)\n"
 	"  --node-base N       first drive node-ID, 1..122 (default 1)\n"
 	"  --ft-id N           F/T sensor node-ID (default 16)\n"
 	"  --dist-id N         distance sensor node-ID (default 17)\n"
@@ -49,13 +52,23 @@ const char kUsage[] =
 	"  --seed N            seed of the sensor noise (default 1)\n"
 	"  --q0 q1,..,q6       initial joint angles, rad (default all 0)\n"
 	"  --heartbeat-ms N    producer heartbeat 0x1017 of every node, 0..65535 (default 100)\n"
-	"  --log FILE          candump -L log of the frames received (rx) and sent (tx)\n"
+	"  --log FILE          candump -L log of the frames received (rx) and sent (tx),\n"
+	"                      line-buffered; timestamps in the channel's time base:\n"
+	"                      simbus: the hub's epoch + bus time (as primo-bus --log),\n"
+	"                      socketcan: the kernel's wall clock; a frame sent is\n"
+	"                      stamped with the time of the frame it answers (lockstep)\n"
 	"  --stats             print counters at exit\n"
 	"  --quiet             no start-up line\n"
 	"  --write-eds DIR     write primo-drive.eds, primo-ft.eds, primo-dist.eds to DIR and exit\n"
 	"  --help              this text\n"
 	"\n"
-	"Exit status: 0 ok, 1 run-time failure, 2 bad arguments.\n";
+	"Lockstep and heartbeats: until the first SYNC the nodes' timers (heartbeat,\n"
+	"SDO timeout) run on the wall clock, so a standard master sees heartbeats;\n"
+	"from the first SYNC on, time is simulated (one cycle per SYNC: a 100 ms\n"
+	"heartbeat is sent every 100 SYNCs of 1 ms) and the timers restart there.\n"
+	"\n"
+	"Exit status: 0 ok (SIGINT/SIGTERM), 1 run-time failure (also: the bus closed\n"
+	"the channel, e.g. the hub stopped or dropped the plant), 2 bad arguments.\n";
 
 [[noreturn]] void bad(const std::string &msg)
 {
@@ -107,30 +120,94 @@ uint64_t mono_ns()
 	return static_cast<uint64_t>(ts.tv_sec) * 1000000000u + static_cast<uint64_t>(ts.tv_nsec);
 }
 
+uint64_t wall_ns()
+{
+	timespec ts;
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return static_cast<uint64_t>(ts.tv_sec) * 1000000000u + static_cast<uint64_t>(ts.tv_nsec);
+}
+
+/// The channel and the log. Frames to send wait in a fixed ring and go out
+/// without blocking, so that the plant keeps reading while the bus is busy
+/// (a SYNC burst: its answers queue here; the hub's back-pressure never
+/// waits for a plant that waits for the hub).
 struct Io {
+	static constexpr size_t kRing = 16384;  ///< frames waiting for the channel
 	hal_can_chan_t chan{};
 	FILE *log = nullptr;
-	uint64_t now_ns = 0;       // plant time of the log lines
-	uint64_t send_errors = 0;
-	uint64_t recv_frames = 0;
+	uint64_t epoch_ns = 0;     ///< added to the channel's timestamps in the log
+	uint64_t chan_ns = 0;      ///< channel time of the last frame received
+	uint64_t send_errors = 0;  ///< frames lost: the channel refused them or the ring was full
+	bool closed = false;       ///< the channel was closed by the other end
+	std::vector<hal_can_frame_t> ring = std::vector<hal_can_frame_t>(kRing);
+	size_t head = 0, count = 0;
 
-	void log_frame(const hal_can_frame_t &f, const char *dir)
+	void log_frame(const hal_can_frame_t &f, const char *dir, uint64_t ts)
 	{
 		if (!log)
 			return;
 		hal_can_frame_t c = f;
-		c.ts_ns = now_ns;
-		char line[HAL_CAN_TEXT_MAX];
-		if (hal_can_text_format_log(line, sizeof line, &c, dir) > 0)
-			std::fprintf(log, "%s\n", line);
+		c.ts_ns = epoch_ns + ts;
+		char line[HAL_CAN_TEXT_MAX + 1];
+		const int n = hal_can_text_format_log(line, sizeof line - 1, &c, dir);
+		if (n > 0) {
+			line[n] = '\n';  // one whole line per write (the log is line-buffered)
+			(void)std::fwrite(line, 1, static_cast<size_t>(n) + 1, log);
+		}
+	}
+	void received(const hal_can_frame_t &f)
+	{
+		if (f.ts_ns > chan_ns)
+			chan_ns = f.ts_ns;
+		log_frame(f, "rx", f.ts_ns);
 	}
 	void send(const hal_can_frame_t &f)
 	{
-		log_frame(f, "tx");
-		if (hal_can_send(&chan, &f, 100000) != 0)
-			send_errors++;
+		log_frame(f, "tx", chan_ns);
+		if (count == kRing) {
+			if (send_errors++ == 0)
+				std::fprintf(stderr, "primo-plant: transmit queue full (%zu frames): frames lost\n", kRing);
+			return;
+		}
+		ring[(head + count) % kRing] = f;
+		count++;
+		flush();
+	}
+	/// Sends what the channel takes now. Returns false when the channel closed.
+	bool flush()
+	{
+		while (count > 0 && !closed) {
+			const int r = hal_can_send(&chan, &ring[head], 0);
+			if (r == PRIMO_EAGAIN || r == PRIMO_ETIMEDOUT)
+				return true;
+			if (r == PRIMO_ECLOSED) {
+				closed = true;
+				break;
+			}
+			if (r != 0)
+				send_errors++;  // refused (bus-off, invalid): counted, not retried
+			head = (head + 1) % kRing;
+			count--;
+		}
+		return !closed;
+	}
+	/// Waits up to timeout_ms for the channel to be readable, or writable
+	/// while frames wait.
+	void wait(int timeout_ms)
+	{
+		const int fd = hal_can_get_fd(&chan);
+		if (fd < 0) {
+			if (count > 0) {
+				timespec ts{0, 1000000};
+				nanosleep(&ts, nullptr);
+			}
+			return;
+		}
+		pollfd p{fd, static_cast<short>(POLLIN | (count > 0 ? POLLOUT : 0)), 0};
+		(void)poll(&p, 1, timeout_ms);
 	}
 };
+
 
 void print_stats(const Plant &plant, const Io &io, uint64_t late, uint64_t cycles_rt, double worst_late_us)
 {
@@ -155,7 +232,7 @@ int main(int argc, char **argv)
 {
 	PlantConfig cfg;
 	const char *spec = nullptr, *log_path = nullptr, *eds_dir = nullptr;
-	bool realtime = false, stats = false, quiet = false;
+	bool realtime = false, stats = false, quiet = false, urdf_given = false, scene_given = false;
 	long seed = 1;
 	for (int i = 1; i < argc; i++) {
 		const std::string a = argv[i];
@@ -191,8 +268,10 @@ int main(int argc, char **argv)
 			cfg.physics_hz = static_cast<uint32_t>(parse_int("--physics-hz", val(), 1000, 100000));
 		} else if (a == "--urdf") {
 			cfg.urdf_path = val();
+			urdf_given = true;
 		} else if (a == "--scene") {
 			cfg.scene_path = val();
+			scene_given = true;
 		} else if (a == "--node-base") {
 			cfg.node_base = static_cast<uint8_t>(parse_int("--node-base", val(), 1, 122));
 		} else if (a == "--ft-id") {
@@ -241,6 +320,10 @@ int main(int argc, char **argv)
 			bad(std::string("--can: ") + msg);
 	}
 
+	if (!urdf_given)
+		cfg.urdf_path = std::string(PRIMO_DATA_DIR) + "/robot/rx60.urdf";
+	if (!scene_given)
+		cfg.scene_path = std::string(PRIMO_DATA_DIR) + "/scene/table.scene";
 	Io io;
 	std::unique_ptr<Plant> plant;
 	try {
@@ -277,7 +360,13 @@ int main(int argc, char **argv)
 			hal_can_close(&io.chan);
 			return 1;
 		}
+		(void)setvbuf(io.log, nullptr, _IOLBF, BUFSIZ);
 	}
+	io.epoch_ns = hal_can_epoch_ns(&io.chan);
+	if (std::strncmp(spec, "socketcan:", 10) == 0)
+		io.chan_ns = wall_ns();  // kernel timestamps are wall-clock
+	else if (std::strncmp(spec, "simbus:", 7) == 0)
+		io.chan_ns = io.chan.u.sb.welcome_ns;  // the bus time the plant joined at
 	struct sigaction sa{};
 	sa.sa_handler = on_signal;
 	sigemptyset(&sa.sa_mask);
@@ -294,21 +383,24 @@ int main(int argc, char **argv)
 	int rc = 0;
 	uint64_t late = 0, cycles_rt = 0;
 	double worst_late_us = 0;
+	const uint64_t start_mono = mono_ns();
 	plant->start();
+	int recv_rc = 0;
 	if (!realtime) {
-		while (!g_stop) {
+		while (!g_stop && io.flush()) {
 			hal_can_frame_t f;
-			const int r = hal_can_recv(&io.chan, &f, 20000);
+			const int r = hal_can_recv(&io.chan, &f, 0);
 			if (r == 0) {
-				io.now_ns = plant->now_ns();
-				io.log_frame(f, "rx");
+				if (!plant->synced())
+					plant->presync_tick(mono_ns() - start_mono);
+				io.received(f);
 				plant->on_frame(f);
-				io.now_ns = plant->now_ns();
-			} else if (r != PRIMO_ETIMEDOUT && r != PRIMO_EAGAIN) {
-				if (r != PRIMO_ECLOSED) {
-					std::fprintf(stderr, "primo-plant: receive failed (%d)\n", r);
-					rc = 1;
-				}
+			} else if (r == PRIMO_ETIMEDOUT || r == PRIMO_EAGAIN) {
+				if (!plant->synced())
+					plant->presync_tick(mono_ns() - start_mono);
+				io.wait(20);
+			} else {
+				recv_rc = r;
 				break;
 			}
 		}
@@ -319,23 +411,23 @@ int main(int argc, char **argv)
 		const uint64_t t0 = mono_ns();
 		const uint64_t cycle_ns = static_cast<uint64_t>(cfg.cycle_us) * 1000u;
 		uint64_t deadline = cycle_ns;
-		while (!g_stop) {
+		uint64_t rx_mono = t0;  // when the last frame came: the log's clock runs on from it
+		while (!g_stop && io.flush()) {
 			hal_can_frame_t f;
 			int r;
 			while ((r = hal_can_recv(&io.chan, &f, 0)) == 0) {
-				io.now_ns = mono_ns() - t0;
-				io.log_frame(f, "rx");
-				plant->on_frame_at(f, io.now_ns);
+				rx_mono = mono_ns();
+				io.received(f);
+				plant->on_frame_at(f, rx_mono - t0);
 			}
 			if (r != PRIMO_EAGAIN && r != PRIMO_ETIMEDOUT) {
-				if (r != PRIMO_ECLOSED) {
-					std::fprintf(stderr, "primo-plant: receive failed (%d)\n", r);
-					rc = 1;
-				}
+				recv_rc = r;
 				break;
 			}
 			const uint64_t now = mono_ns() - t0;
-			io.now_ns = now;
+			const uint64_t m = mono_ns();
+			io.chan_ns += m - rx_mono;  // frames sent now: stamped at the estimated channel time
+			rx_mono = m;
 			if (now >= deadline) {
 				const double late_us = static_cast<double>(now - deadline) * 1e-3;
 				if (now - deadline > cycle_ns / 2) {
@@ -359,7 +451,25 @@ int main(int argc, char **argv)
 			}
 		}
 	}
-	if (stats || g_stop)  // a signal ends the run with the counters
+	if (recv_rc == PRIMO_ECLOSED || io.closed) {
+		const char *cause = hal_can_closed_why(&io.chan);
+		std::fprintf(stderr, "primo-plant: the CAN channel %s was closed%s%s; stopping\n", spec,
+			     cause[0] ? ": " : "", cause);
+		rc = 1;
+	} else if (recv_rc != 0) {
+		std::fprintf(stderr, "primo-plant: receive failed: %s\n", primo_strerror(recv_rc));
+		rc = 1;
+	}
+	// the answers still queued go out (bounded), then the counters
+	for (uint64_t end = mono_ns() + 1000000000u; io.count > 0 && !io.closed && mono_ns() < end;) {
+		io.wait(10);
+		io.flush();
+	}
+	if (io.count > 0) {
+		io.send_errors += io.count;
+		io.count = 0;
+	}
+	if (stats || g_stop || rc != 0)  // a signal or a failure ends the run with the counters
 		print_stats(*plant, io, late, cycles_rt, worst_late_us);
 	if (io.log)
 		std::fclose(io.log);

@@ -32,6 +32,7 @@ struct hal_can_simbus {
 	uint32_t bitrate;      /* from WELCOME, bit/s */
 	uint32_t dbitrate;     /* from WELCOME, FD data phase bit/s */
 	uint64_t epoch_ns;     /* from WELCOME: wall-clock time of bus time 0 */
+	uint64_t welcome_ns;   /* from WELCOME: the bus time when this client joined */
 	hal_can_status_t st;   /* last STATE message, error frame count */
 	bool peer_closed;      /* the hub sent BYE or hung up */
 	int32_t bye_reason;    /* the hub's BYE reason (SIMBUS_BYE_*), -1: none */

@@ -732,6 +732,102 @@ void test_connection_loss(void **)
 	assert_finite_bounded(r);
 }
 
+int count_emcy(const std::vector<hal_can_frame_t> &out, int node, int code)
+{
+	int n = 0;
+	for (const auto &f : out)
+		if (f.len == 8 && f.id > 0x080 && f.id <= 0x0FF &&
+		    (node < 0 || f.id == 0x080u + static_cast<uint32_t>(node)) &&
+		    (code < 0 || (f.data[0] | f.data[1] << 8) == code))
+			n++;
+	return n;
+}
+
+void test_emcy_counted_and_sent_once(void **)
+{
+	// --stats counts every EMCY on the wire (the CANopen stack's too: it said
+	// 0 while 7666 went out); a heartbeat loss sends 0x8130 once (it came
+	// twice: the stack's and the drive fault's, 4 ms apart)
+	Rig r(posed_config());
+	assert_int_equal(r.sdo_write(1, 0x1016, 1, (0x7Fu << 16) | 50u, 4), 0);
+	std::vector<int32_t> hold;
+	enable_all(r, &hold);
+	const uint64_t before = r.plant.stats().emcy_sent;
+	std::vector<hal_can_frame_t> all;
+	for (int k = 0; k < 200; k++) {
+		std::vector<hal_can_frame_t> f;
+		for (int j = 0; j < 6; j++)
+			f.push_back(rpdo1(r.base + j, 0x0F, hold[static_cast<size_t>(j)]));
+		if (k < 10)
+			r.in(frame(0x77F, {0x05}));  // then the master's heartbeat stops
+		if (k == 150)
+			f.push_back(frame(0x203, {0x0F, 0x00, 0x00}));  // a wrong-length RPDO: the stack's EMCY 0x8210
+		r.cycle(f);
+		all.insert(all.end(), r.out.begin(), r.out.end());
+	}
+	assert_true(r.plant.drive(0).state() == drive::State::fault);
+	assert_int_equal(count_emcy(all, 1, drive::kErrHeartbeat), 1);
+	assert_int_equal(count_emcy(all, 3, 0x8210), 1);
+	assert_int_equal(static_cast<int>(r.plant.stats().emcy_sent - before), count_emcy(all, -1, -1));
+	assert_true(count_emcy(all, -1, -1) >= 2);
+}
+
+void test_heartbeats_before_the_first_sync(void **)
+{
+	// lockstep: before the first SYNC the timers run on the wall clock
+	// (presync_tick): a standard master sees heartbeats; from the first SYNC
+	// on, one heartbeat per 100 SYNCs of 1 ms, as before
+	Rig r(base_config());
+	r.out.clear();
+	r.plant.presync_tick(50000000u);
+	assert_null(r.find(0x701));
+	r.plant.presync_tick(100000000u);
+	const hal_can_frame_t *hb = r.find(0x701);
+	assert_non_null(hb);
+	assert_int_equal(hb->data[0], 0x7F);  // PRE-OPERATIONAL
+	assert_non_null(r.find(0x711));
+	// an SDO answered at the wall-clock time, no timeout
+	assert_int_equal(r.sdo_read(1, 0x1017, 0), 100);
+	r.out.clear();
+	r.plant.presync_tick(250000000u);
+	assert_non_null(r.find(0x706));
+	int beats = 0;
+	for (int k = 1; k <= 250; k++) {
+		r.cycle({});
+		if (r.find(0x701)) {
+			beats++;
+			assert_true(k == 100 || k == 200);
+		}
+	}
+	assert_int_equal(beats, 2);
+	assert_true(r.plant.synced());
+	r.out.clear();
+	r.plant.presync_tick(900000000u);  // no effect after the first SYNC
+	assert_null(r.find(0x701));
+}
+
+void test_mode_display_tpdo(void **)
+{
+	// TPDO3 (0x6061 mode display, 0x603F error code, 0x60F4 following
+	// error) is on by default, every 10th SYNC: canopen's BaseNode402 finds
+	// 0x6061 in a PDO
+	Rig r(posed_config());
+	r.nmt(0x01);
+	int seen = 0;
+	for (int k = 1; k <= 40; k++) {
+		r.cycle({});
+		const hal_can_frame_t *t3 = r.find(0x381);
+		if (t3 != nullptr) {
+			seen++;
+			assert_int_equal(t3->len, 7);
+			assert_int_equal(k % 10, 0);
+			assert_int_equal(static_cast<int8_t>(t3->data[0]), r.plant.drive(0).objects().modes_of_operation_display);
+		}
+	}
+	assert_int_equal(seen, 4);
+	assert_int_equal(r.sdo_read(1, 0x1802, 2), plant::kModeTpdoEverySyncs);
+}
+
 void test_reset_node(void **)
 {
 	// NMT reset node of drive 3: boot-up again, the drive powered up afresh
@@ -895,6 +991,9 @@ int main(void)
 		cmocka_unit_test(test_torque_units_and_cst),
 		cmocka_unit_test(test_connection_loss),
 		cmocka_unit_test(test_reset_node),
+		cmocka_unit_test(test_emcy_counted_and_sent_once),
+		cmocka_unit_test(test_heartbeats_before_the_first_sync),
+		cmocka_unit_test(test_mode_display_tpdo),
 	};
 	return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
