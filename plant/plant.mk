@@ -22,3 +22,8 @@ $(eval $(call cxx_test,test_plant_main,tests/plant/main/test_plant.cpp $(PLANT_A
 # benchmark (tests/bench/40-plant.sh): real-time factor of the plant in lockstep
 $(eval $(call cxx_program,$(TBIN)/bench/plant_bench,tests/plant/main/bench_plant.cpp $(PLANT_ALL_SRC),$(PLANT_ALL_LIBS)))
 CTESTS += $(TBIN)/bench/plant_bench
+
+# the cell soak's stand-in master (tests/suites/37-soak.sh), C over the HAL
+$(OBJ)/tests/plant/soak_master.o: EXTRA_CPPFLAGS := $(HOST_CPPFLAGS)
+$(eval $(call c_program,$(TBIN)/soak_master,tests/plant/soak_master.c $(HAL_SRC) $(FW_COMMON_SRC)))
+CTESTS += $(TBIN)/soak_master
