@@ -5,18 +5,31 @@
 #   make demo     set up, build and run the demo
 #   make bench    run the benchmarks and print their figures
 #
-#   V=1               show the commands
+#   V=1               show the commands (make -s: nothing but errors)
 #   CROSS_COMPILE=    tool prefix for cross builds (e.g. arm-none-eabi-)
 #   BUILD=build       build folder
+#   OPT=-O2 -g        optimisation and debug flags (compile and link)
+#   SANITIZE=address,undefined
+#                     build with those sanitizers (-fsanitize=..., no recovery:
+#                     the first report fails); default folder build/san, no -m32
+#   make check-asan   the unit tests and the bus suites under ASan + UBSan
 
 .DEFAULT_GOAL := all
+SANITIZE ?=
+ifneq ($(SANITIZE),)
+BUILD ?= build/san
+else
 BUILD ?= build
+endif
 CROSS_COMPILE ?=
 CC := $(CROSS_COMPILE)gcc
 CXX := $(CROSS_COMPILE)g++
 
 ifeq ($(V),1)
   Q :=
+  say := @:
+else ifneq ($(findstring s,$(firstword -$(MAKEFLAGS))),)
+  Q := @
   say := @:
 else
   Q := @
@@ -29,20 +42,23 @@ OBJ := $(BUILD)/obj
 OBJ32 := $(BUILD)/obj32
 
 OPT ?= -O2 -g
+ifneq ($(SANITIZE),)
+SAN_FLAGS := -fsanitize=$(SANITIZE) -fno-sanitize-recover=all -fno-omit-frame-pointer
+endif
 WARN := -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion -Wsign-conversion \
 	-Wdouble-promotion -Wstrict-prototypes -Wmissing-prototypes -Wundef \
 	-Wcast-qual -Wvla -Wformat=2 -Wnull-dereference
 CPPFLAGS_ALL := -MMD -MP -Ifirmware/include -Ihal/include -Ifieldbus_sim/include
-CFLAGS_ALL := -std=c99 $(WARN) $(OPT) -ffunction-sections -fdata-sections
-CXXFLAGS_ALL := -std=c++17 -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion $(OPT) \
+CFLAGS_ALL := -std=c99 $(WARN) $(OPT) $(SAN_FLAGS) -ffunction-sections -fdata-sections
+CXXFLAGS_ALL := -std=c++17 -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion $(OPT) $(SAN_FLAGS) \
 	-ffunction-sections -fdata-sections
-LDFLAGS_ALL := -Wl,--gc-sections
+LDFLAGS_ALL := -Wl,--gc-sections $(OPT) $(SAN_FLAGS)
 
 # Firmware tests are also built with -m32 (Cortex-M is 32-bit) where the
 # host has a 32-bit libc and cmocka; with SSE2 doubles, as the Cortex-M7's
 # FPv5-D16 computes them (IEEE double, no x87 excess precision).
 M32 := -m32 -msse2 -mfpmath=sse
-ifeq ($(CROSS_COMPILE),)
+ifeq ($(CROSS_COMPILE)$(SANITIZE),)
 HAVE_M32 := $(shell printf 'int main(void){return 0;}' | $(CC) -m32 -x c - -o /dev/null -lcmocka 2>/dev/null && echo 1)
 endif
 
@@ -115,7 +131,7 @@ endef
 # earlier one: FW_COMMON_SRC, OTG_SRC, HAL_SRC, ...).
 include $(foreach d,firmware hal fieldbus_sim plant tools tests,$(sort $(wildcard $(d)/*.mk)))
 
-.PHONY: all tests setup test test-run bench bench-run demo clean
+.PHONY: all tests setup test test-run bench bench-run demo clean check-asan
 
 all: $(BINS)
 
@@ -137,6 +153,21 @@ bench: setup
 demo: setup
 	$(Q)$(MAKE) --no-print-directory all
 	$(Q)BUILD=$(BUILD) tools/demo.sh
+
+# The sanitizer build in its own folder, then the unit tests, the hub's and
+# the HAL's suites and the plant fuzz run with it (tests/suites/50-asan.sh
+# runs this from make test).
+# The arm's and the integrated plant's own unit tests are left out (the
+# fuzz drives the whole plant; their sanitizer build takes longest).
+ASAN_TARGETS = bin/primo-bus bin/primo-can tests/contract/test_bus_hub tests/contract/test_can_contract \
+	tests/test_hal_can tests/test_can_text tests/test_simbus_wire tests/test_bittime tests/test_hub_stats \
+	tests/test_err tests/test_otg tests/test_otg_poly tests/test_otg_random tests/test_plant_fuzz \
+	tests/test_plant_canopen_od tests/test_plant_canopen_sdo tests/test_plant_canopen_pdo \
+	tests/test_plant_canopen_nmt tests/test_plant_drive_fsm tests/test_plant_drive_objects
+check-asan: setup
+	$(Q)$(MAKE) --no-print-directory SANITIZE=address,undefined BUILD=$(BUILD)/asan \
+		$(addprefix $(BUILD)/asan/,$(ASAN_TARGETS))
+	$(Q)BUILD=$(BUILD)/asan tests/check-asan.sh
 
 clean:
 	rm -rf $(BUILD)

@@ -27,3 +27,6 @@ CTESTS += $(TBIN)/bench/plant_bench
 $(OBJ)/tests/plant/soak_master.o: EXTRA_CPPFLAGS := $(HOST_CPPFLAGS)
 $(eval $(call c_program,$(TBIN)/soak_master,tests/plant/soak_master.c $(HAL_SRC) $(FW_COMMON_SRC)))
 CTESTS += $(TBIN)/soak_master
+
+# random frames into the plant (also run under the sanitizers: make check-asan)
+$(eval $(call cxx_test,test_plant_fuzz,tests/plant/main/test_plant_fuzz.cpp $(PLANT_ALL_SRC),$(PLANT_ALL_LIBS)))

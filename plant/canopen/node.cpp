@@ -801,7 +801,8 @@ void Node::sdo_upload_segment(uint8_t toggle)
 	bool last = sdo_pos_ + k == sdo_size_;
 	uint8_t d[8] = {};
 	d[0] = static_cast<uint8_t>(toggle << 4 | (7u - k) << 1 | (last ? 1u : 0u));
-	std::memcpy(d + 1, sdo_buf_.data() + sdo_pos_, k);
+	if (k > 0)  // an empty domain: no data (and sdo_buf_.data() may be null)
+		std::memcpy(d + 1, sdo_buf_.data() + sdo_pos_, k);
 	sdo_pos_ += k;
 	sdo_toggle_ ^= 1u;
 	if (last)

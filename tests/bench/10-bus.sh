@@ -24,9 +24,11 @@ stop_hub() {
 }
 trap 'stop_hub; rm -rf "$tmp"' EXIT
 
-start_hub() { # clock
+start_hub() { # clock [extra options]
 	rm -f "$tmp/bus.sock"
-	"$bus" --socket "$tmp/bus.sock" --clock "$1" --quiet &
+	local clock=$1
+	shift
+	"$bus" --socket "$tmp/bus.sock" --clock "$clock" --quiet "$@" &
 	hub_pid=$!
 	for _ in $(seq 1 200); do
 		[ -S "$tmp/bus.sock" ] && return 0
@@ -41,13 +43,14 @@ field() { # line key
 }
 
 rc=0
-run() { # clock frames round-trips
-	start_hub "$1" || return 1
+run() { # clock frames round-trips [label extra options]
+	local label=${4:-$1}
+	start_hub "$1" "${@:5}" || return 1
 	local t l
 	t=$("$bench" --socket "$tmp/bus.sock" throughput --clients 8 --frames "$2") || rc=1
 	l=$("$bench" --socket "$tmp/bus.sock" latency --round-trips "$3") || rc=1
 	stop_hub
-	printf '%-9s %9s %12s %14s %8s %11s %8s\n' "$1" "$(field "$t" frames)" \
+	printf '%-9s %9s %12s %14s %8s %11s %8s\n' "$label" "$(field "$t" frames)" \
 		"$(field "$t" frames_per_s)" "$(field "$t" deliveries_per_s)" "$3" \
 		"$(field "$l" median_us)" "$(field "$l" p99_us)"
 }
@@ -55,6 +58,8 @@ run() { # clock frames round-trips
 echo "primo-bus: 8 clients, 8-byte frames; latency = A -> hub -> B -> hub -> A"
 printf '%-9s %9s %12s %14s %8s %11s %8s\n' clock frames frames/s deliveries/s trips median_us p99_us
 run virtual 20000 20000
+run virtual 20000 20000 virt+log --log "$tmp/bus.log"
 run realtime 1000 2000
-echo "(virtual: hub throughput, not throttled by bus timing; realtime: 1 Mbit/s bus time)"
+echo "(virtual: hub throughput, not throttled by bus timing; virt+log: with --log, line-buffered:"
+echo " one write per frame, every line on disk at once; realtime: 1 Mbit/s bus time)"
 exit $rc

@@ -18,6 +18,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "hal/can.h"
 
@@ -57,10 +58,23 @@ static void take(const hal_can_frame_t *f)
 	}
 }
 
-/* Receives until the distance TPDO of SYNC number `want` came. */
+static int64_t mono_us(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* Receives until the distance TPDO of SYNC number `want` came (at most
+ * ANSWER_TIMEOUT_US of wall clock, whatever else arrives). */
 static int collect(hal_can_chan_t *ch, uint32_t want)
 {
+	const int64_t end = mono_us() + ANSWER_TIMEOUT_US;
 	while (g_dist < want) {
+		if (mono_us() > end) {
+			fprintf(stderr, "soak_master: no answer within %d s\n", ANSWER_TIMEOUT_US / 1000000);
+			return PRIMO_ETIMEDOUT;
+		}
 		hal_can_frame_t f;
 		const int rc = hal_can_recv(ch, &f, ANSWER_TIMEOUT_US);
 		if (rc != 0) {
@@ -140,6 +154,19 @@ int main(int argc, char **argv)
 	if (hal_can_open_msg(&ch, &cfg, msg, sizeof(msg)) != 0) {
 		fprintf(stderr, "soak_master: %s\n", msg);
 		return 1;
+	}
+	/* the plant is there: the last node's boot-up or heartbeat */
+	for (const int64_t end = mono_us() + 30000000; ;) {
+		hal_can_frame_t f;
+		const int r = hal_can_recv(&ch, &f, 1000000);
+		if (r == 0 && f.id == 0x711u) {
+			break;
+		}
+		if ((r != 0 && r != PRIMO_ETIMEDOUT) || mono_us() > end) {
+			fprintf(stderr, "soak_master: no boot-up or heartbeat of node 17 (%s)\n", primo_strerror(r));
+			hal_can_close(&ch);
+			return 1;
+		}
 	}
 	hal_can_frame_t nmt;
 	memset(&nmt, 0, sizeof(nmt));

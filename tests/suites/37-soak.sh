@@ -152,4 +152,18 @@ assert len(seen) > 2000 * 20, len(seen)
 print(f"ok: after SIGKILL: bus log {len(bus)} frames, plant log {len(plant)}, a client saw {len(seen)}: "
       "every frame received is logged, LogReader reads both logs whole")
 EOF
+# can-utils read the logs as one recording with a real date (log2asc printed a
+# date header per frame of a plant log stamped 0.000000)
+if command -v log2asc >/dev/null 2>&1; then
+	for l in "cplant.log rx tx" "cbus.log simbus"; do
+		set -- $l
+		n=$(log2asc -I "$tmp/$1" "${@:2}" 2>/dev/null | grep -c '^date')
+		d=$(log2asc -I "$tmp/$1" "${@:2}" 2>/dev/null | sed -n '1s/^date .* \([0-9]\{4\}\)$/\1/p')
+		if [ "$n" = 1 ] && [ "$d" = "$(date +%Y)" ]; then
+			echo "ok: log2asc reads $1 with one date header ($d)"
+		else
+			bad "log2asc on $1: $n date headers, year '$d'"
+		fi
+	done
+fi
 exit $rc
