@@ -62,4 +62,26 @@ run virtual 20000 20000 virt+log --log "$tmp/bus.log"
 run realtime 1000 2000
 echo "(virtual: hub throughput, not throttled by bus timing; virt+log: with --log, line-buffered:"
 echo " one write per frame, every line on disk at once; realtime: 1 Mbit/s bus time)"
+# The log's cost as a stable figure: the hub's instructions per frame under
+# callgrind, with and without --log (the line-buffered write is one syscall
+# per frame on top, not counted here).
+if command -v valgrind >/dev/null 2>&1; then
+	ipf() { # extra hub options...
+		rm -f "$tmp/bus.sock" "$tmp/cg.out"
+		valgrind --tool=callgrind --callgrind-out-file="$tmp/cg.out" "$bus" --socket "$tmp/bus.sock" \
+			--quiet "$@" 2>/dev/null &
+		hub_pid=$!
+		for _ in $(seq 1 300); do
+			[ -S "$tmp/bus.sock" ] && break
+			sleep 0.05
+		done
+		sleep 0.3
+		"$bench" --socket "$tmp/bus.sock" throughput --clients 2 --frames 5000 >/dev/null || rc=1
+		stop_hub
+		awk '/^summary:/ {printf "%.0f", $2 / 10000}' "$tmp/cg.out"
+	}
+	a=$(ipf)
+	b=$(ipf --log "$tmp/bus.log")
+	echo "primo-bus instructions per frame (callgrind, 10 000 frames, 2 clients): $a without --log, $b with --log"
+fi
 exit $rc
