@@ -166,4 +166,10 @@ if command -v log2asc >/dev/null 2>&1; then
 		fi
 	done
 fi
+# counts for tests/run-tests.sh (cmocka's summary lines): the soak, the crash test
+if [ "$rc" -eq 0 ]; then
+	echo "[  PASSED  ] 2 test(s)."
+else
+	echo "[  FAILED  ] 1 test(s), listed below:"
+fi
 exit $rc
