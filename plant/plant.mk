@@ -9,6 +9,8 @@ PLANT_ALL_LIBS := -lode -ltinyxml2 -lm
 PLANT_MAIN_CPPFLAGS := $(HOST_CPPFLAGS) -Iplant -I/usr/include/eigen3
 
 $(OBJ)/plant/main/%.o: EXTRA_CPPFLAGS := $(PLANT_MAIN_CPPFLAGS)
+# primo-plant finds its default URDF and scene here, from any directory
+$(OBJ)/plant/main/primo_plant.o: EXTRA_CPPFLAGS := $(PLANT_MAIN_CPPFLAGS) -DPRIMO_DATA_DIR='"$(CURDIR)/plant"'
 $(OBJ)/tests/plant/main/%.o: EXTRA_CPPFLAGS := $(PLANT_MAIN_CPPFLAGS) -DPRIMO_SOURCE_DIR='"$(CURDIR)"'
 
 $(eval $(call cxx_program,$(BIN)/primo-plant,plant/main/primo_plant.cpp $(PLANT_ALL_SRC),$(PLANT_ALL_LIBS)))
@@ -20,3 +22,11 @@ $(eval $(call cxx_test,test_plant_main,tests/plant/main/test_plant.cpp $(PLANT_A
 # benchmark (tests/bench/40-plant.sh): real-time factor of the plant in lockstep
 $(eval $(call cxx_program,$(TBIN)/bench/plant_bench,tests/plant/main/bench_plant.cpp $(PLANT_ALL_SRC),$(PLANT_ALL_LIBS)))
 CTESTS += $(TBIN)/bench/plant_bench
+
+# the cell soak's stand-in master (tests/suites/37-soak.sh), C over the HAL
+$(OBJ)/tests/plant/soak_master.o: EXTRA_CPPFLAGS := $(HOST_CPPFLAGS)
+$(eval $(call c_program,$(TBIN)/soak_master,tests/plant/soak_master.c $(HAL_SRC) $(FW_COMMON_SRC)))
+CTESTS += $(TBIN)/soak_master
+
+# random frames into the plant (also run under the sanitizers: make check-asan)
+$(eval $(call cxx_test,test_plant_fuzz,tests/plant/main/test_plant_fuzz.cpp $(PLANT_ALL_SRC),$(PLANT_ALL_LIBS)))
