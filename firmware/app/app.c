@@ -13,7 +13,7 @@
  * a joint limit it may use, and the slow-down passes */
 #define APP_CART_SAMPLES 16
 #define APP_CART_MARGIN 0.95
-#define APP_CART_SCALE_ITER 3
+#define APP_CART_SCALE_ITER 4
 #define APP_CART_MIN_SCALE 0.25
 
 static bool finite6(const double *v, int n)
@@ -126,6 +126,10 @@ int app_init(app_t *a, const app_cfg_t *cfg, const kin_model_t *km, const app_pr
 	a->have_plan = false;
 	a->plan_k = 0;
 	a->cart_scale = 1.0;
+	a->checking = false;
+	a->check_k = 0;
+	a->check_it = 0;
+	a->check_ratio = 0.0;
 	a->move = -1;
 	a->move_cycles = 0;
 	a->arrived = true;
@@ -487,46 +491,50 @@ static void set_otg(app_t *a, bool stop)
 	}
 }
 
-/* The joint motion of the Cartesian plan from its start: the largest of
- * |v|/vmax and sqrt(|a|/amax) over the joints, at APP_CART_SAMPLES + 1
- * instants (derivatives by central differences of the closed-form IK; the
- * configuration followed from the commanded one). 3 (APP_CART_SAMPLES + 1)
- * IK calls: the cost of the cycle that starts a Cartesian move from rest. */
-static double cart_joint_ratio(const app_t *a)
+/* One instant (k of 0..APP_CART_SAMPLES) of the joint-limit check of the
+ * Cartesian plan from rest: the largest of |v|/vmax and sqrt(|a|/amax) over
+ * the joints there (central differences of three closed-form IKs, the
+ * configuration followed from the previous instant's in check_q); 1e9 when
+ * the pose is out of reach (slowing down cannot help). */
+static double cart_check_sample(app_t *a, unsigned k)
 {
 	const double T = a->tr.duration_s, h = 2e-3;
-	double qn[NJ], ratio = 0.0;
-	for (int i = 0; i < NJ; i++)
-		qn[i] = a->q[i];
-	for (int k = 0; k <= APP_CART_SAMPLES; k++) {
-		const double t = T * (double)k / (double)APP_CART_SAMPLES;
-		double q[3][NJ];
-		for (int m = 0; m < 3; m++) {
-			otg_state_t s;
-			kin_frame_t pose;
-			otg_traj_at(&a->tr, t + (double)(m - 1) * h, &s);
-			task_pose(a, s.p, &pose);
-			if (kin_ik(a->km, &pose, qn, q[m], (kin_ik_info_t *)0) != 0)
-				return 1e9; /* unreachable on the way: refuse (slowing cannot help) */
-		}
-		/* a configuration change between the three (a wrist flip at a
-		 * singularity) is no joint motion: that instant is skipped */
-		bool flip = false;
-		for (int m = 0; m < 2; m++)
-			for (int i = 0; i < NJ; i++)
-				flip = flip || fabs(q[m + 1][i] - q[m][i]) > 10.0 * a->cfg.vmax[i] * h;
-		for (int i = 0; i < NJ && !flip; i++) {
-			qn[i] = q[1][i];
-			const double v = (q[2][i] - q[0][i]) / (2 * h);
-			const double ac = (q[2][i] - 2 * q[1][i] + q[0][i]) / (h * h);
-			const double rv = fabs(v) / a->cfg.vmax[i];
-			const double ra = sqrt(fabs(ac) / a->cfg.amax[i]);
-			const double r = rv > ra ? rv : ra;
-			if (r > ratio)
-				ratio = r;
-		}
+	const double t = T * (double)k / (double)APP_CART_SAMPLES;
+	double q[3][NJ];
+	for (int m = 0; m < 3; m++) {
+		otg_state_t s;
+		kin_frame_t pose;
+		otg_traj_at(&a->tr, t + (double)(m - 1) * h, &s);
+		task_pose(a, s.p, &pose);
+		if (kin_ik(a->km, &pose, a->check_q, q[m], (kin_ik_info_t *)0) != 0)
+			return 1e9;
+	}
+	/* a configuration change between the three (a wrist flip at a
+	 * singularity) is no joint motion: that instant is skipped */
+	for (int m = 0; m < 2; m++)
+		for (int i = 0; i < NJ; i++)
+			if (fabs(q[m + 1][i] - q[m][i]) > 10.0 * a->cfg.vmax[i] * h)
+				return 0.0;
+	double ratio = 0.0;
+	for (int i = 0; i < NJ; i++) {
+		a->check_q[i] = q[1][i];
+		const double v = (q[2][i] - q[0][i]) / (2 * h);
+		const double ac = (q[2][i] - 2 * q[1][i] + q[0][i]) / (h * h);
+		const double rv = fabs(v) / a->cfg.vmax[i];
+		const double ra = sqrt(fabs(ac) / a->cfg.amax[i]);
+		const double r = rv > ra ? rv : ra;
+		if (r > ratio)
+			ratio = r;
 	}
 	return ratio;
+}
+
+static void cart_check_start(app_t *a)
+{
+	a->check_k = 0;
+	a->check_ratio = 0.0;
+	for (int i = 0; i < NJ; i++)
+		a->check_q[i] = a->q[i];
 }
 
 /* one cycle of the OTG in the active space; commanded joint state updated */
@@ -543,26 +551,18 @@ static int advance(app_t *a, bool stop, uint64_t now_us, bool *done)
 		rc = otg_calculate(&a->oin, &a->tr);
 		a->have_plan = true;
 		a->plan_k = 0;
-		/* a Cartesian plan from rest whose joint motion would exceed a joint
-		 * limit is slowed down: time scaling by c scales the joints' v, a, j
-		 * by c, c^2, c^3 (exact for the straight line from rest; mid-motion
-		 * the start velocity cannot be scaled, so plans there are not) */
+		/* a Cartesian plan from rest is checked against the joint limits
+		 * first, one instant per cycle while the arm holds still (the
+		 * cycle stays cheap), and slowed down where it would exceed one:
+		 * time scaling by c scales the joints' v, a, j by c, c^2, c^3 (exact
+		 * for the straight line from rest; mid-motion the start velocity
+		 * cannot be scaled, so plans there are not checked) */
 		bool from_rest = true;
 		for (int i = 0; i < 6; i++)
 			from_rest = from_rest && a->oin.v0[i] == 0.0 && a->oin.a0[i] == 0.0;
-		for (int it = 0; it < APP_CART_SCALE_ITER && a->space == APP_SPACE_CART && from_rest && rc == 0; it++) {
-			const double r = cart_joint_ratio(a);
-			/* within the limits; or the IK fails on the way (slowing down
-			 * cannot help: the cycle IK reports it); or slowed down enough */
-			if (r <= APP_CART_MARGIN || r >= 1e8 || a->cart_scale <= APP_CART_MIN_SCALE)
-				break;
-			a->cart_scale *= APP_CART_MARGIN / r;
-			if (a->cart_scale < APP_CART_MIN_SCALE)
-				a->cart_scale = APP_CART_MIN_SCALE;
-			a->stats.cart_slowed++;
-			set_otg(a, stop);
-			rc = otg_calculate(&a->oin, &a->tr);
-		}
+		a->checking = a->space == APP_SPACE_CART && from_rest && (rc == 0 || rc == PRIMO_EINTERNAL);
+		a->check_it = 0;
+		cart_check_start(a);
 		if (rc == PRIMO_EINTERNAL) {
 			a->stats.otg_errors++;
 			rc = 0; /* the fallback is a valid jerk-limited motion */
@@ -571,6 +571,35 @@ static int advance(app_t *a, bool stop, uint64_t now_us, bool *done)
 			a->stats.otg_errors++;
 			fault(a, APP_CAUSE_OTG, (const co_event_t *)0, 0, now_us);
 			/* the hold-still trajectory otg_calculate filled is still valid */
+		}
+	}
+	if (a->checking) {
+		const double r = cart_check_sample(a, a->check_k);
+		if (r > a->check_ratio)
+			a->check_ratio = r;
+		a->check_k++;
+		if (a->check_ratio >= 1e8) {
+			a->checking = false; /* out of reach on the way: the cycle IK reports it */
+		} else if (a->check_k > APP_CART_SAMPLES) {
+			if (a->check_ratio > APP_CART_MARGIN && a->check_it + 1 < APP_CART_SCALE_ITER &&
+			    a->cart_scale > APP_CART_MIN_SCALE) {
+				a->cart_scale *= APP_CART_MARGIN / a->check_ratio;
+				if (a->cart_scale < APP_CART_MIN_SCALE)
+					a->cart_scale = APP_CART_MIN_SCALE;
+				a->stats.cart_slowed++;
+				set_otg(a, stop);
+				rc = otg_calculate(&a->oin, &a->tr);
+				if (rc && rc != PRIMO_EINTERNAL)
+					fault(a, APP_CAUSE_OTG, (const co_event_t *)0, 0, now_us);
+				a->check_it++;
+				cart_check_start(a);
+			} else {
+				a->checking = false;
+			}
+		}
+		if (a->checking) {
+			*done = false;
+			return 0; /* holding still, the commanded state unchanged */
 		}
 	}
 	a->plan_k++;

@@ -37,6 +37,10 @@ typedef struct app {
 	double x[6], dx[6], ddx[6];
 	double rref[9];
 	double cart_scale;       /* time scale of the Cartesian plan (joint limits) */
+	bool checking;           /* the joint-limit check of a Cartesian plan from rest runs */
+	uint8_t check_k, check_it; /* its next instant, its pass */
+	double check_ratio;      /* the largest joint-limit ratio found so far */
+	double check_q[PRIMO_MAX_AXES]; /* the configuration followed along the plan */
 
 	int16_t move;            /* running move, -1 none */
 	uint32_t move_cycles;    /* since it started */
