@@ -100,6 +100,16 @@ class Cell:
                               capture_output=True, text=True, timeout=120)
 
 
+def run_cell(*args, timeout: float = 180, **kw):
+    """A whole run: the cell started, the controller waited for, everything stopped."""
+    cell = Cell(*args, **kw)
+    try:
+        rc, out = cell.wait(timeout=timeout)
+    finally:
+        cell.close()
+    return cell, rc, out
+
+
 def read_trace(path: Path):
     rows = list(csv.DictReader(open(path)))
     assert len(rows) > 3, f"{path}: {len(rows)} rows"
@@ -135,11 +145,7 @@ def tmp(tmp_path):
 
 
 def test_moves_reach_their_targets_within_limits_and_replay(tmp):
-    cell = Cell(tmp)
-    try:
-        rc, out = cell.wait()
-    finally:
-        cell.close()
+    cell, rc, out = run_cell(tmp)
     assert rc == 0, out
     assert "boot done" in out and "program done: 4 moves" in out
     assert "TPDOs missing 0" in out
@@ -161,11 +167,7 @@ def test_moves_reach_their_targets_within_limits_and_replay(tmp):
 
 
 def test_cartesian_target_reached_by_the_arm(tmp):
-    cell = Cell(tmp, moves="joint 0 30 60 0 90 0\ncart 420 80 380 180 10 170\n")
-    try:
-        rc, out = cell.wait()
-    finally:
-        cell.close()
+    cell, rc, out = run_cell(tmp, moves="joint 0 30 60 0 90 0\ncart 420 80 380 180 10 170\n")
     assert rc == 0, out
     rows = cell.trace()
     assert_within_limits(rows, 1e-3)
@@ -181,11 +183,7 @@ def test_lockstep_is_deterministic(tmp):
     for k in range(2):
         d = tmp / f"run{k}"
         d.mkdir()
-        cell = Cell(d, moves="joint 20 30 40 10 60 -20\njoint -10 20 60 0 70 10 after=0.3\n")
-        try:
-            rc, out = cell.wait()
-        finally:
-            cell.close()
+        cell, rc, out = run_cell(d, moves="joint 20 30 40 10 60 -20\njoint -10 20 60 0 70 10 after=0.3\n")
         assert rc == 0, out
         logs.append((d / "ctrl.log").read_bytes())
     assert len(logs[0]) > 10000
@@ -193,11 +191,7 @@ def test_lockstep_is_deterministic(tmp):
 
 
 def test_classic_profile(tmp):
-    cell = Cell(tmp, profile="classic", cycle_us=4000, moves="joint 20 30 40 10 60 -20\n")
-    try:
-        rc, out = cell.wait()
-    finally:
-        cell.close()
+    cell, rc, out = run_cell(tmp, profile="classic", cycle_us=4000, moves="joint 20 30 40 10 60 -20\n")
     assert rc == 0, out
     assert "classic profile" in out and "TPDOs missing 0" in out
     assert_within_limits(cell.trace(), 4e-3)
@@ -287,11 +281,7 @@ def test_fault_tpdos_dropped(tmp):
 
 def test_tpdo_lost_once_is_counted(tmp):
     # the same losses with the default (3 in a row): counted, the program runs on
-    cell = Cell(tmp, moves=LONG, hub_args=["--drop", "0.0005", "--seed", "5"], ctrl_args=["--rx-timeout-ms", "100"])
-    try:
-        rc, out = cell.wait()
-    finally:
-        cell.close()
+    cell, rc, out = run_cell(tmp, moves=LONG, hub_args=["--drop", "0.0005", "--seed", "5"], ctrl_args=["--rx-timeout-ms", "100"])
     assert rc == 0, out
     m = re.search(r"TPDOs missing (\d+)", out)
     assert m and int(m.group(1)) >= 1, out
@@ -330,11 +320,7 @@ def test_ctrl_c_stops_the_arm(tmp):
 
 def test_boot_names_the_missing_node(tmp):
     # drives at node-IDs 2..7: node 1 never boots
-    cell = Cell(tmp, moves="joint 0 0 0 0 0 0\n", plant_args=["--node-base", "2", "--ft-id", "16"])
-    try:
-        rc, out = cell.wait(timeout=60)
-    finally:
-        cell.close()
+    cell, rc, out = run_cell(tmp, moves="joint 0 0 0 0 0 0\n", plant_args=["--node-base", "2", "--ft-id", "16"], timeout=60)
     assert rc == 1, out
     assert re.search(r"boot.*node 1\b|node 1\b.*boot", out), out
 
@@ -390,11 +376,7 @@ def test_no_bus(tmp):
 
 
 def test_replay_detects_a_changed_input(tmp):
-    cell = Cell(tmp, moves="joint 20 30 40 10 60 -20\n")
-    try:
-        rc, out = cell.wait()
-    finally:
-        cell.close()
+    cell, rc, out = run_cell(tmp, moves="joint 20 30 40 10 60 -20\n")
     assert rc == 0, out
     log = (tmp / "ctrl.log").read_text().splitlines()
     # change one measured position in the middle of the run: the replayed
