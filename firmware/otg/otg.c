@@ -37,6 +37,21 @@ static bool fin(double x)
 	return isfinite(x) != 0;
 }
 
+static double dmax_(double a, double b)
+{
+	return a > b ? a : b;
+}
+
+static int imax_(int a, int b)
+{
+	return a > b ? a : b;
+}
+
+static int imin_(int a, int b)
+{
+	return a < b ? a : b;
+}
+
 static void dof_limits(const otg_input_t *in, int i, otg_lim_t *l)
 {
 	l->vmax = in->vmax[i];
@@ -63,10 +78,21 @@ static int check_dof(const otg_input_t *in, int i)
 	dof_limits(in, i, &l);
 	if (!(l.vmax > 0.0) || !(l.amax > 0.0) || !(l.jmax > 0.0) || !(l.vmin < 0.0) || !(l.amin < 0.0))
 		return PRIMO_ELIMITS;
+	return 0;
+}
+
+/* The target's feasibility, on the scaled input (see scale_input()): its
+ * squares stay representable there. */
+static int check_target(const otg_input_t *in, int i)
+{
+	if (!in->selected[i])
+		return 0;
+	otg_lim_t l;
+	dof_limits(in, i, &l);
 	const double vt = in->vt[i], at = in->at[i];
 	if (at > l.amax || at < l.amin)
 		return PRIMO_EINFEASIBLE;
-	if (pos) {
+	if (in->iface == OTG_IFACE_POSITION) {
 		if (vt > l.vmax || vt < l.vmin)
 			return PRIMO_EINFEASIBLE;
 		/* arriving with at < 0 means the velocity was higher just before */
@@ -78,10 +104,218 @@ static int check_dof(const otg_input_t *in, int i)
 	return 0;
 }
 
-int otg_input_check(const otg_input_t *in, int *dof_out)
+static void traj_hold(double p, double v, double a, otg_dof_traj_t *d);
+
+/* ---- scaling ---------------------------------------------------------- */
+
+/*
+ * The problem is invariant under a change of the units of time (common to
+ * all DOFs) and of each DOF's position. The OTG solves it in units of
+ * powers of two (exact: no rounding is added) in which each DOF's jerk
+ * limit is in [1, 2) and the time unit is the natural one of the slowest
+ * DOF: the shorter of its jerk time amax / jmax and the time its motion
+ * needs at that jerk. Limits beyond any reach of the motion (more than
+ * 2^20 times what it can use) are lowered to that bound there (a profile
+ * within the lower limit keeps the original one, and none reaches it).
+ * What still lies beyond 2^+-OTG_RANGE_EXP there (the limits and the state
+ * span too many orders of magnitude for double precision) is refused with
+ * PRIMO_ERANGE.
+ */
+#define OTG_CLAMP_EXP 20
+
+typedef struct otg_scale {
+	int t;                 /* time unit 2^t s */
+	int l[OTG_MAX_DOF];    /* DOF i's position unit 2^l[i] */
+} otg_scale_t;
+
+static int exp2_of(double x)
 {
-	if (dof_out)
-		*dof_out = -1;
+	return x != 0.0 ? ilogb(x) : INT32_MIN / 4;
+}
+
+/* log2 of DOF i's natural time (rounded), from its limits and motion. */
+static int dof_time_exp(const otg_input_t *in, int i)
+{
+	otg_lim_t l;
+	dof_limits(in, i, &l);
+	const int ej = exp2_of(l.jmax);
+	const int etj = exp2_of(dmax_(l.amax, -l.amin)) - ej;
+	int em = INT32_MIN / 4;
+	const double sq[2] = {in->v0[i], in->vt[i]}, li[2] = {in->a0[i], in->at[i]};
+	for (int k = 0; k < 2; k++) {
+		if (sq[k] != 0.0)
+			em = imax_(em, (exp2_of(sq[k]) - ej) / 2);
+		if (li[k] != 0.0)
+			em = imax_(em, exp2_of(li[k]) - ej);
+	}
+	if (in->iface == OTG_IFACE_POSITION && in->pt[i] != in->p0[i]) {
+		const double d = in->pt[i] - in->p0[i];
+		/* pt - p0 may overflow: the larger exponent then */
+		const int ed = fin(d) ? exp2_of(d) : imax_(exp2_of(in->pt[i]), exp2_of(in->p0[i])) + 1;
+		em = imax_(em, (ed - ej) / 3);
+	}
+	return em == INT32_MIN / 4 ? etj : imin_(etj, em);
+}
+
+static bool in_range(double x)
+{
+	const double ax = fabs(x);
+	return ax <= ldexp(1.0, OTG_RANGE_EXP);
+}
+
+static bool lim_in_range(double x)
+{
+	const double ax = fabs(x);
+	return ax >= ldexp(1.0, -OTG_RANGE_EXP) && ax <= ldexp(1.0, OTG_RANGE_EXP);
+}
+
+/* Lowers a limit (> 0) far beyond the reach bound b to 2^OTG_CLAMP_EXP b. */
+static double lim_clamp(double x, double b)
+{
+	const double c = ldexp(dmax_(b, 1.0), OTG_CLAMP_EXP);
+	return x > c ? c : x;
+}
+
+/*
+ * The scaled input of a checked one (check_dof() passed for every DOF).
+ * Returns 0, or PRIMO_ERANGE (DOF in *dof) or PRIMO_EINFEASIBLE from
+ * check_target() on the scaled values.
+ */
+static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, int *dof)
+{
+	*dof = -1;
+	*sc = *in;
+	int err = 0;
+	int et = INT32_MIN / 4;
+	for (int i = 0; i < in->ndof; i++)
+		if (in->selected[i])
+			et = imax_(et, dof_time_exp(in, i));
+	if (et == INT32_MIN / 4)
+		et = 0;
+	xf->t = et;
+	sc->min_duration_s = ldexp(in->min_duration_s, -et);
+	sc->has_vmin = true;
+	sc->has_amin = true;
+	const bool pos = in->iface == OTG_IFACE_POSITION;
+	for (int i = 0; i < in->ndof; i++) {
+		xf->l[i] = 0;
+		if (!in->selected[i])
+			continue;
+		otg_lim_t l;
+		dof_limits(in, i, &l);
+		const int el = exp2_of(l.jmax) + 3 * et;
+		xf->l[i] = el;
+		const int ev = et - el, ea = 2 * et - el, ej = 3 * et - el;
+		const double p0 = ldexp(in->p0[i], -el), pt = pos ? ldexp(in->pt[i], -el) : 0.0;
+		const double v0 = ldexp(in->v0[i], ev), vt = ldexp(in->vt[i], ev);
+		const double a0 = ldexp(in->a0[i], ea), at = ldexp(in->at[i], ea);
+		const double j = ldexp(l.jmax, ej);
+		double vmax = ldexp(l.vmax, ev), vmin = ldexp(l.vmin, ev);
+		double amax = ldexp(l.amax, ea), amin = ldexp(l.amin, ea);
+		/* reach bounds: velocity of the jerk-limited motion, then the
+		 * acceleration a velocity range allows */
+		const double aa = (a0 * a0 + at * at) / j;
+		const double dp = pos ? pt - p0 : 0.0;
+		if (pos) {
+			const double vb = 16.0 * (fabs(v0) + fabs(vt) + aa + cbrt(j * dp * dp));
+			vmax = lim_clamp(vmax, vb);
+			vmin = -lim_clamp(-vmin, vb);
+		}
+		const double w = pos ? vmax - vmin + fabs(v0) + fabs(vt) + aa : fabs(vt - v0) + aa;
+		const double ab = 16.0 * (fabs(a0) + fabs(at) + sqrt(j * w));
+		amax = lim_clamp(amax, ab);
+		amin = -lim_clamp(-amin, ab);
+		sc->p0[i] = p0;
+		sc->pt[i] = pt;
+		sc->v0[i] = v0;
+		sc->vt[i] = vt;
+		sc->a0[i] = a0;
+		sc->at[i] = at;
+		sc->jmax[i] = j;
+		sc->vmax[i] = vmax;
+		sc->vmin[i] = vmin;
+		sc->amax[i] = amax;
+		sc->amin[i] = amin;
+		const bool ok = in_range(p0) && in_range(pt) && in_range(dp) && in_range(v0) && in_range(vt) &&
+				in_range(a0) && in_range(at) && lim_in_range(amax) && lim_in_range(amin) &&
+				(!pos || (lim_in_range(vmax) && lim_in_range(vmin)));
+		const int rc = ok ? check_target(sc, i) : PRIMO_ERANGE;
+		if (rc != 0 && err == 0) {
+			*dof = i;
+			err = rc;
+		}
+	}
+	if (err == 0 && !in_range(sc->min_duration_s))
+		err = PRIMO_ERANGE;
+	return err;
+}
+
+static void seg_unscale(otg_segment_t *s, int et, int el)
+{
+	s->t0_s = ldexp(s->t0_s, et);
+	s->p = ldexp(s->p, el);
+	s->v = ldexp(s->v, el - et);
+	s->a = ldexp(s->a, el - 2 * et);
+	s->j = ldexp(s->j, el - 3 * et);
+}
+
+/* The trajectory of the scaled problem in the input's units; unselected
+ * DOFs as the input holds them. */
+static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
+{
+	const int et = xf->t;
+	tr->duration_s = ldexp(tr->duration_s, et);
+	for (int i = 0; i < in->ndof; i++) {
+		otg_dof_traj_t *d = &tr->dof[i];
+		tr->dof_min_duration_s[i] = ldexp(tr->dof_min_duration_s[i], et);
+		if (!in->selected[i]) {
+			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
+			continue;
+		}
+		const int el = xf->l[i];
+		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++)
+			seg_unscale(&d->seg[k], et, el);
+		d->end_s = ldexp(d->end_s, et);
+		d->p_end = ldexp(d->p_end, el);
+		d->v_end = ldexp(d->v_end, el - et);
+		d->a_end = ldexp(d->a_end, el - 2 * et);
+	}
+}
+
+static bool dof_finite(const otg_dof_traj_t *d)
+{
+	bool ok = fin(d->end_s) && fin(d->p_end) && fin(d->v_end) && fin(d->a_end);
+	for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+		const otg_segment_t *s = &d->seg[k];
+		ok = ok && fin(s->t0_s) && fin(s->p) && fin(s->v) && fin(s->a) && fin(s->j);
+	}
+	return ok;
+}
+
+/* A DOF whose trajectory holds a value that is not finite keeps its start
+ * position at rest instead. Returns false if there was one. */
+static bool traj_sanitize(const otg_input_t *in, otg_traj_t *tr)
+{
+	bool ok = fin(tr->duration_s);
+	if (!ok)
+		tr->duration_s = 0.0;
+	for (int i = 0; i < tr->ndof && i < OTG_MAX_DOF; i++) {
+		if (!fin(tr->dof_min_duration_s[i])) {
+			tr->dof_min_duration_s[i] = 0.0;
+			ok = false;
+		}
+		if (!dof_finite(&tr->dof[i])) {
+			traj_hold(fin(in->p0[i]) ? in->p0[i] : 0.0, 0.0, 0.0, &tr->dof[i]);
+			ok = false;
+		}
+	}
+	return ok;
+}
+
+/* The checks of the input as given (enums, finite numbers, limits). */
+static int check_basic(const otg_input_t *in, int *dof_out)
+{
+	*dof_out = -1;
 	if (in->ndof < 1 || in->ndof > OTG_MAX_DOF)
 		return PRIMO_EINVAL;
 	if (in->iface != OTG_IFACE_POSITION && in->iface != OTG_IFACE_VELOCITY)
@@ -96,12 +330,25 @@ int otg_input_check(const otg_input_t *in, int *dof_out)
 	for (int i = 0; i < in->ndof; i++) {
 		const int rc = check_dof(in, i);
 		if (rc != 0) {
-			if (dof_out)
-				*dof_out = i;
+			*dof_out = i;
 			return rc;
 		}
 	}
 	return 0;
+}
+
+int otg_input_check(const otg_input_t *in, int *dof_out)
+{
+	int dof = -1;
+	int rc = check_basic(in, &dof);
+	if (rc == 0) {
+		otg_input_t sc;
+		otg_scale_t xf;
+		rc = scale_input(in, &sc, &xf, &dof);
+	}
+	if (dof_out)
+		*dof_out = dof;
+	return rc;
 }
 
 /* ---- output ----------------------------------------------------------- */
@@ -415,7 +662,7 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T)
 	return bad;
 }
 
-static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
+static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, double tmax)
 {
 	const uint8_t n = in->ndof;
 	traj_clear(out, n);
@@ -435,6 +682,15 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		otg_dof_brake(pr);
 		if (pr->nbrake > 0)
 			out->flags |= OTG_FLAG_BRAKING;
+		/* a lower bound of the duration: the brake, then the distance
+		 * left at the velocity limit */
+		double tlow = 0.0;
+		for (uint8_t k = 0; k < pr->nbrake; k++)
+			tlow += pr->tb[k];
+		if (!pr->velocity)
+			tlow += fabs(pr->pt - pr->pb) / dmax_(pr->lim.vmax, -pr->lim.vmin);
+		if (!(tlow <= tmax))
+			return PRIMO_EINFEASIBLE;
 		if (otg_dof_step1(pr, &w->s1[i]) != 0)
 			return PRIMO_EINTERNAL;
 		out->dof_min_duration_s[i] = w->s1[i].T[0];
@@ -442,6 +698,9 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		if (w->s1[i].T[0] > lower)
 			lower = w->s1[i].T[0];
 	}
+	/* beyond the duration cap (in the scaled time unit): no such motion */
+	if (!(lower <= tmax))
+		return PRIMO_EINFEASIBLE;
 	enum otg_sync used = in->sync;
 	if (used == OTG_SYNC_PHASE)
 		used = OTG_SYNC_TIME;
@@ -452,8 +711,8 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		any_sync = any_sync || dof_synced(in, i);
 	if (any_sync) {
 		T = sync_duration(in, w, lower);
-		if (!(T <= OTG_MAX_DURATION_S))
-			return PRIMO_EINTERNAL;
+		if (!(T <= tmax))
+			return PRIMO_EINFEASIBLE;
 	}
 	for (int i = 0; i < n; i++)
 		if (!in->selected[i])
@@ -467,7 +726,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		bool found = false;
 		for (int k = 0; k < 24 && !found; k++) {
 			hi = hi * 1.5 + 1e-3;
-			if (hi > OTG_MAX_DURATION_S)
+			if (hi > tmax)
 				break;
 			found = otg_dof_step2(&w->pr[bad], hi, &w->prof[bad]) == 0;
 			if (!found)
@@ -514,19 +773,37 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 
 int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 {
-	int rc = otg_input_check(in, NULL);
+	int dof;
+	int rc = check_basic(in, &dof);
 	if (rc != 0) {
 		hold_still(in, out);
+		(void)traj_sanitize(in, out);
+		return rc;
+	}
+	otg_input_t sc;
+	otg_scale_t xf;
+	rc = scale_input(in, &sc, &xf, &dof);
+	if (rc != 0) {
+		hold_still(&sc, out);
+		traj_unscale(in, &xf, out);
+		(void)traj_sanitize(in, out);
 		return rc;
 	}
 	otg_work_t w;
-	rc = calculate(in, out, &w);
-	if (rc != 0 && !(out->flags & OTG_FLAG_FALLBACK)) {
+	rc = calculate(&sc, out, &w, ldexp(OTG_MAX_DURATION_S, -xf.t));
+	if (rc == PRIMO_EINFEASIBLE) {
+		hold_still(&sc, out);
+	} else if (rc != 0 && !(out->flags & OTG_FLAG_FALLBACK)) {
 		/* nothing usable: every selected DOF brakes to rest */
 		const uint32_t fl = out->flags;
-		hold_still(in, out);
+		hold_still(&sc, out);
 		out->flags = fl | OTG_FLAG_FALLBACK;
 		out->sync_used = OTG_SYNC_NONE;
+	}
+	traj_unscale(in, &xf, out);
+	if (!traj_sanitize(in, out)) {
+		out->flags |= OTG_FLAG_FALLBACK;
+		rc = PRIMO_EINTERNAL;
 	}
 	return rc;
 }

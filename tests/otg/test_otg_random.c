@@ -4,7 +4,8 @@
  *
  * Environment: OTG_RANDOM_SEED (default 20260314), OTG_RANDOM_CASES (default
  * 120000, also in the -m32 build), OTG_RANDOM_PRINT (failing cases printed,
- * default 10). Every case is generated from (seed, case index) alone, so a
+ * default 10), OTG_RANDOM_FIRST (index of the first case, default 0: one
+ * case alone is OTG_RANDOM_FIRST=i OTG_RANDOM_CASES=1). Every case is generated from (seed, case index) alone, so a
  * failure is reproducible; it is printed as ONE JSON line in otg-solve's
  * input format (extra keys "case", "seed", "reason" are ignored by otg-solve).
  * OTG_RANDOM_REPLAY=FILE instead checks every otg-solve input line of FILE
@@ -127,10 +128,11 @@ static double alo(const otg_input_t *in, int i)
 }
 
 /* Velocity peak reached from (v, a) when the acceleration is brought to 0
- * with full jerk: v + a|a| / (2 jmax). */
+ * with full jerk: v + a|a| / (2 jmax) (in this order: no overflow or
+ * underflow at scales 1e-300 to 1e300). */
 static double v_peak(double v, double a, double j)
 {
-	return v + a * fabs(a) / (2.0 * j);
+	return v + a * (fabs(a) / (2.0 * j));
 }
 
 /* Feasible target (vt, at) for limits: at^2/(2 jmax) <= min(vmax - vt, vt - vmin). */
@@ -324,6 +326,12 @@ static bool beyond_now(const otg_input_t *in, int i, double margin)
 	return v > vh || v < vl || pk > vh || pk < vl;
 }
 
+/* Opposite signs (no product: it underflows at 1e-300 scales). */
+static bool opposite(double x, double y)
+{
+	return (x < 0.0 && y > 0.0) || (x > 0.0 && y < 0.0);
+}
+
 /* Excess of x beyond [lo, hi] (0 inside). */
 static double excess(double x, double lo, double hi)
 {
@@ -362,7 +370,7 @@ static bool check_braking_segment(checker_t *c, int i, int k, const otg_segment_
 		return cfail(c, "dof %d: braking segment %d: acceleration excess grows from %.17g to %.17g", i, k,
 			ea0, ea1);
 	}
-	if (ea0 > tol_a && !(s->j * s->a < 0.0)) {
+	if (ea0 > tol_a && !(opposite(s->j, s->a))) {
 		return cfail(c, "dof %d: braking segment %d: a=%.17g beyond its limit, but j=%.17g", i, k, s->a,
 			s->j);
 	}
@@ -371,7 +379,7 @@ static bool check_braking_segment(checker_t *c, int i, int k, const otg_segment_
 	}
 	const double ev0 = excess(s->v, vl, vh), ev1 = excess(v1, vl, vh);
 	const bool a_out = (s->a > 0.0 && v1 > vh) || (s->a < 0.0 && v1 < vl);
-	if (ev1 > ev0 + tol_v && !(a_out && s->j * s->a < 0.0)) {
+	if (ev1 > ev0 + tol_v && !(a_out && opposite(s->j, s->a))) {
 		return cfail(c, "dof %d: braking segment %d: velocity excess grows from %.17g to %.17g (a=%.17g, "
 			"j=%.17g)", i, k, ev0, ev1, s->a, s->j);
 	}
@@ -437,8 +445,13 @@ static bool check_dof(checker_t *c, int i)
 			vn = d->v_end;
 			an = d->a_end;
 		}
-		if (fabs(p1 - pn) > 1e-10 * (mp + mag_p) || fabs(v1 - vn) > 1e-10 * (mv + mag_v) ||
-		    fabs(a1 - an) > 1e-10 * (ma + mag_a)) {
+		/* plus what the rounding of the absolute segment times (a few
+		 * ulps of t1) does to a segment's end: a 1e-5 s jerk ramp at
+		 * t = 316 s is known to 1e-8 of its length only */
+		const double ut = 4.0 * 2.220446049250313e-16 * fabs(t1);
+		const double up = ut * (fabs(v1) + fabs(vn)), uv = ut * (fabs(a1) + fabs(an)), ua = ut * fabs(s->j);
+		if (fabs(p1 - pn) > 1e-10 * (mp + mag_p) + up || fabs(v1 - vn) > 1e-10 * (mv + mag_v) + uv ||
+		    fabs(a1 - an) > 1e-10 * (ma + mag_a) + ua) {
 			return cfail(c, "dof %d: discontinuity after segment %d at t=%.17g: (%.17g, %.17g, %.17g) "
 				"vs (%.17g, %.17g, %.17g)", i, k, t1, p1, v1, a1, pn, vn, an);
 		}
@@ -467,7 +480,7 @@ static bool check_dof(checker_t *c, int i)
 		if (s->j != 0.0) {
 			const double tx = -s->a / s->j;
 			if (tx > 0.0 && tx < dt) {
-				vx[nv++] = s->v - s->a * s->a / (2.0 * s->j);
+				vx[nv++] = s->v - s->a * (s->a / (2.0 * s->j));
 			}
 		}
 		for (int e = 0; e < nv; e++) {
@@ -486,9 +499,10 @@ static bool check_dof(checker_t *c, int i)
 	 * to a few ulps of those times only (a 5e-11 s ramp after 2.3 s carries
 	 * 1e-5 of its length): that rounding, u, times the rates it multiplies,
 	 * is allowed on top. */
+	double Mp = 0.0, Mv = 0.0, Ma = 0.0;
 	if (d->nseg > 0) {
 		double p = in->p0[i], v = in->v0[i], a = in->a0[i];
-		double Mp = 0.0, Mv = 0.0, Ma = 0.0, ea = 0.0, ev = 0.0;
+		double ea = 0.0, ev = 0.0;
 		for (int k = 0; k < d->nseg; k++) {
 			const double dt = seg_end(d, k) - d->seg[k].t0_s, j = d->seg[k].j;
 			const double u = 4.0 * 2.220446049250313e-16 * fmax(fabs(seg_end(d, k)), fabs(d->seg[k].t0_s));
@@ -519,19 +533,21 @@ static bool check_dof(checker_t *c, int i)
 		}
 	}
 	/* target */
+	/* relative to the DOF's values and to the motion's own magnitude (no
+	 * absolute floor: at any scale, 1e-300 to 1e300) */
 	if (in->iface == OTG_IFACE_POSITION) {
-		const double tp = 1e-8 * fmax(1.0, fmax(fabs(in->p0[i]), fabs(in->pt[i])));
+		const double tp = 1e-8 * (fmax(fabs(in->p0[i]), fabs(in->pt[i])) + Mp);
 		if (!(fabs(d->p_end - in->pt[i]) <= tp)) {
 			return cfail(c, "dof %d: ends at p=%.17g, target %.17g", i, d->p_end, in->pt[i]);
 		}
 	}
-	if (!(fabs(d->v_end - in->vt[i]) <= 1e-8 * fmax(1.0, mag_v))) {
+	if (!(fabs(d->v_end - in->vt[i]) <= 1e-8 * (fmax(fabs(in->v0[i]), fabs(in->vt[i])) + Mv))) {
 		return cfail(c, "dof %d: ends at v=%.17g, target %.17g", i, d->v_end, in->vt[i]);
 	}
-	if (!(fabs(d->a_end - in->at[i]) <= 1e-10 * fmax(1.0, mag_a))) {
+	if (!(fabs(d->a_end - in->at[i]) <= 1e-10 * (fmax(fabs(in->a0[i]), fabs(in->at[i])) + Ma))) {
 		return cfail(c, "dof %d: ends at a=%.17g, target %.17g", i, d->a_end, in->at[i]);
 	}
-	const double T = tr->duration_s, tolT = 1e-9 * fmax(1.0, T);
+	const double T = tr->duration_s, tolT = 1e-9 * T;
 	if (!(d->end_s <= T + tolT) || !(d->end_s >= tr->dof_min_duration_s[i] - tolT)) {
 		return cfail(c, "dof %d: end %.17g outside [own minimum %.17g, duration %.17g]", i, d->end_s,
 			tr->dof_min_duration_s[i], T);
@@ -717,7 +733,7 @@ static bool check_case(checker_t *c, int rc)
 	}
 	/* the duration is the last end, or min_duration when that is longer (as
 	 * in ruckig, also where the DOFs are not synchronized) */
-	const double tolT = 1e-9 * fmax(1.0, T);
+	const double tolT = 1e-9 * T;
 	if (fabs(max_end - T) > tolT && !(T > max_end && fabs(T - in->min_duration_s) <= tolT)) {
 		return cfail(c, "duration %.17g, but the last DOF ends at %.17g (min_duration %.17g)", T, max_end,
 			in->min_duration_s);
@@ -1024,11 +1040,12 @@ static void test_random_cases(void **state)
 	}
 	const uint64_t seed = env_ulong("OTG_RANDOM_SEED", DEFAULT_SEED);
 	const unsigned long n = env_ulong("OTG_RANDOM_CASES", DEFAULT_CASES);
+	const unsigned long first = env_ulong("OTG_RANDOM_FIRST", 0u);
 	static otg_traj_t tr; /* test-local storage, too big for some stacks */
 	stats_t st;
 	memset(&st, 0, sizeof st);
 	st.max_printed = env_ulong("OTG_RANDOM_PRINT", MAX_PRINTED);
-	for (unsigned long idx = 0; idx < n; idx++) {
+	for (unsigned long idx = first; idx < first + n; idx++) {
 		run_one(seed, idx, &tr, &st);
 	}
 	printf("otg random: seed %llu, %lu cases (%lu beyond limits, %lu velocity interface, %lu phase used, "
@@ -1057,16 +1074,18 @@ static void test_random_cases(void **state)
  * one period before the end lasts one period and passes check_case(), so it
  * reaches the target. (The end itself is left out: a state a rounding error
  * past a moving target needs a long way back, for ruckig as well.)
- * OTG_CYCLE_CASES overrides the count (default 400).
+ * OTG_CYCLE_CASES overrides the count (default 400), OTG_CYCLE_FIRST the
+ * first case index (default 0).
  */
 static void test_cycle_closed_loop(void **state)
 {
 	(void)state;
 	const uint64_t seed = env_ulong("OTG_RANDOM_SEED", DEFAULT_SEED) ^ 0xC1C1Eu;
 	const unsigned long n = env_ulong("OTG_CYCLE_CASES", 400u);
+	const unsigned long first = env_ulong("OTG_CYCLE_FIRST", 0u);
 	static otg_traj_t tr;
 	unsigned long failed = 0, steps = 0, done = 0;
-	for (unsigned long idx = 0; done < n && idx < 20u * n; idx++) {
+	for (unsigned long idx = first; done < n && idx < first + 20u * n; idx++) {
 		gen_case_t g;
 		gen(seed, idx, &g);
 		otg_input_t in = g.in;
@@ -1091,7 +1110,7 @@ static void test_cycle_closed_loop(void **state)
 		 * (taken as 1e-14 relative); where the rest of a profile is a short
 		 * jerk pulse, the remaining time depends on them like
 		 * cbrt(6 dp / j) + sqrt(4 dv / j) + da / j: allowed 4 times that. */
-		double tolT = 1e-7 * fmax(1.0, T0);
+		double tolT = 1e-7 * T0;
 		{
 			double worst = 0.0;
 			for (int i = 0; i < in.ndof; i++) {
@@ -1256,7 +1275,7 @@ static void test_edge_cases(void **state)
 		checker_t c = { &g.in, &g, &tr, "", false, { 0.0 } };
 		(void)calc_and_check(&c, 0, &tr);
 		const double want = edge_cases[k].duration_s;
-		if (!c.failed && want >= 0.0 && fabs(tr.duration_s - want) > 1e-9 * fmax(1.0, want)) {
+		if (!c.failed && want >= 0.0 && fabs(tr.duration_s - want) > 1e-9 * want) {
 			cfail(&c, "duration %.17g, expected %.17g", tr.duration_s, want);
 		}
 		if (c.failed) {
@@ -1282,7 +1301,7 @@ static void test_edge_cases(void **state)
  */
 static bool same_T(double a, double b)
 {
-	return fabs(a - b) <= 1e-9 * fmax(1.0, fmax(fabs(a), fabs(b)));
+	return fabs(a - b) <= 1e-9 * fmax(fabs(a), fabs(b));
 }
 
 static void test_invariances(void **state)
@@ -1398,6 +1417,148 @@ static void test_invariances(void **state)
 	assert_int_equal(failed, 0);
 }
 
+
+/*
+ * The problem is scale-invariant: the OTG solves it in units of its own
+ * (otg.h, OTG_RANGE_EXP), so every scale from 1e-300 to 1e308 gives the
+ * right trajectory, and what double precision cannot represent is an input
+ * error (PRIMO_ERANGE), never "ok" with a trajectory that misses its target
+ * or its limits (the sweep of issue 11):
+ *  - 0 -> s at rest with every limit s: T_UNIT for every s = 10^e,
+ *    e = -300..308;
+ *  - random cases with every p, v, a, j and limit times 10^e, e = -300..300
+ *    step 20: the unscaled case's rc and its duration (1e-9);
+ *  - limits 1e308, pt = 1: (32 / 1e308)^(1/3);
+ *  - one quantity of 0 -> 1 at rest (pt, vmax, amax, v0, a0) at 10^e,
+ *    e = -300..300 step 5, the rest 1: ok and checked, or PRIMO_ERANGE, or
+ *    (only where the motion takes beyond 1e5 s) PRIMO_EINFEASIBLE; ok for
+ *    every |e| <= 12 that takes less than 1e4 s.
+ * Every ok is checked with check_case().
+ */
+static void test_scale_sweep(void **state)
+{
+	(void)state;
+	static otg_traj_t tr;
+	unsigned long failed = 0, n = 0, nrange = 0, ncap = 0;
+	for (int e = -300; e <= 308; e++) {
+		gen_case_t g;
+		memset(&g, 0, sizeof g);
+		const double s = pow(10.0, (double)e);
+		otg_input_init(&g.in, 1);
+		g.in.pt[0] = s;
+		g.in.vmax[0] = g.in.amax[0] = g.in.jmax[0] = s;
+		checker_t c = { &g.in, &g, &tr, "", false, { 0.0 } };
+		n++;
+		const int rc = calc_and_check(&c, 1, &tr);
+		if (!c.failed && fabs(tr.duration_s - T_UNIT) > 1e-12 * T_UNIT) {
+			cfail(&c, "duration %.17g, expected %.17g", tr.duration_s, T_UNIT);
+		}
+		if (c.failed || rc != 0) {
+			failed++;
+			printf("FAIL scale sweep, s = 1e%d (rc %d): %s\n", e, rc, c.why);
+		}
+	}
+	for (unsigned long idx = 0; idx < 20u; idx++) {
+		gen_case_t g0;
+		gen(DEFAULT_SEED ^ 0x5CA1Eu, idx, &g0);
+		g0.in.min_duration_s = fmax(g0.in.min_duration_s, 0.0);
+		const int rc0 = otg_calculate(&g0.in, &tr);
+		const double T0 = tr.duration_s;
+		for (int e = -300; e <= 300; e += 20) {
+			gen_case_t g = g0;
+			otg_input_t *in = &g.in;
+			const double s = pow(10.0, (double)e);
+			for (int i = 0; i < in->ndof; i++) {
+				in->p0[i] *= s;
+				in->pt[i] *= s;
+				in->v0[i] *= s;
+				in->vt[i] *= s;
+				in->a0[i] *= s;
+				in->at[i] *= s;
+				in->vmax[i] *= s;
+				in->vmin[i] *= s;
+				in->amax[i] *= s;
+				in->amin[i] *= s;
+				in->jmax[i] *= s;
+			}
+			checker_t c = { in, &g, &tr, "", false, { 0.0 } };
+			n++;
+			const int rc = rc0 == 0 ? calc_and_check(&c, 1, &tr) : otg_calculate(in, &tr);
+			if (rc != rc0) {
+				cfail(&c, "rc %d, unscaled %d", rc, rc0);
+			} else if (!c.failed && rc == 0 && fabs(tr.duration_s - T0) > 1e-9 * T0) {
+				cfail(&c, "duration %.17g, unscaled %.17g", tr.duration_s, T0);
+			}
+			if (c.failed) {
+				failed++;
+				printf("FAIL scale sweep, random case %lu x 1e%d: %s\n", idx, e, c.why);
+				print_case(in, DEFAULT_SEED ^ 0x5CA1Eu, idx, c.why);
+			}
+		}
+	}
+	{
+		gen_case_t g;
+		memset(&g, 0, sizeof g);
+		otg_input_init(&g.in, 1);
+		g.in.pt[0] = 1.0;
+		g.in.vmax[0] = g.in.amax[0] = g.in.jmax[0] = 1e308;
+		checker_t c = { &g.in, &g, &tr, "", false, { 0.0 } };
+		n++;
+		const int rc = calc_and_check(&c, 1, &tr);
+		const double want = cbrt(32.0 / 1e308);
+		if (!c.failed && fabs(tr.duration_s - want) > 1e-12 * want) {
+			cfail(&c, "duration %.17g, expected %.17g", tr.duration_s, want);
+		}
+		if (c.failed || rc != 0) {
+			failed++;
+			printf("FAIL scale sweep, limits 1e308 (rc %d): %s\n", rc, c.why);
+		}
+	}
+	static const char *const names[5] = { "pt", "vmax", "amax", "v0", "a0" };
+	for (int q = 0; q < 5; q++) {
+		for (int e = -300; e <= 300; e += 5) {
+			gen_case_t g;
+			memset(&g, 0, sizeof g);
+			otg_input_t *in = &g.in;
+			otg_input_init(in, 1);
+			in->pt[0] = 1.0;
+			in->vmax[0] = in->amax[0] = in->jmax[0] = 1.0;
+			const double x = pow(10.0, (double)e);
+			double est; /* a rough duration */
+			switch (q) {
+			case 0: in->pt[0] = x; est = x > 1.0 ? x + 2.0 : cbrt(x); break;
+			case 1: in->vmax[0] = x; est = 1.0 / fmin(x, 1.0) + 1.0 / sqrt(fmin(x, 1.0)); break;
+			case 2: in->amax[0] = x; est = 1.0 / fmin(x, 1.0); break;
+			case 3: in->v0[0] = x; in->vmax[0] = fmax(1.0, x); est = x > 1.0 ? x + 2.0 : 4.0; break;
+			default: in->a0[0] = x; in->amax[0] = fmax(1.0, x); est = x > 1.0 ? x * x : 4.0; break;
+			}
+			checker_t c = { in, &g, &tr, "", false, { 0.0 } };
+			n++;
+			const int rc = otg_calculate(in, &tr);
+			if (rc == 0) {
+				(void)check_case(&c, rc);
+			} else if (rc == PRIMO_ERANGE) {
+				nrange++;
+				if (abs(e) <= 12 && est < 1e4) {
+					cfail(&c, "PRIMO_ERANGE");
+				}
+			} else if (rc == PRIMO_EINFEASIBLE && est > 1e5) {
+				ncap++;
+			} else {
+				cfail(&c, "rc %d", rc);
+			}
+			if (c.failed) {
+				failed++;
+				printf("FAIL scale sweep, %s = 1e%d: %s\n", names[q], e, c.why);
+				print_case(in, 0, 0, c.why);
+			}
+		}
+	}
+	printf("otg scale sweep: %lu cases (%lu PRIMO_ERANGE, %lu beyond 1e5 s): %lu failed\n", n, nrange, ncap,
+		failed);
+	assert_int_equal(failed, 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -1405,6 +1566,7 @@ int main(void)
 		cmocka_unit_test(test_cycle_closed_loop),
 		cmocka_unit_test(test_edge_cases),
 		cmocka_unit_test(test_invariances),
+		cmocka_unit_test(test_scale_sweep),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -239,12 +239,22 @@ static void solve_line(unsigned long lineno, const char *text, size_t len, const
 	}
 	int dof = -1;
 	int rc = otg_input_check(&in, &dof);
+	bool checked = rc == 0;
 	if (rc == 0) {
 		rc = otg_calculate(&in, tr);
 	}
 	if (rc != 0 && !(rc == PRIMO_EINTERNAL && (tr->flags & OTG_FLAG_FALLBACK))) {
 		char m[200];
-		if (dof >= 0) {
+		if (rc == PRIMO_EINFEASIBLE && checked) {
+			snprintf(m, sizeof m, "%s: the motion takes longer than %g s", primo_strerror(rc),
+				 OTG_MAX_DURATION_S);
+		} else if (rc == PRIMO_ERANGE && dof >= 0) {
+			snprintf(m, sizeof m, "dof %d: %s: its limits and state span more than 2^%d in its own units "
+				 "(jerk limit 1, the time of its motion 1)", dof, primo_strerror(rc), OTG_RANGE_EXP);
+		} else if (rc == PRIMO_ERANGE) {
+			snprintf(m, sizeof m, "%s: min_duration is more than 2^%d times the motion's own time",
+				 primo_strerror(rc), OTG_RANGE_EXP);
+		} else if (dof >= 0) {
 			snprintf(m, sizeof m, "dof %d: %s", dof, primo_strerror(rc));
 		} else {
 			snprintf(m, sizeof m, "%s", primo_strerror(rc));

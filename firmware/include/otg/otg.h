@@ -34,6 +34,16 @@
  * beyond the limits) + 7 of the time-optimal profile + 1 spare */
 #define OTG_MAX_SEGMENTS 10
 
+/* The OTG solves each problem in units of powers of two in which every
+ * DOF's jerk limit is 1 and the time unit is the slowest DOF's own (its
+ * jerk time amax/jmax, or the shorter time its motion needs), exactly
+ * (scale invariance); a limit far beyond the motion's reach is lowered
+ * there to a bound it never reaches. A selected DOF whose limits, state
+ * or target then lie beyond 2^+-OTG_RANGE_EXP (limits, both ways) or
+ * above 2^OTG_RANGE_EXP (state, target, min_duration) is refused with
+ * PRIMO_ERANGE: double precision cannot represent its motion. */
+#define OTG_RANGE_EXP 64
+
 /* No duration cap short of this. */
 #define OTG_MAX_DURATION_S 1e5
 
@@ -105,6 +115,10 @@ void otg_input_init(otg_input_t *in, uint8_t ndof);
  * @retval PRIMO_EINVAL       ndof out of range, unknown enum value
  * @retval PRIMO_ENONFINITE   a NaN or infinity in a used field
  * @retval PRIMO_ELIMITS      vmax, amax, jmax <= 0, vmin/amin >= 0
+ * @retval PRIMO_ERANGE       a DOF's limits and state span more than
+ *                            OTG_RANGE_EXP binary orders of magnitude in
+ *                            its natural units (see OTG_RANGE_EXP), or
+ *                            min_duration_s that many beyond the motion
  * @retval PRIMO_EINFEASIBLE  target beyond the limits: vt outside
  *                            [vmin, vmax], at outside [amin, amax], or a
  *                            target acceleration that must overshoot vmax
@@ -128,6 +142,9 @@ int otg_input_check(const otg_input_t *in, int *dof_out);
  * a_0, v_t, a_t are collinear over the selected DOFs, no DOF brakes, and
  * the scaled profile keeps every DOF's limits; else time synchronization
  * with OTG_FLAG_PHASE_FALLBACK.
+ * PRIMO_EINFEASIBLE also when the input passes otg_input_check() but the
+ * motion takes longer than OTG_MAX_DURATION_S (a hold-still trajectory,
+ * as for an input error).
  * PRIMO_EINTERNAL (OTG_FLAG_FALLBACK): no profile of the synchronized
  * duration was found for some DOF; every DOF then follows its own
  * time-optimal profile (not synchronized), or, if even that failed, brakes
