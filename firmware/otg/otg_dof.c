@@ -49,6 +49,17 @@ static void integ(double t, double J, double *p, double *v, double *a)
 	*a += t * J;
 }
 
+/* One whole phase of a profile, as the output trajectory holds it
+ * (otg.c, traj_from_prof()): phases end at a = 0 or at a limit, and an
+ * acceleration within rounding of 0 is 0 there (over a long cruise after
+ * it, a residue of 1e-16 would move the end by 1e-7 of the distance). */
+static void integ_phase(double t, double J, double *p, double *v, double *a)
+{
+	integ(t, J, p, v, a);
+	if (fabs(*a) <= 1e-12 * fabs(t * J))
+		*a = 0.0;
+}
+
 static double pulse_time(const pulse_t *pl)
 {
 	return pl->t1 + pl->t2 + pl->t3;
@@ -320,7 +331,7 @@ static bool prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint
 		const double t = pf->t[i], J = pf->j[i];
 		if (i >= first)
 			M += t * (fabs(v) + t * (0.5 * fabs(a) + t * fabs(J) / 6.0));
-		integ(t, J, &p, &v, &a);
+		integ_phase(t, J, &p, &v, &a);
 	}
 	return fabs(p - pr->pt) <= 1e-7 * M + 1.4e-14 * (fabs(pr->pt) + fabs(pr->p0)) + 1e-300;
 }
@@ -402,7 +413,7 @@ void otg_prof_at(const otg_prof_t *pf, double t, double *p, double *v, double *a
 			*j = pf->j[i];
 			return;
 		}
-		integ(pf->t[i], pf->j[i], &pp, &vv, &aa);
+		integ_phase(pf->t[i], pf->j[i], &pp, &vv, &aa);
 		rem -= pf->t[i];
 	}
 	integ(rem, 0.0, &pp, &vv, &aa);
@@ -748,7 +759,7 @@ bool otg_prof_valid(const otg_prof_t *pf, uint8_t first, const otg_lim_t *l)
 			}
 		}
 		const double vs = v;
-		integ(t, J, &p, &v, &a);
+		integ_phase(t, J, &p, &v, &a);
 		if (i >= first) {
 			/* a start beyond the velocity limit may still be there
 			 * at the end of the first phase (moving inwards) */

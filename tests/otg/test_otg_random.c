@@ -1559,6 +1559,61 @@ static void test_scale_sweep(void **state)
 	assert_int_equal(failed, 0);
 }
 
+/*
+ * Long synchronized durations (issue 11: a 2-DOF case reported 53 000 s
+ * while DOF 0 ended at 1.68 s; 18 of 100 durations from 1 000 to 100 000 s
+ * failed, and 21 of 100 min_durations): DOF 0 moves from (0.3, 0.2) to 1
+ * at rest while DOF 1 takes D (its distance at vmax 1, D + 2 s), and the
+ * same with min_duration D instead, for 100 D from 1e3 to 1e5 (log
+ * spaced): every case ok and checked (D + 2 > 1e5: PRIMO_EINFEASIBLE).
+ */
+static void test_long_durations(void **state)
+{
+	(void)state;
+	static otg_traj_t tr;
+	unsigned long failed = 0, n = 0;
+	for (int mode = 0; mode < 2; mode++) {
+		for (int k = 0; k < 100; k++) {
+			const double D = 1e3 * pow(10.0, 2.0 * (double)k / 99.0);
+			gen_case_t g;
+			memset(&g, 0, sizeof g);
+			otg_input_t *in = &g.in;
+			otg_input_init(in, 2);
+			for (int i = 0; i < 2; i++) {
+				in->vmax[i] = in->amax[i] = in->jmax[i] = 1.0;
+			}
+			in->pt[0] = 1.0;
+			in->v0[0] = 0.3;
+			in->a0[0] = 0.2;
+			if (mode == 0) {
+				in->pt[1] = D;
+			} else {
+				in->pt[1] = -0.5;
+				in->v0[1] = 0.1;
+				in->vt[1] = 0.2;
+				in->min_duration_s = D;
+			}
+			checker_t c = { in, &g, &tr, "", false, { 0.0 } };
+			n++;
+			if (mode == 0 && D + 2.0 > OTG_MAX_DURATION_S) {
+				const int rc = otg_calculate(in, &tr);
+				if (rc != PRIMO_EINFEASIBLE) {
+					cfail(&c, "rc %d beyond the duration cap", rc);
+				}
+			} else {
+				(void)calc_and_check(&c, 1, &tr);
+			}
+			if (c.failed) {
+				failed++;
+				printf("FAIL long duration %s %.17g: %s\n", mode == 0 ? "distance" : "min_duration", D, c.why);
+				print_case(in, 0, (unsigned long)k, c.why);
+			}
+		}
+	}
+	printf("otg long durations: %lu cases: %lu failed\n", n, failed);
+	assert_int_equal(failed, 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -1567,6 +1622,7 @@ int main(void)
 		cmocka_unit_test(test_edge_cases),
 		cmocka_unit_test(test_invariances),
 		cmocka_unit_test(test_scale_sweep),
+		cmocka_unit_test(test_long_durations),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
