@@ -471,17 +471,34 @@ static double snap_tol(double T)
 	return 1e-10 * fmax(1.0, T);
 }
 
-static bool in_block(const otg_step1_t *s1, double T)
+/* Width above a blocked interval's lower edge where step 2 is asked
+ * before the duration counts as blocked: the edge is a double root of its
+ * family, known to the square root of the state's rounding only (a state
+ * fed back along a profile that ends at that edge moved it 2.2e-10 past
+ * the remaining duration; step 2 still meets that duration). */
+static double soft_tol(double T)
 {
+	return 1e-7 * fmax(1.0, T);
+}
+
+/* Is T in a blocked interval of DOF i (step 2 asked near a lower edge)? */
+static bool in_block(otg_work_t *w, int i, double T)
+{
+	const otg_step1_t *s1 = &w->s1[i];
 	const double tol = snap_tol(T);
-	for (int b = 0; b < s1->nblock; b++)
-		if (T > s1->block_lo[b] + tol && T < s1->block_hi[b] - tol)
-			return true;
+	for (int b = 0; b < s1->nblock; b++) {
+		if (!(T > s1->block_lo[b] + tol && T < s1->block_hi[b] - tol))
+			continue;
+		otg_prof_t pf;
+		if (T <= s1->block_lo[b] + soft_tol(T) && otg_dof_step2(&w->pr[i], T, &pf) == 0)
+			continue;
+		return true;
+	}
 	return false;
 }
 
 /* Smallest T >= lower bound that is in no DOF's blocked interval. */
-static double sync_duration(const otg_input_t *in, const otg_work_t *w, double lower)
+static double sync_duration(const otg_input_t *in, otg_work_t *w, double lower)
 {
 	double best = INFINITY;
 	for (int i = -1; i < in->ndof; i++) {
@@ -500,7 +517,7 @@ static double sync_duration(const otg_input_t *in, const otg_work_t *w, double l
 				continue;
 			bool ok = true;
 			for (int k = 0; k < in->ndof && ok; k++)
-				if (in->selected[k] && in_block(&w->s1[k], c))
+				if (in->selected[k] && in_block(w, k, c))
 					ok = false;
 			if (ok)
 				best = c;

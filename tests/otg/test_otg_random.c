@@ -1074,119 +1074,164 @@ static void test_random_cases(void **state)
  * one period before the end lasts one period and passes check_case(), so it
  * reaches the target. (The end itself is left out: a state a rounding error
  * past a moving target needs a long way back, for ruckig as well.)
- * OTG_CYCLE_CASES overrides the count (default 400), OTG_CYCLE_FIRST the
- * first case index (default 0).
+ * Each case runs twice: with its targets, and with every target at rest
+ * (vt = at = 0: the controller's common case). Then the closed-loop cases
+ * a soak found (closed_loop_regressions[]).
+ * OTG_CYCLE_CASES overrides the count (default 400 per mode),
+ * OTG_CYCLE_FIRST the first case index (default 0).
  */
+/* One closed-loop run of case idx of seed (at_rest: its targets' v and a
+ * set to 0). Returns -1 when the case is not one for the closed loop (not
+ * time sync, or starting beyond the limits), 0 when it passes, 1 when it
+ * fails (printed); *steps counts the cycles. */
+static int closed_loop_case(uint64_t seed, unsigned long idx, bool at_rest, unsigned long *steps, bool print)
+{
+	static otg_traj_t tr;
+	gen_case_t g;
+	gen(seed, idx, &g);
+	otg_input_t in = g.in;
+	bool skip = in.sync != OTG_SYNC_TIME;
+	for (int i = 0; i < in.ndof; i++) {
+		skip = skip || beyond_now(&in, i, 1e-6);
+		if (at_rest) {
+			in.vt[i] = 0.0;
+			in.at[i] = 0.0;
+		}
+	}
+	if (skip) {
+		return -1;
+	}
+	g.in = in;
+	in.min_duration_s = 0.0;
+	const otg_input_t start = in;
+	int rc = otg_calculate(&in, &tr);
+	const double T0 = tr.duration_s;
+	if (rc != 0 || !(T0 > 0.0)) {
+		return 0; /* the random test reports calculation failures */
+	}
+	const double dt = T0 / 160.0;
+	const int nsteps = 159; /* the last period is checked by a plain calculation */
+	/* The fed-back state and the computed profiles carry rounding errors
+	 * (taken as 1e-14 relative); where the rest of a profile is a short
+	 * jerk pulse, the remaining time depends on them like
+	 * cbrt(6 dp / j) + sqrt(4 dv / j) + da / j: allowed 4 times that. */
+	double tolT = 1e-7 * T0;
+	{
+		double worst = 0.0;
+		for (int i = 0; i < in.ndof; i++) {
+			const double j = in.jmax[i];
+			const double dp = in.iface == OTG_IFACE_POSITION ? 1e-14 * (fabs(in.p0[i]) + fabs(in.pt[i])) : 0.0;
+			const double dv = 1e-14 * fmax(fmax(in.vmax[i], -vlo(&in, i)), fabs(in.vt[i]));
+			const double da = 1e-14 * fmax(fmax(in.amax[i], -alo(&in, i)), fabs(in.at[i]));
+			worst = fmax(worst, cbrt(6.0 * dp / j) + sqrt(4.0 * dv / j) + da / j);
+		}
+		tolT += 4.0 * worst;
+	}
+	double T_prev = T0;
+	char why[400] = "";
+	for (int k = 0; k < nsteps && why[0] == '\0'; k++) {
+		otg_state_t next;
+		rc = otg_cycle(&in, dt, &tr, &next);
+		(*steps)++;
+		if (rc != 0) {
+			snprintf(why, sizeof why, "step %d: otg_cycle returned %d", k, rc);
+			break;
+		}
+		const double T = tr.duration_s;
+		if (k > 0 && fabs(T - (T_prev - dt)) > tolT) {
+			snprintf(why, sizeof why, "step %d: duration %.17g, expected %.17g - %.17g", k, T, T_prev, dt);
+			break;
+		}
+		if (k % 8 == 0) {
+			checker_t c = { &in, &g, &tr, "", false, { 0.0 } };
+			if (!check_case(&c, rc)) {
+				snprintf(why, sizeof why, "step %d: %s", k, c.why);
+				break;
+			}
+		}
+		for (int i = 0; i < in.ndof; i++) {
+			if (!in.selected[i]) {
+				continue;
+			}
+			const double vh = in.vmax[i], vl = vlo(&in, i), ah = in.amax[i], al = alo(&in, i);
+			const double tv = 1e-9 * fmax(vh, -vl), ta = 1e-9 * fmax(ah, -al);
+			if (next.a[i] > ah + ta || next.a[i] < al - ta ||
+			    (in.iface == OTG_IFACE_POSITION && (next.v[i] > vh + tv || next.v[i] < vl - tv))) {
+				snprintf(why, sizeof why, "step %d: dof %d leaves the limits: v=%.17g a=%.17g", k, i,
+					next.v[i], next.a[i]);
+				break;
+			}
+		}
+		for (int i = 0; i < in.ndof; i++) {
+			in.p0[i] = next.p[i];
+			in.v0[i] = next.v[i];
+			in.a0[i] = next.a[i];
+		}
+		T_prev = T;
+	}
+	if (why[0] == '\0') {
+		/* one period before the end: the rest is one period long and
+		 * reaches the target (check_case) */
+		rc = otg_calculate(&in, &tr);
+		checker_t c = { &in, &g, &tr, "", false, { 0.0 } };
+		if (!check_case(&c, rc)) {
+			snprintf(why, sizeof why, "last period: %s", c.why);
+		} else if (fabs(tr.duration_s - (T_prev - dt)) > tolT) {
+			snprintf(why, sizeof why, "last period: duration %.17g, expected %.17g", tr.duration_s,
+				T_prev - dt);
+		}
+	}
+	if (why[0] == '\0') {
+		return 0;
+	}
+	if (print) {
+		printf("FAIL closed loop%s, case %lu (dt %.17g): %s\n", at_rest ? " (targets at rest)" : "", idx, dt, why);
+		print_case(&start, seed, idx, why);
+		printf("input of the failing step (otg-solve line):\n");
+		print_case(&in, seed, idx, why);
+	}
+	return 1;
+}
+
+/* Closed-loop cases a soak found (seed, case index; the seed as the
+ * closed-loop test derives it, OTG_RANDOM_SEED ^ 0xC1C1E). */
+static const struct {
+	uint64_t seed;
+	unsigned long idx;
+	bool at_rest;
+} closed_loop_regressions[] = {
+	/* issue 11: seed 7 #6982, the remaining duration jumped from 1.99 s
+	 * to 12.39 s at step 98 (a lower block edge 2.2e-10 s below it) */
+	{ 7u ^ 0xC1C1Eu, 6982u, false },
+};
+
 static void test_cycle_closed_loop(void **state)
 {
 	(void)state;
 	const uint64_t seed = env_ulong("OTG_RANDOM_SEED", DEFAULT_SEED) ^ 0xC1C1Eu;
 	const unsigned long n = env_ulong("OTG_CYCLE_CASES", 400u);
 	const unsigned long first = env_ulong("OTG_CYCLE_FIRST", 0u);
-	static otg_traj_t tr;
-	unsigned long failed = 0, steps = 0, done = 0;
-	for (unsigned long idx = first; done < n && idx < first + 20u * n; idx++) {
-		gen_case_t g;
-		gen(seed, idx, &g);
-		otg_input_t in = g.in;
-		bool skip = in.sync != OTG_SYNC_TIME;
-		for (int i = 0; i < in.ndof; i++) {
-			skip = skip || beyond_now(&in, i, 1e-6);
-		}
-		if (skip) {
-			continue;
-		}
-		done++;
-		in.min_duration_s = 0.0;
-		const otg_input_t start = in;
-		int rc = otg_calculate(&in, &tr);
-		const double T0 = tr.duration_s;
-		if (rc != 0 || !(T0 > 0.0)) {
-			continue; /* the random test reports calculation failures */
-		}
-		const double dt = T0 / 160.0;
-		const int nsteps = 159; /* the last period is checked by a plain calculation */
-		/* The fed-back state and the computed profiles carry rounding errors
-		 * (taken as 1e-14 relative); where the rest of a profile is a short
-		 * jerk pulse, the remaining time depends on them like
-		 * cbrt(6 dp / j) + sqrt(4 dv / j) + da / j: allowed 4 times that. */
-		double tolT = 1e-7 * T0;
-		{
-			double worst = 0.0;
-			for (int i = 0; i < in.ndof; i++) {
-				const double j = in.jmax[i];
-				const double dp = in.iface == OTG_IFACE_POSITION ? 1e-14 * (fabs(in.p0[i]) + fabs(in.pt[i])) : 0.0;
-				const double dv = 1e-14 * fmax(fmax(in.vmax[i], -vlo(&in, i)), fabs(in.vt[i]));
-				const double da = 1e-14 * fmax(fmax(in.amax[i], -alo(&in, i)), fabs(in.at[i]));
-				worst = fmax(worst, cbrt(6.0 * dp / j) + sqrt(4.0 * dv / j) + da / j);
+	unsigned long failed = 0, steps = 0, done[2] = { 0, 0 }, nfail[2] = { 0, 0 };
+	for (int mode = 0; mode < 2; mode++) {
+		for (unsigned long idx = first; done[mode] < n && idx < first + 20u * n; idx++) {
+			const int r = closed_loop_case(seed, idx, mode == 1, &steps, failed < MAX_PRINTED);
+			if (r < 0) {
+				continue;
 			}
-			tolT += 4.0 * worst;
-		}
-		double T_prev = T0;
-		char why[400] = "";
-		for (int k = 0; k < nsteps && why[0] == '\0'; k++) {
-			otg_state_t next;
-			rc = otg_cycle(&in, dt, &tr, &next);
-			steps++;
-			if (rc != 0) {
-				snprintf(why, sizeof why, "step %d: otg_cycle returned %d", k, rc);
-				break;
-			}
-			const double T = tr.duration_s;
-			if (k > 0 && fabs(T - (T_prev - dt)) > tolT) {
-				snprintf(why, sizeof why, "step %d: duration %.17g, expected %.17g - %.17g", k, T, T_prev, dt);
-				break;
-			}
-			if (k % 8 == 0) {
-				checker_t c = { &in, &g, &tr, "", false, { 0.0 } };
-				if (!check_case(&c, rc)) {
-					snprintf(why, sizeof why, "step %d: %s", k, c.why);
-					break;
-				}
-			}
-			for (int i = 0; i < in.ndof; i++) {
-				if (!in.selected[i]) {
-					continue;
-				}
-				const double vh = in.vmax[i], vl = vlo(&in, i), ah = in.amax[i], al = alo(&in, i);
-				const double tv = 1e-9 * fmax(vh, -vl), ta = 1e-9 * fmax(ah, -al);
-				if (next.a[i] > ah + ta || next.a[i] < al - ta ||
-				    (in.iface == OTG_IFACE_POSITION && (next.v[i] > vh + tv || next.v[i] < vl - tv))) {
-					snprintf(why, sizeof why, "step %d: dof %d leaves the limits: v=%.17g a=%.17g", k, i,
-						next.v[i], next.a[i]);
-					break;
-				}
-			}
-			for (int i = 0; i < in.ndof; i++) {
-				in.p0[i] = next.p[i];
-				in.v0[i] = next.v[i];
-				in.a0[i] = next.a[i];
-			}
-			T_prev = T;
-		}
-		if (why[0] == '\0') {
-			/* one period before the end: the rest is one period long and
-			 * reaches the target (check_case) */
-			rc = otg_calculate(&in, &tr);
-			checker_t c = { &in, &g, &tr, "", false, { 0.0 } };
-			if (!check_case(&c, rc)) {
-				snprintf(why, sizeof why, "last period: %s", c.why);
-			} else if (fabs(tr.duration_s - (T_prev - dt)) > tolT) {
-				snprintf(why, sizeof why, "last period: duration %.17g, expected %.17g", tr.duration_s,
-					T_prev - dt);
-			}
-		}
-		if (why[0] != '\0') {
-			failed++;
-			if (failed <= MAX_PRINTED) {
-				printf("FAIL closed loop, case %lu (dt %.17g): %s\n", idx, dt, why);
-				print_case(&start, seed, idx, why);
-				printf("input of the failing step (otg-solve line):\n");
-				print_case(&in, seed, idx, why);
-			}
+			done[mode]++;
+			nfail[mode] += (unsigned long)r;
+			failed += (unsigned long)r;
 		}
 	}
-	printf("otg cycle closed loop: %lu cases, %lu cycles: %lu failed\n", done, steps, failed);
+	unsigned long nreg = 0;
+	for (size_t k = 0; k < sizeof closed_loop_regressions / sizeof closed_loop_regressions[0]; k++) {
+		const int r = closed_loop_case(closed_loop_regressions[k].seed, closed_loop_regressions[k].idx,
+			closed_loop_regressions[k].at_rest, &steps, true);
+		nreg += r >= 0;
+		failed += r > 0 ? 1u : 0u;
+	}
+	printf("otg cycle closed loop: %lu cases (%lu failed), %lu with targets at rest (%lu failed), %lu regression "
+		"cases, %lu cycles: %lu failed\n", done[0], nfail[0], done[1], nfail[1], nreg, steps, failed);
 	assert_int_equal(failed, 0);
 }
 
