@@ -4,6 +4,7 @@
 #   make test     set up the host (apt, .venv) and run every test
 #   make demo     set up, build and run the demo
 #   make bench    run the benchmarks and print their figures
+#   make soak     the OTG's random test on fresh seeds (SOAK_S=seconds)
 #
 #   V=1               show the commands
 #   CROSS_COMPILE=    tool prefix for cross builds (e.g. arm-none-eabi-)
@@ -115,7 +116,7 @@ endef
 # earlier one: FW_COMMON_SRC, OTG_SRC, HAL_SRC, ...).
 include $(foreach d,firmware hal fieldbus_sim plant tools tests,$(sort $(wildcard $(d)/*.mk)))
 
-.PHONY: all tests setup test test-run bench bench-run demo clean
+.PHONY: all tests setup test test-run bench bench-run demo clean soak soak-bins
 
 all: $(BINS)
 
@@ -133,6 +134,13 @@ test: setup
 bench: setup
 	$(Q)$(MAKE) --no-print-directory tests
 	$(Q)BUILD=$(BUILD) tests/run-bench.sh
+
+# SOAK_BINS: tools/otg_solve.mk
+soak: setup
+	$(Q)$(MAKE) --no-print-directory soak-bins
+	$(Q)BUILD=$(BUILD) tests/otg/soak.sh
+
+soak-bins: $(SOAK_BINS)
 
 demo: setup
 	$(Q)$(MAKE) --no-print-directory all

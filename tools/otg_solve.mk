@@ -21,6 +21,12 @@ $(OBJ)/tests/otg/test_otg_random.o $(OBJ32)/tests/otg/test_otg_random.o: EXTRA_C
 $(eval $(call fw_test,test_otg_random,tests/otg/test_otg_random.c tools/otg_solve/problem.c \
 	tools/otg_solve/json.c $(OTG_SRC) $(FW_COMMON_SRC),-lm))
 
+# make soak (tests/otg/soak.sh): the random test on fresh seeds.
+SOAK_BINS := $(TBIN)/test_otg_random
+ifeq ($(HAVE_M32),1)
+SOAK_BINS += $(TBIN)/m32/test_otg_random
+endif
+
 # Benchmark (tests/bench/30-otg.sh): prints figures only.
 $(eval $(call c_program,$(TBIN)/bench/otg_bench,tests/otg/bench_otg.c $(OTG_SRC) $(FW_COMMON_SRC),-lm))
 CTESTS += $(TBIN)/bench/otg_bench
