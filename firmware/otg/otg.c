@@ -121,7 +121,10 @@ static void traj_hold(double p, double v, double a, otg_dof_traj_t *d);
  * span too many orders of magnitude for double precision) is refused with
  * PRIMO_ERANGE.
  */
-#define OTG_CLAMP_EXP 20
+/* in_range(), lim_in_range(): 2^OTG_RANGE_EXP = 0x1p64 as a literal */
+#if OTG_RANGE_EXP != 64
+#error "in_range() and lim_in_range() use 0x1p64 for 2^OTG_RANGE_EXP"
+#endif
 
 typedef struct otg_scale {
 	int t;                 /* time unit 2^t s */
@@ -157,22 +160,38 @@ static int dof_time_exp(const otg_input_t *in, int i)
 	return em == INT32_MIN / 4 ? etj : imin_(etj, em);
 }
 
+/* 2^e for a normal e (-1022..1023), built from its IEEE 754 bits. */
+static double pow2(int e)
+{
+	union {
+		uint64_t b;
+		double x;
+	} u;
+	u.b = (uint64_t)(e + 1023) << 52;
+	return u.x;
+}
+
+static bool exp_ok(int e)
+{
+	return e >= -960 && e <= 960;
+}
+
 static bool in_range(double x)
 {
 	const double ax = fabs(x);
-	return ax <= ldexp(1.0, OTG_RANGE_EXP);
+	return ax <= 0x1p64;
 }
 
 static bool lim_in_range(double x)
 {
 	const double ax = fabs(x);
-	return ax >= ldexp(1.0, -OTG_RANGE_EXP) && ax <= ldexp(1.0, OTG_RANGE_EXP);
+	return ax >= 0x1p-64 && ax <= 0x1p64;
 }
 
-/* Lowers a limit (> 0) far beyond the reach bound b to 2^OTG_CLAMP_EXP b. */
+/* Lowers a limit (> 0) far beyond the reach bound b to 2^20 b. */
 static double lim_clamp(double x, double b)
 {
-	const double c = ldexp(dmax_(b, 1.0), OTG_CLAMP_EXP);
+	const double c = dmax_(b, 1.0) * 0x1p20;
 	return x > c ? c : x;
 }
 
@@ -206,25 +225,52 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 		const int el = exp2_of(l.jmax) + 3 * et;
 		xf->l[i] = el;
 		const int ev = et - el, ea = 2 * et - el, ej = 3 * et - el;
-		const double p0 = ldexp(in->p0[i], -el), pt = pos ? ldexp(in->pt[i], -el) : 0.0;
-		const double v0 = ldexp(in->v0[i], ev), vt = ldexp(in->vt[i], ev);
-		const double a0 = ldexp(in->a0[i], ea), at = ldexp(in->at[i], ea);
-		const double j = ldexp(l.jmax, ej);
-		double vmax = ldexp(l.vmax, ev), vmin = ldexp(l.vmin, ev);
-		double amax = ldexp(l.amax, ea), amin = ldexp(l.amin, ea);
+		double p0, pt, v0, vt, a0, at, j, vmax, vmin, amax, amin;
+		if (exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && exp_ok(et)) {
+			/* products of normal numbers with powers of two within
+			 * 2^+-960 and results checked below: exact unless they
+			 * leave the range, which the checks refuse */
+			const double fp = pow2(-el), fv = pow2(ev), fa = pow2(ea);
+			p0 = in->p0[i] * fp;
+			pt = pos ? in->pt[i] * fp : 0.0;
+			v0 = in->v0[i] * fv;
+			vt = in->vt[i] * fv;
+			a0 = in->a0[i] * fa;
+			at = in->at[i] * fa;
+			j = l.jmax * pow2(ej);
+			vmax = l.vmax * fv;
+			vmin = l.vmin * fv;
+			amax = l.amax * fa;
+			amin = l.amin * fa;
+		} else {
+			p0 = ldexp(in->p0[i], -el);
+			pt = pos ? ldexp(in->pt[i], -el) : 0.0;
+			v0 = ldexp(in->v0[i], ev);
+			vt = ldexp(in->vt[i], ev);
+			a0 = ldexp(in->a0[i], ea);
+			at = ldexp(in->at[i], ea);
+			j = ldexp(l.jmax, ej);
+			vmax = ldexp(l.vmax, ev);
+			vmin = ldexp(l.vmin, ev);
+			amax = ldexp(l.amax, ea);
+			amin = ldexp(l.amin, ea);
+		}
 		/* reach bounds: velocity of the jerk-limited motion, then the
 		 * acceleration a velocity range allows */
 		const double aa = (a0 * a0 + at * at) / j;
 		const double dp = pos ? pt - p0 : 0.0;
-		if (pos) {
+		/* (a limit within 2^20 is never lowered: the bounds are >= 1) */
+		if (pos && dmax_(vmax, -vmin) > 0x1p20) {
 			const double vb = 16.0 * (fabs(v0) + fabs(vt) + aa + cbrt(j * dp * dp));
 			vmax = lim_clamp(vmax, vb);
 			vmin = -lim_clamp(-vmin, vb);
 		}
-		const double w = pos ? vmax - vmin + fabs(v0) + fabs(vt) + aa : fabs(vt - v0) + aa;
-		const double ab = 16.0 * (fabs(a0) + fabs(at) + sqrt(j * w));
-		amax = lim_clamp(amax, ab);
-		amin = -lim_clamp(-amin, ab);
+		if (dmax_(amax, -amin) > 0x1p20) {
+			const double w = pos ? vmax - vmin + fabs(v0) + fabs(vt) + aa : fabs(vt - v0) + aa;
+			const double ab = 16.0 * (fabs(a0) + fabs(at) + sqrt(j * w));
+			amax = lim_clamp(amax, ab);
+			amin = -lim_clamp(-amin, ab);
+		}
 		sc->p0[i] = p0;
 		sc->pt[i] = pt;
 		sc->v0[i] = v0;
@@ -250,13 +296,14 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	return err;
 }
 
-static void seg_unscale(otg_segment_t *s, int et, int el)
+/* x * 2^e: ldexp() (exact also into the subnormals), or a multiplication
+ * by f = 2^e when that is exact (e within 2^+-960 and x * f normal). */
+static double scale2(double x, int e, double f)
 {
-	s->t0_s = ldexp(s->t0_s, et);
-	s->p = ldexp(s->p, el);
-	s->v = ldexp(s->v, el - et);
-	s->a = ldexp(s->a, el - 2 * et);
-	s->j = ldexp(s->j, el - 3 * et);
+	const double y = x * f;
+	if (exp_ok(e) && (y == 0.0 ? x == 0.0 : fabs(y) >= 0x1p-960 && fabs(y) <= 0x1p960))
+		return y;
+	return ldexp(x, e);
 }
 
 /* The trajectory of the scaled problem in the input's units; unselected
@@ -264,21 +311,30 @@ static void seg_unscale(otg_segment_t *s, int et, int el)
 static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
 {
 	const int et = xf->t;
-	tr->duration_s = ldexp(tr->duration_s, et);
+	const double ft = exp_ok(et) ? pow2(et) : 0.0;
+	tr->duration_s = scale2(tr->duration_s, et, ft);
 	for (int i = 0; i < in->ndof; i++) {
 		otg_dof_traj_t *d = &tr->dof[i];
-		tr->dof_min_duration_s[i] = ldexp(tr->dof_min_duration_s[i], et);
+		tr->dof_min_duration_s[i] = scale2(tr->dof_min_duration_s[i], et, ft);
 		if (!in->selected[i]) {
 			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
 			continue;
 		}
-		const int el = xf->l[i];
-		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++)
-			seg_unscale(&d->seg[k], et, el);
-		d->end_s = ldexp(d->end_s, et);
-		d->p_end = ldexp(d->p_end, el);
-		d->v_end = ldexp(d->v_end, el - et);
-		d->a_end = ldexp(d->a_end, el - 2 * et);
+		const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
+		const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
+		const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
+		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+			otg_segment_t *s = &d->seg[k];
+			s->t0_s = scale2(s->t0_s, et, ft);
+			s->p = scale2(s->p, el, fp);
+			s->v = scale2(s->v, ev, fv);
+			s->a = scale2(s->a, ea, fa);
+			s->j = scale2(s->j, ej, fj);
+		}
+		d->end_s = scale2(d->end_s, et, ft);
+		d->p_end = scale2(d->p_end, el, fp);
+		d->v_end = scale2(d->v_end, ev, fv);
+		d->a_end = scale2(d->a_end, ea, fa);
 	}
 }
 

@@ -1367,13 +1367,15 @@ static bool poly_degenerate(const double *q, const double *m, int n)
 	return true;
 }
 
-static bool arc3_closed(const otg_dof_problem_t *pr, double dp, otg_step1_t *s1)
+static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
 {
 	const otg_lim_t *l = &pr->lim;
 	const double j = l->jmax;
 	const double ftol = dist_tol(pr);
 	bool good = true;
 	for (int mir = 0; mir < 2; mir++) {
+		if (!(dirs & (1 << mir)))
+			continue;
 		const double sg = mir ? -1.0 : 1.0;
 		const double a0 = sg * pr->ab, at = sg * pr->at, v0 = sg * pr->vb, vt = sg * pr->vt, d = sg * dp;
 		const double amax = mir ? -l->amin : l->amax, amin = mir ? -l->amax : l->amin;
@@ -1524,7 +1526,41 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, otg_step1_t *s1)
 	return good;
 }
 
+/*
+ * The directions step 1 must search (bit 0: the families that start
+ * upwards, jerk +j, and the cruise at vmax; bit 1: the mirrored ones, and
+ * vmin). To a target at rest from a start within the limits the
+ * time-optimal motion has no blocked interval and goes where the target
+ * lies from the point the start stops at when it brakes time-optimally:
+ * one direction, unless the target is within rounding of that point.
+ */
+static int rest_direction(const otg_dof_problem_t *pr)
+{
+	if (pr->velocity || pr->vt != 0.0 || pr->at != 0.0 || pr->nbrake > 0)
+		return 3;
+	pulse_t pl;
+	if (!pulse_make(pr->ab, 0.0, -pr->vb, &pr->lim, &pl))
+		return 3;
+	const double ds = pulse_disp(&pl, pr->vb, pr->ab);
+	const double d = pr->pt - pr->pb - ds;
+	if (fabs(d) <= 1e-6 * (fabs(ds) + fabs(pr->pt - pr->pb)) + 1e3 * dist_tol(pr))
+		return 3;
+	return d > 0.0 ? 1 : 2;
+}
+
+static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
+
 int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
+{
+	return step1(pr, s1, false);
+}
+
+static int step1_all(const otg_dof_problem_t *pr, otg_step1_t *s1)
+{
+	return step1(pr, s1, true);
+}
+
+static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 {
 	const otg_lim_t *l = &pr->lim;
 	s1->ncand = 0;
@@ -1563,10 +1599,11 @@ int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
 	 * (-DOTG_STEP1_SAMPLED: the sampled scan alone, to cross-check the
 	 * closed forms against it in development) */
 	bool scanned = false;
+	const int dirs = all ? 3 : rest_direction(pr);
 #ifdef OTG_STEP1_SAMPLED
 	if (!pr->velocity) {
 #else
-	if (!pr->velocity && !arc3_closed(pr, dp, s1)) {
+	if (!pr->velocity && !arc3_closed(pr, dp, dirs, s1)) {
 #endif
 		arc3_scan(pr, dp, s1);
 		scanned = true;
@@ -1574,7 +1611,7 @@ int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
 	/* cruise at a velocity limit */
 	for (int k = 0; k < 2 && !pr->velocity; k++) {
 		const double vl = k == 0 ? l->vmax : l->vmin;
-		if (!pr->lim_ok[k])
+		if (!pr->lim_ok[k] || !(dirs & (1 << k)))
 			continue;
 		double tc = (dp - pr->lim_D[k]) / vl;
 		if (tc < -1e-12 * pr->lim_Tp[k])
@@ -1586,6 +1623,10 @@ int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
 		if (build(pr, &e.p1, vl, tc, &e.p2, &pf) && (pr->velocity || prof_reaches(pr, &pf, pr->nbrake)))
 			cand_add(pr, s1, &pf);
 	}
+	/* a direction that gave nothing (a state at the rounding level of
+	 * the decision): the other one as well */
+	if (s1->ncand == 0 && !pr->velocity && dirs != 3 && !scanned)
+		return step1_all(pr, s1);
 	/* nothing found in closed form (a root lost to the rounding of the
 	 * squared polynomial): the bounded sampled scan as the fallback */
 	if (s1->ncand == 0 && !pr->velocity && !scanned)
