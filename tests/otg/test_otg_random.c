@@ -386,6 +386,30 @@ static bool check_braking_segment(checker_t *c, int i, int k, const otg_segment_
 	return true;
 }
 
+/* The case's natural time: over the selected DOFs the largest of the
+ * shorter of its jerk time (amax / jmax) and the time its motion takes at
+ * that jerk (cbrt(|dp| / j), sqrt(|v| / j), |a| / j). Durations are
+ * compared relative to max(T, this): a DOF that ends 1e-10 of it before
+ * a short remaining duration is synchronized at any scale. */
+static double t_natural(const otg_input_t *in)
+{
+	double tn = 0.0;
+	for (int i = 0; i < in->ndof; i++) {
+		if (!in->selected[i]) {
+			continue;
+		}
+		const double j = in->jmax[i];
+		const double tj = fmax(in->amax[i], -alo(in, i)) / j;
+		double tm = fmax(fmax(sqrt(fabs(in->v0[i]) / j), sqrt(fabs(in->vt[i]) / j)),
+			fmax(fabs(in->a0[i]) / j, fabs(in->at[i]) / j));
+		if (in->iface == OTG_IFACE_POSITION) {
+			tm = fmax(tm, cbrt(fabs(in->pt[i] - in->p0[i]) / j));
+		}
+		tn = fmax(tn, tm > 0.0 ? fmin(tj, tm) : tj);
+	}
+	return tn;
+}
+
 static bool check_dof(checker_t *c, int i)
 {
 	const otg_input_t *in = c->in;
@@ -535,19 +559,22 @@ static bool check_dof(checker_t *c, int i)
 	/* target */
 	/* relative to the DOF's values and to the motion's own magnitude (no
 	 * absolute floor: at any scale, 1e-300 to 1e300) */
+	/* plus rounding (1e-12) of the DOF's own scales mag_p, mag_v, mag_a:
+	 * a DOF with almost no motion of its own, synchronized to a long
+	 * duration, keeps the rounding of its limits' scale */
 	if (in->iface == OTG_IFACE_POSITION) {
-		const double tp = 1e-8 * (fmax(fabs(in->p0[i]), fabs(in->pt[i])) + Mp);
+		const double tp = 1e-8 * (fmax(fabs(in->p0[i]), fabs(in->pt[i])) + Mp) + 1e-12 * mag_p;
 		if (!(fabs(d->p_end - in->pt[i]) <= tp)) {
 			return cfail(c, "dof %d: ends at p=%.17g, target %.17g", i, d->p_end, in->pt[i]);
 		}
 	}
-	if (!(fabs(d->v_end - in->vt[i]) <= 1e-8 * (fmax(fabs(in->v0[i]), fabs(in->vt[i])) + Mv))) {
+	if (!(fabs(d->v_end - in->vt[i]) <= 1e-8 * (fmax(fabs(in->v0[i]), fabs(in->vt[i])) + Mv) + 1e-12 * mag_v)) {
 		return cfail(c, "dof %d: ends at v=%.17g, target %.17g", i, d->v_end, in->vt[i]);
 	}
-	if (!(fabs(d->a_end - in->at[i]) <= 1e-10 * (fmax(fabs(in->a0[i]), fabs(in->at[i])) + Ma))) {
+	if (!(fabs(d->a_end - in->at[i]) <= 1e-10 * (fmax(fabs(in->a0[i]), fabs(in->at[i])) + Ma) + 1e-12 * mag_a)) {
 		return cfail(c, "dof %d: ends at a=%.17g, target %.17g", i, d->a_end, in->at[i]);
 	}
-	const double T = tr->duration_s, tolT = 1e-9 * T;
+	const double T = tr->duration_s, tolT = 1e-9 * T + 1e-8 * t_natural(in);
 	if (!(d->end_s <= T + tolT) || !(d->end_s >= tr->dof_min_duration_s[i] - tolT)) {
 		return cfail(c, "dof %d: end %.17g outside [own minimum %.17g, duration %.17g]", i, d->end_s,
 			tr->dof_min_duration_s[i], T);
@@ -733,7 +760,7 @@ static bool check_case(checker_t *c, int rc)
 	}
 	/* the duration is the last end, or min_duration when that is longer (as
 	 * in ruckig, also where the DOFs are not synchronized) */
-	const double tolT = 1e-9 * T;
+	const double tolT = 1e-9 * T + 1e-8 * t_natural(in);
 	if (fabs(max_end - T) > tolT && !(T > max_end && fabs(T - in->min_duration_s) <= tolT)) {
 		return cfail(c, "duration %.17g, but the last DOF ends at %.17g (min_duration %.17g)", T, max_end,
 			in->min_duration_s);
@@ -1203,6 +1230,11 @@ static const struct {
 	/* issue 11: seed 7 #6982, the remaining duration jumped from 1.99 s
 	 * to 12.39 s at step 98 (a lower block edge 2.2e-10 s below it) */
 	{ 7u ^ 0xC1C1Eu, 6982u, false },
+	/* soak, seeds 161803 #548 and 31337 #278 (-m32): one period before the
+	 * end a DOF ends 8.5e-10 s and 3.7e-11 s before the 0.2 s and 0.03 s
+	 * left, its extremal profile within 1e-8 of the case's natural time */
+	{ 161803u ^ 0xC1C1Eu, 548u, false },
+	{ 31337u ^ 0xC1C1Eu, 278u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
@@ -1297,7 +1329,11 @@ static const struct {
 	{ "{\"p0\":[0.0],\"pt\":[1.0],\"vt\":[0.5],\"at\":[1.0],\"vmax\":[1.0],\"amax\":[1.0],\"jmax\":[1.0]}", -1.0 },
 	{ "{\"p0\":[0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0],\"pt\":[1.0,-1.0,2.0,-2.0,0.0,0.001,1000.0,5.0],\"v0\":[0.1,-0.1,0,0,0.5,0,0,-0.2],\"vmax\":[1.0,1.0,1.0,1.0,1.0,1.0,1.0,2.0],\"amax\":[1.0,1.0,1.0,1.0,1.0,1.0,1.0,1.0],\"jmax\":[1.0,1.0,1.0,1.0,1.0,1.0,1.0,1.0],\"sync\":\"time\"}", -1.0 },
 	{ "{\"p0\":[0.0,0.0,0.0],\"pt\":[1.0,2.0,3.0],\"vmax\":[1.0,1.0,1.0],\"amax\":[1.0,1.0,1.0],\"jmax\":[1.0,1.0,1.0],\"selected\":[false,false,true],\"sync\":\"phase\"}", -1.0 },
-	{ "{\"p0\":[0.0,0.0],\"pt\":[1.0,2.0],\"vmax\":[1.0,1.0],\"amax\":[1.0,1.0],\"jmax\":[1.0,1.0],\"min_duration\":50000.0}", -1.0 },
+	{ "{\"p0\":[0.0,0.0],\"pt\":[1.0,2.0],\"vmax\":[1.0,1.0],\"amax\":[1.0,1.0],\"jmax\":[1.0,1.0],\"min_duration\":50000.0}", -1.0 },	/* soak, seed 987654321 #383160 and #467300: DOFs with almost no motion
+	 * of their own synchronized to several seconds end 3e-12 and 2e-14
+	 * off in v, rounding of their velocity limits (see check_dof) */
+	{ "{\"p0\":[451.3192476826294,1663.666955370221,44.332377969393654,-554.3940566455227,-577.9437637916351,-132.70321261322118,-1642.3098397720553,-2279.65074001695],\"v0\":[-144.04272556441657,0,216.1622638593837,0,-28.854075646755547,0,0,0],\"a0\":[-118.06064511086848,8412.659743904256,0,-0.26250565605378995,406.5595210113945,-16.92449160155695,0,-1839.3025865126708],\"pt\":[-1728.6021936705924,8322.054127188036,1576.0485472571147,-554.3940566455227,-224.82309394000458,-692.2343411241418,-2639.321664017184,-1672.3022382318545],\"vt\":[261.60976850062644,-5109.157397422028,0,0,0,-0.4202946648609318,-1871.9055928835771,-164.46827105458743],\"at\":[3.2890607102702063,-10610.679526965425,7.22080308127272,0,0,-23.540993330305817,0,0],\"vmax\":[350.13992080286306,17255.887111988755,261.9831001939441,29.53538459059074,185.64569702211227,7.158547141492369,1871.9055928835771,249.50598881027761],\"amax\":[2583.590735228122,23997.91539892257,19.10560785537944,57.096214434299014,794.0298964076528,626.3908000660789,220.30557873854025,2069.5646698632195],\"jmax\":[133.68454504463378,7648.742274682844,225.59945290368591,6868.299585386254,540.4494458909649,366.4921365293958,501.7353219705194,12996.763935034063],\"selected\":[true,true,true,true,true,true,true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", -1.0 },
+	{ "{\"p0\":[-0.15151056847538377,0.15563557037497025,0.07946603248366033,-0.202918976165877,0.34374272965227753,-0.33062110106925835,-0.06994516962264745],\"v0\":[0.013807917795415812,0.17117320746747894,-0.03613082726607318,0.27585157532488197,-0.11397773659862005,0.008656296389379986,0],\"a0\":[-0.012646993809300289,0.008273615234616893,0,0,0,7.833639093263811e-05,-0.00021074679485094672],\"pt\":[0.35979476768102747,-0.210581436487268,-0.29209592032279785,-0.8862594217938429,0.051665219951110564,-0.8478077450101655,-0.06994516962264745],\"vt\":[0,0.0020950459412470424,0,-0.3675309858554716,0.17866295912004032,-0.008817645139380104,0],\"at\":[0,0,0,0,-0.005491814598972289,0,0],\"vmax\":[0.016880450650644564,0.3999392945354184,0.05869732528155523,0.48533894446869,0.19891965001364992,0.009122826598437021,0.030396181604032516],\"amax\":[0.15564685976052722,0.12574245140924184,0.6541411807418032,0.09253914673922456,0.011516387849358288,0.02069015309626628,0.038841824102485496],\"jmax\":[0.978080793860834,0.031958460376339204,0.06785400632494248,0.012754229184150522,0.31384036694506373,0.017691145531058654,1.6199798435145059],\"selected\":[true,true,true,true,true,true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":138.99337225889917}", -1.0 },
 };
 
 /* Every edge case passes the property checks (and, where known, has the exact duration). */
