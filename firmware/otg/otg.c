@@ -296,14 +296,12 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	return err;
 }
 
-/* x * 2^e: ldexp() (exact also into the subnormals), or a multiplication
- * by f = 2^e when that is exact (e within 2^+-960 and x * f normal). */
+/* x * 2^e: a multiplication by f = 2^e where e is within 2^+-960 (exact
+ * but for results below 2^-1022, rounded as ldexp() rounds them, and
+ * overflows, which traj_sanitize() catches), else ldexp(). */
 static double scale2(double x, int e, double f)
 {
-	const double y = x * f;
-	if (exp_ok(e) && (y == 0.0 ? x == 0.0 : fabs(y) >= 0x1p-960 && fabs(y) <= 0x1p960))
-		return y;
-	return ldexp(x, e);
+	return exp_ok(e) ? x * f : ldexp(x, e);
 }
 
 /* The trajectory of the scaled problem in the input's units; unselected

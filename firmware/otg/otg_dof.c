@@ -1550,6 +1550,64 @@ static int rest_direction(const otg_dof_problem_t *pr)
 
 static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
 
+/*
+ * Rest to rest with the acceleration limit the same both ways (the
+ * classic double-S): the time-optimal profile directly, jerk ramps of tj,
+ * acceleration plateaus of ta, a cruise of tc at the velocity limit:
+ *  - the limit V is reached with tj = A / J, ta = V / A - tj when V J >=
+ *    A^2, else tj = sqrt(V / J); the motion to V and back covers
+ *    V (2 tj + ta), the cruise the rest;
+ *  - short of it: with plateaus (ta the positive root of
+ *    A (tj + ta) (2 tj + ta) = d) where d >= 2 A^3 / J^2, else triangular
+ *    (tj = cbrt(d / (2 J))).
+ * No blocked interval. Checked like every profile (limits, target);
+ * false: the general families decide.
+ */
+static bool rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
+{
+	const otg_lim_t *l = &pr->lim;
+	const double d = pr->pt - pr->pb;
+	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0 ||
+	    l->amax != -l->amin || d == 0.0)
+		return false;
+	const double sg = d > 0.0 ? 1.0 : -1.0, D = fabs(d);
+	const double V = d > 0.0 ? l->vmax : -l->vmin, A = l->amax, J = l->jmax;
+	double tj, ta, tc = 0.0;
+	if (V * J >= A * A) {
+		tj = A / J;
+		ta = V / A - tj;
+	} else {
+		tj = sqrt(V / J);
+		ta = 0.0;
+	}
+	const double dv = V * (2.0 * tj + ta);
+	if (D >= dv) {
+		tc = (D - dv) / V;
+	} else if (D >= 2.0 * A * A * A / (J * J)) {
+		tj = A / J;
+		ta = dmax(0.5 * (sqrt(tj * tj + 4.0 * D / A) - 3.0 * tj), 0.0);
+	} else {
+		tj = cbrt(D / (2.0 * J));
+		ta = 0.0;
+	}
+	otg_prof_t pf;
+	prof_start(pr, &pf);
+	const double js = sg * J;
+	prof_add(&pf, tj, js);
+	prof_add(&pf, ta, 0.0);
+	prof_add(&pf, tj, -js);
+	prof_add(&pf, tc, 0.0);
+	prof_add(&pf, tj, -js);
+	prof_add(&pf, ta, 0.0);
+	prof_add(&pf, tj, js);
+	if (!otg_prof_valid(&pf, 0, l) || !prof_reaches(pr, &pf, 0))
+		return false;
+	s1->ncand = 0;
+	s1->nblock = 0;
+	cand_add(pr, s1, &pf);
+	return true;
+}
+
 int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
 {
 	return step1(pr, s1, false);
@@ -1562,6 +1620,8 @@ static int step1_all(const otg_dof_problem_t *pr, otg_step1_t *s1)
 
 static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 {
+	if (!all && rest_to_rest(pr, s1))
+		return 0;
 	const otg_lim_t *l = &pr->lim;
 	s1->ncand = 0;
 	s1->nblock = 0;
@@ -2605,6 +2665,42 @@ static bool step2_junction(const otg_dof_problem_t *pr, double tau, otg_prof_t *
 	return false;
 }
 
+/*
+ * Step 2 from rest to rest with the acceleration limit the same both ways
+ * (see rest_to_rest()): the cruise velocity vp of family A in closed form.
+ * Pulses to vp and back of duration Tp and displacement vp Tp / 2 each:
+ * d = vp (tau - Tp(vp)), with Tp = vp / A + A / J where vp >= A^2 / J (a
+ * quadratic in vp; its smaller root), else Tp = 2 sqrt(vp / J) (with
+ * x = sqrt(vp), the cubic 2 x^3 / sqrt(J) - tau x^2 + d = 0; its root below
+ * A / sqrt(J) whose cruise is >= 0). Checked by step2a_at() like every
+ * family-A root; false: the general families.
+ */
+static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
+{
+	const otg_lim_t *l = &pr->lim;
+	const double d = pr->pt - pr->pb;
+	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0 ||
+	    l->amax != -l->amin || d == 0.0)
+		return false;
+	const double sg = d > 0.0 ? 1.0 : -1.0, D = fabs(d);
+	const double A = l->amax, J = l->jmax, va = A * A / J;
+	const double b = tau - A / J, disc = b * b - 4.0 * D / A;
+	if (disc >= 0.0 && b > 0.0) {
+		const double vp = 2.0 * D / (b + sqrt(disc)); /* the smaller root, A (b - sqrt) / 2 */
+		if (vp >= va && step2a_at(pr, sg * vp, tau, out))
+			return true;
+	}
+	const double sj = sqrt(J), c[4] = {D, 0.0, -tau, 2.0 / sj};
+	double r[4];
+	const int n = otg_poly_roots_fast(c, 3, 0.0, A / sj * (1.0 + 1e-9), r);
+	for (int k = 0; k < n; k++) {
+		const double vp = r[k] * r[k];
+		if (tau - 4.0 * r[k] / sj >= -1e-12 * tau && step2a_at(pr, sg * vp, tau, out))
+			return true;
+	}
+	return false;
+}
+
 int otg_dof_step2(const otg_dof_problem_t *pr, double T, otg_prof_t *out)
 {
 	double tb = 0.0;
@@ -2623,6 +2719,8 @@ int otg_dof_step2(const otg_dof_problem_t *pr, double T, otg_prof_t *out)
 	}
 	const double tol = 1e-9 * dmax(1.0, T);
 	const double good = step2_good(pr, tau);
+	if (rest_to_rest_step2(pr, tau, out) && fabs(out->T - T) <= tol && step2_miss(pr, out) <= good)
+		return 0;
 	otg_prof_t best;
 	double best_miss = HUGE_VAL;
 	for (int fam = 0; fam < 6; fam++) {
