@@ -788,7 +788,21 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 	for (int i = 0; i < n; i++)
 		if (!in->selected[i])
 			traj_hold(in->p0[i], in->v0[i], in->a0[i], &out->dof[i]);
-	int bad = sync_all(in, w, T);
+	/* phase synchronization first where the limiting DOF's own minimum is
+	 * the duration: every DOF a scaled copy of its step-1 profile, no
+	 * step 2 (else, or where that fails, step 2 for every DOF and phase
+	 * synchronization after it) */
+	bool phased = false;
+	if (in->sync == OTG_SYNC_PHASE && phase_sync(in, w, out->flags)) {
+		phased = true;
+		for (int i = 0; i < n && phased; i++)
+			phased = !in->selected[i] || fabs(w->prof[i].T - T) <= snap_tol(T);
+		if (!phased)
+			for (int i = 0; i < n; i++)
+				if (in->selected[i])
+					w->prof[i] = w->s1[i].prof[0];
+	}
+	int bad = phased ? -1 : sync_all(in, w, T);
 	if (bad >= 0) {
 		/* a duration infeasible for DOF bad: most likely a blocked
 		 * interval that step 1 missed. Its end is the smallest
@@ -825,7 +839,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 		rc = PRIMO_EINTERNAL;
 	}
 	if (in->sync == OTG_SYNC_PHASE) {
-		if (rc == 0 && phase_sync(in, w, out->flags))
+		if (rc == 0 && (phased || phase_sync(in, w, out->flags)))
 			out->sync_used = OTG_SYNC_PHASE;
 		else
 			out->flags |= OTG_FLAG_PHASE_FALLBACK;

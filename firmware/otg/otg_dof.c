@@ -469,6 +469,13 @@ static int brk_points(const otg_dof_problem_t *pr, double *x);
  * pulses at the velocity limits. */
 static void prepare(otg_dof_problem_t *pr)
 {
+	if (pr->velocity) {
+		/* (the velocity interface has no cruise: unused) */
+		pr->nbrk = 0;
+		pr->lim_ok[0] = pr->lim_ok[1] = false;
+		pr->lim_D[0] = pr->lim_D[1] = pr->lim_Tp[0] = pr->lim_Tp[1] = 0.0;
+		return;
+	}
 	pr->nbrk = (uint8_t)brk_points(pr, pr->brk);
 	for (int k = 0; k < 2; k++) {
 		vpeval_t e;
