@@ -225,3 +225,24 @@ def test_selection_and_min_duration():
     assert abs(r["duration"] - alone["duration"]) < 1e-12
     slow = one(dict(two, min_duration=10.0))
     assert abs(slow["duration"] - 10.0) < 1e-9
+
+
+@pytest.mark.parametrize("s", [1e-300, 1e-170, 1e-160, 1.0, 1e160, 1e250, 1e300, 1e308])
+def test_every_scale(s):
+    """0 -> s at rest with every limit s: 4 (1/2)^(1/3) s, ending at s at rest (issue 11)."""
+    r = one({"p0": [0.0], "pt": [s], "vmax": [s], "amax": [s], "jmax": [s]}, "--sample", "0.5")
+    assert r["result"] == "ok" and r["flags"] == []
+    assert abs(r["duration"] - 4.0 * 0.5 ** (1.0 / 3.0)) < 1e-12
+    assert abs(r["p"][-1][0] - s) <= 1e-12 * s and abs(r["v"][-1][0]) <= 1e-12 * s
+
+
+def test_range_error_names_the_dof():
+    r = one({"p0": [0.0, 0.0], "pt": [1.0, 1.0], "vmax": [1.0, 1e-30], "amax": [1.0, 1.0], "jmax": [1.0, 1.0]})
+    assert r["result"] == "error" and r["code"] == ERANGE
+    assert r["error"].startswith("line 1: dof 1: value out of range: its limits and state span more than 2^64")
+
+
+def test_motion_beyond_the_duration_cap():
+    r = one({"p0": [0.0], "pt": [1e15], "vmax": [1.0], "amax": [1.0], "jmax": [1.0]})
+    assert r["result"] == "error" and r["code"] == EINFEASIBLE
+    assert "the motion takes longer than 100000 s" in r["error"]
