@@ -1,5 +1,6 @@
 # firmware/otg/ — the On-Line Trajectory Generator (C99, no heap, no state).
-OTG_SRC := firmware/otg/otg.c firmware/otg/otg_dof.c firmware/otg/otg_poly.c
+OTG_SRC := firmware/otg/otg.c firmware/otg/otg_dof_util.c firmware/otg/otg_brake.c firmware/otg/otg_step1.c \
+	firmware/otg/otg_step2.c firmware/otg/otg_poly.c
 
 $(eval $(call fw_test,test_otg,tests/otg/test_otg_unit.c $(OTG_SRC) $(FW_COMMON_SRC),-lm))
 

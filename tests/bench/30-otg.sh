@@ -53,14 +53,16 @@ fi
 
 # the harness: primo's sources with the build's flags, Ruckig's headers
 rc=0
-for f in firmware/otg/otg.c firmware/otg/otg_dof.c firmware/otg/otg_poly.c; do
+objs=()
+for f in firmware/otg/*.c; do
 	o="$rdir/obj/$(basename "$f" .c).o"
-	if [ ! -f "$o" ] || [ "$f" -nt "$o" ] || [ firmware/otg/otg_dof.h -nt "$o" ] || [ firmware/include/otg/otg.h -nt "$o" ]; then
+	objs+=("$o")
+	if [ ! -f "$o" ] || [ "$f" -nt "$o" ] || [ -n "$(find firmware/otg firmware/include/otg -name "*.h" -newer "$o")" ]; then
 		gcc -std=c99 -O2 -g -Ifirmware/include -c "$f" -o "$o" || rc=1
 	fi
 done
 if [ $rc -eq 0 ] && { [ ! -x "$exe" ] || [ tests/otg/bench_vs_ruckig.cpp -nt "$exe" ] || [ -n "$(find "$rdir/obj" -newer "$exe" -name '*.o')" ]; }; then
-	g++ -std=c++20 -O2 -g -Ifirmware/include -I"$src/include" tests/otg/bench_vs_ruckig.cpp "$rdir"/obj/*.o "$lib" \
+	g++ -std=c++20 -O2 -g -Ifirmware/include -I"$src/include" tests/otg/bench_vs_ruckig.cpp "${objs[@]}" "$lib" \
 		-o "$exe" || rc=1
 fi
 [ $rc -eq 0 ] && [ -x "$exe" ] || { echo "30-otg: cannot build $exe"; exit 1; }

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Derivation of the OTG's closed-form 3-arc families (firmware/otg/otg_dof.c,
+"""Derivation of the OTG's closed-form 3-arc families (firmware/otg/otg_step1.c,
 arc3_closed()): prints the polynomial coefficients as C expressions.
 
 Not part of the build; a development aid. Needs sympy (not a project

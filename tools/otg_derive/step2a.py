@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Derivation of the OTG's closed-form step-2 family A (firmware/otg/otg_dof.c,
+"""Derivation of the OTG's closed-form step-2 family A (firmware/otg/otg_step2.c,
 step2a_closed()): time-optimal pulse (vb, ab) -> (vp, 0), cruise at vp,
 time-optimal pulse (vp, 0) -> (vt, at), of total duration tau. On a piece of
 the vp axis the pulses keep their shape: triangular (peak u) or clamped at a

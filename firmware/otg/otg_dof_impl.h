@@ -1,0 +1,116 @@
+/*
+ * otg_dof_impl.h — private to the 1-DOF profile engine (otg_dof.h), which
+ * is split by step and family:
+ *   otg_dof_util.c  the shared helpers: constant-jerk integration, the
+ *                   pulses (time-optimal, every variant, stretched), the
+ *                   profile builders and checks, the bracketed and sampled
+ *                   root finding (scan_roots) the sampled families use;
+ *   otg_brake.c     the brake from beyond the limits and the breakpoints of
+ *                   the cruise-velocity axis;
+ *   otg_step1.c     step 1: rest to rest in closed form, the 3-arc families
+ *                   (quartics, sampled scan as fallback), the cruise at a
+ *                   velocity limit, the velocity interface's pulses;
+ *   otg_step2.c     step 2: family A (cruise at a free velocity, closed
+ *                   form per piece), B/C (one pulse stretched), the plateau
+ *                   families, four arcs through a junction, the junction
+ *                   family, rest to rest in closed form.
+ */
+#ifndef OTG_DOF_IMPL_H
+#define OTG_DOF_IMPL_H
+
+#include "otg_dof.h"
+#include "otg_poly.h"
+
+#include <math.h>
+#include <stddef.h>
+
+
+/* samples per piece of the vp axis */
+#define NSUB 3
+/* max breakpoints on the vp axis (2 ends + 6 pulse switches) */
+#define NBRK OTG_DOF_NBRK
+#define NPTS (NBRK + (NBRK - 1) * (NSUB - 1))
+#define ROOT_ITERS 200
+/* samples of the step-2 fallback families */
+#define NJX 41
+/* most samples one scan takes */
+#define SCAN_MAX 96
+
+/* fmax/fmin without the NaN rules (inputs are finite): inlined */
+static inline double dmax(double a, double b)
+{
+	return a > b ? a : b;
+}
+
+static inline double dmin(double a, double b)
+{
+	return a < b ? a : b;
+}
+
+typedef struct pulse {
+	double t1, t2, t3, J, ap;
+	double J3; /* jerk of phase 3: -J, or J for a monotone shape */
+} pulse_t;
+
+typedef struct vpeval {
+	pulse_t p1, p2;
+	double D, Tp;
+} vpeval_t;
+
+/* Context of a 1-D function for the root finder. */
+typedef struct fctx {
+	const otg_dof_problem_t *pr;
+	double arg;   /* target displacement or duration */
+	int fam;      /* family-specific selector */
+	int branch;
+	double ftol;  /* |f| below this counts as a root */
+	double am;    /* junction family: plateau acceleration */
+	double vm1;   /* junction family: velocity at the plateau start */
+	bool edges;   /* otg_scan_roots: also roots next to the edges of the valid
+	                 range (step 2, where a family that misses its profile
+	                 fails the DOF; step 1 leaves them out for speed) */
+	bool snap_ends; /* 3-arc scans: the ends of the range also with the
+	                   snapped peak (vm1 = 1), see otg_scan_roots() */
+} fctx_t;
+
+typedef double (*vp_fn)(const fctx_t *c, double x, bool *ok);
+
+/* Where a step-2 family callback puts its profile. */
+typedef struct junc_user {
+	otg_prof_t *out;
+} junc_user_t;
+
+typedef bool (*root_cb)(const fctx_t *c, double x, void *user);
+
+/* otg_dof_util.c */
+void otg_integ(double t, double J, double *p, double *v, double *a);
+double otg_pulse_time(const pulse_t *pl);
+double otg_pulse_disp(const pulse_t *pl, double v, double a);
+bool otg_pulse_make(double as, double ae, double dv, const otg_lim_t *l, pulse_t *out);
+bool otg_pulse_variant(double as, double ae, double dv, const otg_lim_t *l, int k, int r, double dvtol,
+			  pulse_t *out);
+int otg_pulse_all(double as, double ae, double dv, const otg_lim_t *l, double dvtol, pulse_t *out);
+bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_lim_t *l,
+			  pulse_t *out);
+double otg_vel_tol(const otg_lim_t *l);
+double otg_dist_tol(const otg_dof_problem_t *pr);
+bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
+bool otg_eval_vp(const otg_dof_problem_t *pr, double vp, vpeval_t *e);
+void otg_prof_start(const otg_dof_problem_t *pr, otg_prof_t *pf);
+void otg_prof_add(otg_prof_t *pf, double t, double j);
+void otg_prof_pulse(otg_prof_t *pf, const pulse_t *pl);
+bool otg_build(const otg_dof_problem_t *pr, const pulse_t *p1, double vp, double tc,
+		  const pulse_t *p2, otg_prof_t *pf);
+double otg_root_bracket(vp_fn f, const fctx_t *c, double x0, double f0, double x1, double f1);
+double otg_root_polish(vp_fn f, const fctx_t *c, double x, double fx, double lo, double hi);
+int otg_ins_sorted(double *x, int n, double v, double lo, double hi);
+bool otg_scan_roots(vp_fn f, const fctx_t *c, const double *xs, int n, root_cb cb, void *user);
+
+/* otg_brake.c */
+int otg_brk_points(const otg_dof_problem_t *pr, double *x);
+int otg_sample_points(const otg_dof_problem_t *pr, double *xs);
+
+/* otg_step1.c */
+bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1);
+
+#endif /* OTG_DOF_IMPL_H */

@@ -1,0 +1,769 @@
+/*
+ * otg_step1.c — step 1: every valid extremal profile of a DOF (the shortest
+ * is its minimum, the others bound its blocked intervals).
+ *
+ * Everything is bounded: fixed sample counts per family and a fixed maximum
+ * of root-finding iterations.
+ */
+#include "otg_dof_impl.h"
+
+/* How far a profile ends from the target: position (velocity interface:
+ * velocity) and acceleration, in the units of the target position. */
+static double prof_miss(const otg_dof_problem_t *pr, const otg_prof_t *pf)
+{
+	double p, v, a, j;
+	otg_prof_at(pf, pf->T, &p, &v, &a, &j);
+	if (pr->velocity)
+		return fabs(v - pr->vt) + fabs(a - pr->at) * pf->T;
+	return fabs(p - pr->pt) + (fabs(v - pr->vt) + fabs(a - pr->at) * pf->T) * pf->T;
+}
+
+/*
+ * Adds a step-1 profile, sorted by duration. Two within 1e-11 s are the
+ * same extremal profile found twice (two families meet there): the one
+ * that ends closer to the target stays. Keeping the first one found
+ * instead could keep a root with a residual far above rounding, which
+ * every state fed back from it then inherits.
+ */
+static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_prof_t *pf)
+{
+	const double T = pf->T;
+	for (int i = 0; i < s1->ncand; i++) {
+		if (fabs(s1->T[i] - T) <= 1e-11 * dmax(1.0, T)) {
+			if (prof_miss(pr, pf) < prof_miss(pr, &s1->prof[i])) {
+				/* same slot: the order by duration stays within 1e-11 */
+				s1->T[i] = T;
+				s1->prof[i] = *pf;
+			}
+			return;
+		}
+	}
+	if (s1->ncand >= OTG_MAX_CAND) {
+		/* keep the shortest ones */
+		if (T >= s1->T[OTG_MAX_CAND - 1])
+			return;
+		s1->ncand--;
+	}
+	int k = s1->ncand;
+	while (k > 0 && s1->T[k - 1] > T) {
+		s1->T[k] = s1->T[k - 1];
+		s1->prof[k] = s1->prof[k - 1];
+		k--;
+	}
+	s1->T[k] = T;
+	s1->prof[k] = *pf;
+	s1->ncand++;
+}
+
+/* ---- 3-arc family: jerk s, (0 at a limit), -s, (0 at a limit), s -------- */
+
+#define NARC 16
+
+typedef struct arc3 {
+	double t[5], j[5];
+} arc3_t;
+
+/* fam bit 0: parameter is the plateau time at the lower limit (else the
+ * trough acceleration a2); bit 1: mirrored (jerk -, +, -). branch: sign of
+ * the peak acceleration a1. */
+static bool arc3_make(const fctx_t *c, double x, arc3_t *r)
+{
+	const otg_dof_problem_t *pr = c->pr;
+	const otg_lim_t *l = &pr->lim;
+	const bool mir = (c->fam & 2) != 0;
+	const double sg = mir ? -1.0 : 1.0, j = l->jmax;
+	const double a0 = sg * pr->ab, at = sg * pr->at, dv = sg * (pr->vt - pr->vb);
+	const double amax = mir ? -l->amin : l->amax, amin = mir ? -l->amax : l->amin;
+	double a2, tp2;
+	if (c->fam & 1) {
+		a2 = amin;
+		tp2 = x;
+	} else {
+		a2 = x;
+		tp2 = 0.0;
+	}
+	const double q = 0.5 * (a0 * a0 + 2.0 * a2 * a2 - at * at);
+	double X = j * (dv - a2 * tp2) + q;
+	const double xs = 0.5 * (a0 * a0 + 2.0 * a2 * a2 + at * at) + fabs(j * dv) + fabs(j * a2 * tp2);
+	if (X < 0.0) {
+		if (X < -1e-13 * xs)
+			return false;
+		X = 0.0;
+	}
+	if (c->vm1 != 0.0 && X < 1e-10 * xs)
+		X = 0.0; /* asked for: a1 = sqrt(rounding) as a1 = 0 */
+	double a1 = c->branch == 0 ? sqrt(X) : -sqrt(X);
+	double tp1 = 0.0;
+	if (a1 > amax) {
+		a1 = amax;
+		tp1 = (dv - a2 * tp2 - (a1 * a1 - q) / j) / a1;
+	}
+	const double tolt = 2e-12 * (fabs(a0) + fabs(a1) + fabs(a2) + fabs(at)) / j;
+	double t1 = (a1 - a0) / j, t2 = (a1 - a2) / j, t3 = (at - a2) / j;
+	if (t1 < -tolt || t2 < -tolt || t3 < -tolt || tp1 < -4.0 * tolt)
+		return false;
+	r->t[0] = dmax(t1, 0.0);
+	r->t[1] = dmax(tp1, 0.0);
+	r->t[2] = dmax(t2, 0.0);
+	r->t[3] = tp2;
+	r->t[4] = dmax(t3, 0.0);
+	r->j[0] = sg * j;
+	r->j[1] = 0.0;
+	r->j[2] = -sg * j;
+	r->j[3] = 0.0;
+	r->j[4] = sg * j;
+	return true;
+}
+
+static double f_arc3(const fctx_t *c, double x, bool *ok)
+{
+	arc3_t r;
+	if (!arc3_make(c, x, &r)) {
+		*ok = false;
+		return 0.0;
+	}
+	double p = 0.0, v = c->pr->vb, a = c->pr->ab;
+	for (int k = 0; k < 5; k++)
+		otg_integ(r.t[k], r.j[k], &p, &v, &a);
+	return p - c->arg;
+}
+
+/* End state of phases t[0..n) with jerks jj from (v, a), and its distance
+ * from (dp, vt, at) in units of position over the duration T. */
+static double arc_resid(const otg_dof_problem_t *pr, const double *t, const double *jj, int n, double r[3])
+{
+	double p = 0.0, v = pr->vb, a = pr->ab, T = 0.0;
+	for (int k = 0; k < n; k++) {
+		otg_integ(t[k], jj[k], &p, &v, &a);
+		T += t[k];
+	}
+	r[0] = p - (pr->pt - pr->pb);
+	r[1] = v - pr->vt;
+	r[2] = a - pr->at;
+	return fabs(r[0]) + T * (fabs(r[1]) + 0.5 * T * fabs(r[2]));
+}
+
+#define ARC_NEWTON_ITERS 3
+
+/*
+ * Newton steps on the three arc times t[0], t[2], t[4] of a 3-arc profile
+ * (plateaus t[1], t[3] fixed) towards the exact end state; kept only
+ * while the residual decreases and every time stays > 0. For a root whose
+ * family parameter is sqrt-sensitive (an arc of a few microseconds: one
+ * ulp of the parameter moves the end position by 1e-11 of the distance),
+ * the times themselves are well-conditioned. The derivative of the end
+ * state by phase i's duration is its end rate (v, a, j) carried over the
+ * remaining time tau: (v + a tau + j tau^2 / 2, a + j tau, j).
+ */
+static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
+{
+	double res[3];
+	double e = arc_resid(pr, r->t, r->j, 5, res);
+	if (e <= 4e-15 * (fabs(pr->pt) + fabs(pr->pb)))
+		return;
+	for (int it = 0; it < ARC_NEWTON_ITERS; it++) {
+		if (!(r->t[0] > 0.0 && r->t[2] > 0.0 && r->t[4] > 0.0))
+			return;
+		double m[3][3];
+		double v = pr->vb, a = pr->ab, p = 0.0, tau = 0.0;
+		double ve[5], ae[5];
+		for (int k = 0; k < 5; k++) {
+			otg_integ(r->t[k], r->j[k], &p, &v, &a);
+			ve[k] = v;
+			ae[k] = a;
+		}
+		for (int q = 4; q >= 0; q--) {
+			if ((q & 1) == 0) {
+				const int col = q / 2;
+				const double jq = r->j[q];
+				m[0][col] = ve[q] + ae[q] * tau + 0.5 * jq * tau * tau;
+				m[1][col] = ae[q] + jq * tau;
+				m[2][col] = jq;
+			}
+			tau += r->t[q];
+		}
+		/* Cramer's rule on m d = -res */
+		const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+				   m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+				   m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+		if (!(fabs(det) > 0.0) || !isfinite(det))
+			return;
+		double d[3];
+		for (int col = 0; col < 3; col++) {
+			double mm[3][3];
+			for (int i = 0; i < 3; i++)
+				for (int k = 0; k < 3; k++)
+					mm[i][k] = k == col ? -res[i] : m[i][k];
+			d[col] = (mm[0][0] * (mm[1][1] * mm[2][2] - mm[1][2] * mm[2][1]) -
+				  mm[0][1] * (mm[1][0] * mm[2][2] - mm[1][2] * mm[2][0]) +
+				  mm[0][2] * (mm[1][0] * mm[2][1] - mm[1][1] * mm[2][0])) / det;
+		}
+		arc3_t n = *r;
+		n.t[0] += d[0];
+		n.t[2] += d[1];
+		n.t[4] += d[2];
+		if (!(n.t[0] > 0.0 && n.t[2] > 0.0 && n.t[4] > 0.0))
+			return;
+		double rn[3];
+		const double en = arc_resid(pr, n.t, n.j, 5, rn);
+		if (!(en < e))
+			return;
+		*r = n;
+		e = en;
+		res[0] = rn[0];
+		res[1] = rn[1];
+		res[2] = rn[2];
+	}
+}
+
+/* One variant of the 3-arc root x (c: snapped peak or not) checked and,
+ * if valid and on target, added to s1. */
+static bool arc3_accept(const fctx_t *c, double x, otg_step1_t *s1)
+{
+	arc3_t r;
+	bool ok = true;
+	const double f = f_arc3(c, x, &ok);
+	if (!ok || !arc3_make(c, x, &r))
+		return false;
+	if (fabs(f) > 1e-9 * (fabs(c->arg) + c->pr->lim.vmax * (r.t[0] + r.t[1] + r.t[2] + r.t[3] + r.t[4])) + 10.0 * otg_dist_tol(c->pr))
+		return false;
+	/* plateau-free profiles polished in their arc times (plateaus sit at
+	 * a limit their arcs must keep); the unpolished one if that fails */
+	arc3_t rn = r;
+	const bool polish = r.t[1] == 0.0 && r.t[3] == 0.0;
+	if (polish)
+		arc3_newton(c->pr, &rn);
+	for (int pass = polish ? 0 : 1; pass < 2; pass++) {
+		const arc3_t *rp = pass == 0 ? &rn : &r;
+		otg_prof_t pf;
+		otg_prof_start(c->pr, &pf);
+		const uint8_t first = pf.n;
+		for (int k = 0; k < 5; k++)
+			otg_prof_add(&pf, rp->t[k], rp->j[k]);
+		if (otg_prof_valid(&pf, first, &c->pr->lim) && otg_prof_reaches(c->pr, &pf, first)) {
+			cand_add(c->pr, s1, &pf);
+			return true;
+		}
+	}
+	return false;
+}
+
+static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
+{
+	/* a peak of sqrt(rounding) is a ramp: prefer the snapped variant
+	 * when it meets the target as well (c.vm1 != 0 asks for it); else,
+	 * or when the snapped profile misses the target by more than the
+	 * acceptance (a genuine first arc of 1e-8 s whose dip the snap
+	 * drops: a fed-back state one period before the end), the root as
+	 * it is */
+	fctx_t cs = *c0;
+	cs.vm1 = 1.0;
+	bool ok = true;
+	const double f = f_arc3(&cs, x, &ok);
+	if (ok && fabs(f) <= c0->ftol * 1e3 && arc3_accept(&cs, x, s1))
+		return;
+	(void)arc3_accept(c0, x, s1);
+}
+
+/* Parameter breakpoints of a 3-arc family: where a1 meets 0, a0, a2 or
+ * the limit, i.e. where the validity or the clamping changes. */
+static int arc3_points(const otg_dof_problem_t *pr, int fam, double *xs)
+{
+	const otg_lim_t *l = &pr->lim;
+	const bool mir = (fam & 2) != 0;
+	const double sg = mir ? -1.0 : 1.0, j = l->jmax;
+	const double a0 = sg * pr->ab, at = sg * pr->at, dv = sg * (pr->vt - pr->vb);
+	const double amax = mir ? -l->amin : l->amax, amin = mir ? -l->amax : l->amin;
+	double b[16];
+	int nb = 0;
+	double lo, hi;
+	const double lev[3] = {0.0, a0 * a0, amax * amax};
+	if (fam & 1) {
+		/* X(x) = j dv + q - j amin x, increasing in x */
+		const double q = 0.5 * (a0 * a0 + 2.0 * amin * amin - at * at);
+		lo = 0.0;
+		hi = (l->vmax - l->vmin) / -amin;
+		b[nb++] = lo;
+		b[nb++] = hi;
+		for (int k = 0; k < 3; k++)
+			b[nb++] = (lev[k] - j * dv - q) / (-j * amin);
+		for (int k = 1; k < 5; k++)
+			b[nb++] = hi * (double)(k * k) / 25.0;
+	} else {
+		/* X(a2) = X0 + a2^2 */
+		const double X0 = j * dv + 0.5 * (a0 * a0 - at * at);
+		lo = amin;
+		hi = at;
+		b[nb++] = lo;
+		b[nb++] = hi;
+		b[nb++] = 0.0;
+		b[nb++] = a0;
+		for (int k = 0; k < 3; k++) {
+			const double d = lev[k] - X0;
+			if (d >= 0.0) {
+				b[nb++] = sqrt(d);
+				b[nb++] = -sqrt(d);
+			}
+		}
+	}
+	double x[16];
+	int n = 0;
+	for (int k = 0; k < nb; k++)
+		n = otg_ins_sorted(x, n, b[k], lo, hi);
+	int m = 0;
+	for (int k = 0; k < n; k++) {
+		if (m > 0 && !(x[k] > xs[m - 1]))
+			continue;
+		if (m > 0)
+			for (int s = 1; s < NSUB; s++)
+				xs[m + s - 1] = xs[m - 1] + (x[k] - xs[m - 1]) * (double)s / (double)NSUB;
+		if (m > 0)
+			m += NSUB - 1;
+		xs[m++] = x[k];
+	}
+	return m;
+}
+
+static bool arc3_cb(const fctx_t *c, double x, void *user)
+{
+	arc3_try(c, x, (otg_step1_t *)user);
+	return false;
+}
+
+static void arc3_scan(const otg_dof_problem_t *pr, double dp, otg_step1_t *s1)
+{
+	for (int fam = 0; fam < 4; fam++) {
+		double xs[16 * NSUB];
+		const int n = arc3_points(pr, fam, xs);
+		const double a0m = (fam & 2) ? -pr->ab : pr->ab;
+		for (int br = 0; br < 2; br++) {
+			/* a negative peak needs a0 < 0 (mirrored frame) */
+			if (br == 1 && a0m >= 0.0)
+				continue;
+			const fctx_t c = {pr, dp, fam, br, otg_dist_tol(pr), 0.0, 0.0, false, true};
+			otg_scan_roots(f_arc3, &c, xs, n, arc3_cb, s1);
+		}
+	}
+}
+
+/*
+ * The 3-arc families in closed form. In the (possibly mirrored) frame the
+ * arcs are a0 -> a1 (jerk +j), [plateau tp1 at a1 = amax], a1 -> a2
+ * (jerk -j), [plateau tp2 at a2 = amin], a2 -> at (jerk +j). The velocity
+ * equation eliminates one unknown, the position equation leaves a
+ * polynomial in the other (derivation: tools/otg_derive/arc3.py):
+ *  - no plateau: a1^2 = X0 + a2^2 and A(a2) + a1 B(a2) = 0, A cubic, B
+ *    quadratic; squared, Q(a2) = A^2 - (X0 + a2^2) B^2 is a quartic and
+ *    a1 = -A / B picks the branch;
+ *  - plateau at amax: quartic in a2; plateau at amin: quartic in a1;
+ *  - both plateaus: quadratic in tp2.
+ * Each root is mapped to the sampled families' parameter (a2, or tp2 with
+ * a2 = amin; fam bit 0) and branch (sign of a1), polished on the unsquared
+ * position residual and handed to arc3_try(), so acceptance, snapping and
+ * the Newton polish are those of the sampled scan. Returns false when a
+ * polynomial is degenerate (all coefficients at rounding level: e.g. a
+ * DOF already at rest on its target), where the caller scans instead.
+ */
+#define ARC3_ROOT_SLACK 1e-9
+
+static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int fam, int branch, double x,
+		      double lo, double hi, otg_step1_t *s1)
+{
+	const double a0m = (fam & 2) ? -pr->ab : pr->ab;
+	if (branch == 1 && !(a0m < 0.0))
+		return;
+	x = dmin(dmax(x, lo), hi);
+	fctx_t c = {pr, dp, fam, branch, ftol, 0.0, 0.0, false, true};
+	/* a root whose profile leaves the velocity limits by far more than a
+	 * root's rounding can move it is no candidate: not worth the polish */
+	const otg_lim_t *l = &pr->lim;
+	arc3_t r;
+	if (!arc3_make(&c, x, &r))
+		return;
+	if (pr->vb <= l->vmax && pr->vb >= l->vmin) {
+		const double tolv = 1e-6 * (l->vmax - l->vmin);
+		double p = 0.0, v = pr->vb, a = pr->ab;
+		for (int k = 0; k < 5; k++) {
+			const double J = r.j[k];
+			if (J != 0.0) {
+				const double ts = -a / J;
+				if (ts > 0.0 && ts < r.t[k]) {
+					const double ve = v - a * a / (2.0 * J);
+					if (ve > l->vmax + tolv || ve < l->vmin - tolv)
+						return;
+				}
+			}
+			otg_integ(r.t[k], J, &p, &v, &a);
+			if (v > l->vmax + tolv || v < l->vmin - tolv)
+				return;
+		}
+	}
+	bool ok = true;
+	const double f = f_arc3(&c, x, &ok);
+	if (ok)
+		x = otg_root_polish(f_arc3, &c, x, f, lo, hi);
+	arc3_try(&c, x, s1);
+}
+
+/* Is the quartic q at x within 1e-6 of the size of the terms its
+ * coefficients were summed from (m[k] for q[k]): a root of a residual
+ * that the quartic's rounding may have moved off [lo, hi]? */
+static bool poly_near_zero(const double *q, const double *m, double x)
+{
+	const double ax = fabs(x);
+	const double v = q[0] + x * (q[1] + x * (q[2] + x * (q[3] + x * q[4])));
+	const double s = m[0] + ax * (m[1] + ax * (m[2] + ax * (m[3] + ax * m[4])));
+	return fabs(v) <= 1e-6 * s;
+}
+
+/* Is every coefficient q[k] at the rounding level of the terms it was
+ * summed from (m[k]): the polynomial says nothing (e.g. a DOF at rest on
+ * its target)? Relative to the terms, not to the limits: an acceleration
+ * limit far beyond what the jerk lets the motion reach does not make the
+ * polynomial small. */
+static bool poly_degenerate(const double *q, const double *m, int n)
+{
+	for (int k = 0; k < n; k++)
+		if (fabs(q[k]) > 1e-12 * m[k])
+			return false;
+	return true;
+}
+
+static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
+{
+	const otg_lim_t *l = &pr->lim;
+	const double j = l->jmax;
+	const double ftol = otg_dist_tol(pr);
+	bool good = true;
+	for (int mir = 0; mir < 2; mir++) {
+		if (!(dirs & (1 << mir)))
+			continue;
+		const double sg = mir ? -1.0 : 1.0;
+		const double a0 = sg * pr->ab, at = sg * pr->at, v0 = sg * pr->vb, vt = sg * pr->vt, d = sg * dp;
+		const double amax = mir ? -l->amin : l->amax, amin = mir ? -l->amax : l->amin;
+		const double a02 = a0 * a0, at2 = at * at, j2 = j * j;
+		const double X0 = j * (vt - v0) + 0.5 * (a02 - at2);
+		/* the units of every coefficient: acceleration^4 (times a2^-k) */
+		const double as = dmax(dmax(fabs(a0), fabs(at)), dmax(amax, -amin));
+		const double sc = as * as * as * as + j2 * (v0 * v0 + vt * vt) + fabs(d) * j2 * as;
+		const int fam0 = mir ? 2 : 0;
+		double r[4], q[5];
+		int n;
+		/* a2^2 over [amin, at]; which families can exist at all (the
+		 * peak a1^2 = X0 + a2^2, plus -j amin tp2 on an amin plateau) */
+		const double s2lo = at >= 0.0 ? 0.0 : at * at, s2hi = dmax(amin * amin, at * at);
+		const double amx2 = amax * amax, xs = 1e-9 * (fabs(X0) + amx2 + s2hi);
+		const bool fam_n = X0 + s2lo <= amx2 + xs && X0 + s2hi >= -xs;
+		const bool fam_p1 = X0 + s2hi >= amx2 - xs;
+		const bool fam_p2 = X0 + amin * amin <= amx2 + xs;
+		/* the quartics of the families without a plateau (qn) and with
+		 * one at amax (qp), both in a2 */
+		const double A0 = 2.0 * (a0 * a02 - 3.0 * a0 * j * v0 - at * at2 + 3.0 * at * j * vt - 3.0 * d * j2);
+		const double A1 = 6.0 * (at2 - 2.0 * j * vt);
+		const double B0 = 3.0 * (2.0 * j * (v0 + vt) - a02 - at2);
+		const double qn[5] = {A0 * A0 - X0 * B0 * B0, 2.0 * A0 * A1, A1 * A1 - B0 * B0 - 12.0 * B0 * X0, -12.0 * A0,
+				      36.0 * X0};
+		double qp[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+		if (fam_p1) {
+			qp[0] = -3.0 * a02 * a02 + 8.0 * a02 * a0 * amax - 24.0 * amax * a0 * j * v0 -
+				8.0 * amax * at2 * at + 24.0 * amax * at * j * vt + 3.0 * at2 * at2 -
+				24.0 * amax * d * j2 + 12.0 * j * v0 * a02 + 12.0 * j * (v0 + vt) * amax * amax -
+				12.0 * j2 * (v0 * v0 - vt * vt) - 6.0 * amax * amax * (a02 + at2) - 12.0 * at2 * j * vt;
+			qp[1] = 24.0 * amax * (at2 - 2.0 * j * vt);
+			qp[2] = 12.0 * (amax * amax - at2 + 2.0 * j * vt);
+			qp[3] = -24.0 * amax;
+			qp[4] = 12.0;
+		}
+		const double mn[5] = {A0 * A0 + fabs(X0) * B0 * B0, fabs(2.0 * A0 * A1),
+				      A1 * A1 + B0 * B0 + fabs(12.0 * B0 * X0), fabs(12.0 * A0), fabs(36.0 * X0)};
+		const double mp[5] = {12.0 * sc, 24.0 * amax * (at2 + 2.0 * j * fabs(vt)),
+				      12.0 * (amax * amax + at2 + 2.0 * j * fabs(vt)), 24.0 * amax, 12.0};
+		/* the ends of the a2 range and a2 = a0, where arcs vanish: roots
+		 * the quartics can lose to rounding (at the edge of the range),
+		 * and when X0 is at rounding level (the rest of the motion is
+		 * one ramp: a1 = a2 on a degenerate hyperbola) the roots
+		 * themselves; tried where a quartic is near zero there or X0 is */
+		{
+			const double ends[3] = {a0, at, 0.0};
+			const bool degen = fabs(X0) <= 1e-6 * (a02 + at2 + j * fabs(vt - v0));
+			for (int k = 0; k < 3; k++) {
+				if (!(ends[k] >= amin && ends[k] <= at))
+					continue;
+				if (!degen && !poly_near_zero(qn, mn, ends[k]) && !(fam_p1 && poly_near_zero(qp, mp, ends[k])))
+					continue;
+				for (int br = 0; br < 2; br++) {
+					if (br == 1 && !(a0 < 0.0))
+						continue;
+					fctx_t c = {pr, dp, fam0, br, ftol, 0.0, 0.0, false, true};
+					bool ok = true;
+					const double f = f_arc3(&c, ends[k], &ok);
+					if (ok && fabs(f) <= 1e-4 * (fabs(dp) + c.ftol))
+						arc3_try(&c, ends[k], s1);
+				}
+			}
+		}
+		/* no plateau: quartic in a2 on [amin, at] */
+		{
+			if (!fam_n) {
+				/* no such profile */
+			} else if (poly_degenerate(qn, mn, 5)) {
+				good = false;
+			} else {
+				const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
+				n = otg_poly_roots_fast(qn, 4, lo - sl, hi + sl, r);
+				for (int k = 0; k < n; k++) {
+					const double a2 = r[k];
+					const double A = A0 + a2 * (A1 - 6.0 * a2 * a2), B = B0 + 6.0 * a2 * a2;
+					const double X = X0 + a2 * a2;
+					if (X < -1e-12 * (X0 + a2 * a2 + as * as))
+						continue;
+					if (fabs(B) * sqrt(dmax(X, 0.0)) <= 1e-9 * (fabs(A) + fabs(B) * as)) {
+						arc3_root(pr, dp, ftol, fam0, 0, a2, lo, hi, s1);
+						arc3_root(pr, dp, ftol, fam0, 1, a2, lo, hi, s1);
+						continue;
+					}
+					const double a1 = -A / B;
+					if (a1 > amax * (1.0 + 1e-12))
+						continue; /* clamped: the amax plateau's root */
+					arc3_root(pr, dp, ftol, fam0, a1 < 0.0 ? 1 : 0, a2, lo, hi, s1);
+				}
+			}
+		}
+		/* plateau at amax: quartic in a2 on [amin, at], tp1 >= 0 */
+		if (fam_p1) {
+			const double ja = j * amax;
+			const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
+			n = otg_poly_roots_fast(qp, 4, lo - sl, hi + sl, r);
+			for (int k = 0; k < n; k++) {
+				const double a2 = r[k];
+				const double tp1 = (0.5 * (a02 - at2) + a2 * a2 - amax * amax + j * (vt - v0)) / ja;
+				if (tp1 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / amax)
+					continue;
+				arc3_root(pr, dp, ftol, fam0, 0, a2, lo, hi, s1);
+			}
+		}
+		/* plateau at amin: quartic in a1, tp2 >= 0 */
+		if (fam_p2) {
+			const double ja = j * amin;
+			q[4] = -12.0;
+			q[3] = 24.0 * amin;
+			q[2] = 12.0 * a02 - 12.0 * amin * amin - 24.0 * j * v0;
+			q[1] = 24.0 * amin * (2.0 * j * v0 - a02);
+			q[0] = -3.0 * a02 * a02 + 8.0 * a02 * a0 * amin - 24.0 * amin * a0 * j * v0 - 8.0 * amin * at2 * at +
+			       24.0 * amin * at * j * vt + 3.0 * at2 * at2 - 24.0 * amin * d * j2 + 12.0 * j * v0 * a02 -
+			       12.0 * j2 * (v0 * v0 - vt * vt) + 6.0 * amin * amin * (a02 + at2) -
+			       12.0 * j * amin * amin * (v0 + vt) - 12.0 * at2 * j * vt;
+			const double xhi = (l->vmax - l->vmin) / -amin;
+			n = otg_poly_roots_fast(q, 4, dmin(a0, amin) - as, amax * (1.0 + 1e-12), r);
+			for (int k = 0; k < n; k++) {
+				const double a1 = r[k];
+				const double tp2 = (0.5 * (a02 - at2) - a1 * a1 + amin * amin + j * (vt - v0)) / ja;
+				if (tp2 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / -amin)
+					continue;
+				arc3_root(pr, dp, ftol, fam0 | 1, a1 < 0.0 ? 1 : 0, tp2, 0.0, xhi, s1);
+			}
+		}
+		/* both plateaus: quadratic in tp2 >= 0 */
+		{
+			const double amn2 = amin * amin;
+			q[2] = 12.0 * j2 * amin * (amin - amax);
+			q[1] = 12.0 * j * (2.0 * amax * j * vt - amax * at2 + 3.0 * amax * amn2 - 2.0 * amin * j * vt + amin * at2 -
+					   amin * amx2 - 2.0 * amn2 * amin);
+			q[0] = -3.0 * a02 * a02 + 8.0 * a02 * a0 * amax - 24.0 * amax * a0 * j * v0 - 48.0 * amax * amin * j * vt +
+			       24.0 * amax * amin * at2 - 8.0 * amax * at2 * at + 24.0 * amax * at * j * vt + 12.0 * amn2 * amn2 +
+			       3.0 * at2 * at2 - 24.0 * amax * d * j2 + 12.0 * j * v0 * a02 + 12.0 * j * (v0 + vt) * amx2 +
+			       24.0 * j * vt * amn2 - 12.0 * j2 * (v0 * v0 - vt * vt) - 12.0 * vt * at2 * j -
+			       24.0 * amax * amn2 * amin - 6.0 * amx2 * (a02 + at2) - 12.0 * at2 * amn2 + 12.0 * amx2 * amn2;
+			const double xhi = (l->vmax - l->vmin) / -amin;
+			n = otg_poly_roots_fast(q, 2, -ARC3_ROOT_SLACK * xhi, xhi, r);
+			for (int k = 0; k < n; k++) {
+				const double tp2 = r[k];
+				const double tp1 = (0.5 * (a02 - at2) - amx2 + amn2 - j * (amin * tp2 + v0 - vt)) / (amax * j);
+				if (tp1 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / amax)
+					continue;
+				arc3_root(pr, dp, ftol, fam0 | 1, 0, tp2, 0.0, xhi, s1);
+			}
+		}
+	}
+	return good;
+}
+
+/*
+ * The directions step 1 must search (bit 0: the families that start
+ * upwards, jerk +j, and the cruise at vmax; bit 1: the mirrored ones, and
+ * vmin). To a target at rest from a start within the limits the
+ * time-optimal motion has no blocked interval and goes where the target
+ * lies from the point the start stops at when it brakes time-optimally:
+ * one direction, unless the target is within rounding of that point.
+ */
+static int rest_direction(const otg_dof_problem_t *pr)
+{
+	if (pr->velocity || pr->vt != 0.0 || pr->at != 0.0 || pr->nbrake > 0)
+		return 3;
+	pulse_t pl;
+	if (!otg_pulse_make(pr->ab, 0.0, -pr->vb, &pr->lim, &pl))
+		return 3;
+	const double ds = otg_pulse_disp(&pl, pr->vb, pr->ab);
+	const double d = pr->pt - pr->pb - ds;
+	if (fabs(d) <= 1e-6 * (fabs(ds) + fabs(pr->pt - pr->pb)) + 1e3 * otg_dist_tol(pr))
+		return 3;
+	return d > 0.0 ? 1 : 2;
+}
+
+static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
+
+/*
+ * Rest to rest with the acceleration limit the same both ways (the
+ * classic double-S): the time-optimal profile directly, jerk ramps of tj,
+ * acceleration plateaus of ta, a cruise of tc at the velocity limit:
+ *  - the limit V is reached with tj = A / J, ta = V / A - tj when V J >=
+ *    A^2, else tj = sqrt(V / J); the motion to V and back covers
+ *    V (2 tj + ta), the cruise the rest;
+ *  - short of it: with plateaus (ta the positive root of
+ *    A (tj + ta) (2 tj + ta) = d) where d >= 2 A^3 / J^2, else triangular
+ *    (tj = cbrt(d / (2 J))).
+ * No blocked interval. Checked like every profile (limits, target);
+ * false: the general families decide.
+ */
+bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
+{
+	const otg_lim_t *l = &pr->lim;
+	const double d = pr->pt - pr->pb;
+	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0 ||
+	    l->amax != -l->amin || d == 0.0)
+		return false;
+	const double sg = d > 0.0 ? 1.0 : -1.0, D = fabs(d);
+	const double V = d > 0.0 ? l->vmax : -l->vmin, A = l->amax, J = l->jmax;
+	double tj, ta, tc = 0.0;
+	if (V * J >= A * A) {
+		tj = A / J;
+		ta = V / A - tj;
+	} else {
+		tj = sqrt(V / J);
+		ta = 0.0;
+	}
+	const double dv = V * (2.0 * tj + ta);
+	if (D >= dv) {
+		tc = (D - dv) / V;
+	} else if (D >= 2.0 * A * A * A / (J * J)) {
+		tj = A / J;
+		ta = dmax(0.5 * (sqrt(tj * tj + 4.0 * D / A) - 3.0 * tj), 0.0);
+	} else {
+		tj = cbrt(D / (2.0 * J));
+		ta = 0.0;
+	}
+	otg_prof_t pf;
+	otg_prof_start(pr, &pf);
+	const double js = sg * J;
+	otg_prof_add(&pf, tj, js);
+	otg_prof_add(&pf, ta, 0.0);
+	otg_prof_add(&pf, tj, -js);
+	otg_prof_add(&pf, tc, 0.0);
+	otg_prof_add(&pf, tj, -js);
+	otg_prof_add(&pf, ta, 0.0);
+	otg_prof_add(&pf, tj, js);
+	if (!otg_prof_valid(&pf, 0, l) || !otg_prof_reaches(pr, &pf, 0))
+		return false;
+	s1->ncand = 0;
+	s1->nblock = 0;
+	cand_add(pr, s1, &pf);
+	return true;
+}
+
+int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
+{
+	return step1(pr, s1, false);
+}
+
+static int step1_all(const otg_dof_problem_t *pr, otg_step1_t *s1)
+{
+	return step1(pr, s1, true);
+}
+
+static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
+{
+	if (!all && otg_rest_to_rest(pr, s1))
+		return 0;
+	const otg_lim_t *l = &pr->lim;
+	s1->ncand = 0;
+	s1->nblock = 0;
+	otg_prof_t pf;
+	if (pr->velocity) {
+		pulse_t pl[4];
+		/* the state's velocity error: relative to v, and to the DOF's
+		 * velocity scale (a fed-back state near rest keeps the error
+		 * of the motion it came from) */
+		const double dvtol = 1e-12 * (fabs(pr->vb) + fabs(pr->vt)) + 2e-14 * (l->vmax - l->vmin);
+		const int np = otg_pulse_all(pr->ab, pr->at, pr->vt - pr->vb, l, dvtol, pl);
+		for (int k = 0; k < np; k++) {
+			otg_prof_start(pr, &pf);
+			otg_prof_pulse(&pf, &pl[k]);
+			cand_add(pr, s1, &pf);
+		}
+	}
+	const double dp = pr->pt - pr->pb;
+	/* the rest of the motion is one jerk ramp to the target (a state fed
+	 * back in the last period of a motion): taken as such when the
+	 * velocity it needs matches to 1e-9, since the 3-arc families'
+	 * arcs of -1e-11 s (the state's rounding) fail their tolerance */
+	if (!pr->velocity && pr->at != pr->ab) {
+		const double J = pr->at > pr->ab ? l->jmax : -l->jmax;
+		const double dvr = (pr->at * pr->at - pr->ab * pr->ab) / (2.0 * J);
+		if (fabs(pr->vb + dvr - pr->vt) <= 1e-9 * (fabs(pr->vb) + fabs(pr->vt) + fabs(dvr)) + otg_vel_tol(l)) {
+			otg_prof_start(pr, &pf);
+			const uint8_t first = pf.n;
+			otg_prof_add(&pf, (pr->at - pr->ab) / J, J);
+			if (otg_prof_valid(&pf, first, l) && otg_prof_reaches(pr, &pf, first))
+				cand_add(pr, s1, &pf);
+		}
+	}
+	/* the closed forms; the sampled scan where they are degenerate
+	 * (-DOTG_STEP1_SAMPLED: the sampled scan alone, to cross-check the
+	 * closed forms against it in development) */
+	bool scanned = false;
+	const int dirs = all ? 3 : rest_direction(pr);
+#ifdef OTG_STEP1_SAMPLED
+	if (!pr->velocity) {
+#else
+	if (!pr->velocity && !arc3_closed(pr, dp, dirs, s1)) {
+#endif
+		arc3_scan(pr, dp, s1);
+		scanned = true;
+	}
+	/* cruise at a velocity limit */
+	for (int k = 0; k < 2 && !pr->velocity; k++) {
+		const double vl = k == 0 ? l->vmax : l->vmin;
+		if (!pr->lim_ok[k] || !(dirs & (1 << k)))
+			continue;
+		double tc = (dp - pr->lim_D[k]) / vl;
+		if (tc < -1e-12 * pr->lim_Tp[k])
+			continue;
+		tc = dmax(tc, 0.0);
+		vpeval_t e;
+		if (!otg_eval_vp(pr, vl, &e))
+			continue;
+		if (otg_build(pr, &e.p1, vl, tc, &e.p2, &pf) && (pr->velocity || otg_prof_reaches(pr, &pf, pr->nbrake)))
+			cand_add(pr, s1, &pf);
+	}
+	/* a direction that gave nothing (a state at the rounding level of
+	 * the decision): the other one as well */
+	if (s1->ncand == 0 && !pr->velocity && dirs != 3 && !scanned)
+		return step1_all(pr, s1);
+	/* nothing found in closed form (a root lost to the rounding of the
+	 * squared polynomial): the bounded sampled scan as the fallback */
+	if (s1->ncand == 0 && !pr->velocity && !scanned)
+		arc3_scan(pr, dp, s1);
+	if (s1->ncand == 0)
+		return PRIMO_EINTERNAL;
+	if (s1->ncand >= 3) {
+		s1->block_lo[0] = s1->T[1];
+		s1->block_hi[0] = s1->T[2];
+		s1->nblock = 1;
+	}
+	if (s1->ncand >= 5) {
+		s1->block_lo[1] = s1->T[3];
+		s1->block_hi[1] = s1->T[4];
+		s1->nblock = 2;
+	}
+	return 0;
+}
