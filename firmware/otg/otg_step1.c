@@ -709,7 +709,7 @@ static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	if (!pr->velocity && pr->at != pr->ab) {
 		const double J = pr->at > pr->ab ? l->jmax : -l->jmax;
 		const double dvr = (pr->at * pr->at - pr->ab * pr->ab) / (2.0 * J);
-		if (fabs(pr->vb + dvr - pr->vt) <= 1e-9 * (fabs(pr->vb) + fabs(pr->vt) + fabs(dvr)) + otg_vel_tol(l)) {
+		if (fabs(pr->vb + dvr - pr->vt) <= 1e-9 * (fabs(pr->vb) + fabs(pr->vt) + fabs(dvr)) + 1e-15 * (l->vmax - l->vmin)) {
 			otg_prof_start(pr, &pf);
 			const uint8_t first = pf.n;
 			otg_prof_add(&pf, (pr->at - pr->ab) / J, J);
