@@ -129,6 +129,8 @@ static void traj_hold(double p, double v, double a, otg_dof_traj_t *d);
 typedef struct otg_scale {
 	int t;                 /* time unit 2^t s */
 	int l[OTG_MAX_DOF];    /* DOF i's position unit 2^l[i] */
+	double off[OTG_MAX_DOF]; /* DOF i's position origin (0, or p0 where
+	                            the positions are beyond 2^64 there) */
 } otg_scale_t;
 
 static int exp2_of(double x)
@@ -188,6 +190,14 @@ static bool lim_in_range(double x)
 	return ax >= 0x1p-64 && ax <= 0x1p64;
 }
 
+/* x * 2^e: a multiplication by f = 2^e where e is within 2^+-960 (exact
+ * but for results below 2^-1022, rounded as ldexp() rounds them, and
+ * overflows, which traj_sanitize() catches), else ldexp(). */
+static double scale2(double x, int e, double f)
+{
+	return exp_ok(e) ? x * f : ldexp(x, e);
+}
+
 /* Lowers a limit (> 0) far beyond the reach bound b to 2^20 b. */
 static double lim_clamp(double x, double b)
 {
@@ -218,6 +228,7 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	const bool pos = in->iface == OTG_IFACE_POSITION;
 	for (int i = 0; i < in->ndof; i++) {
 		xf->l[i] = 0;
+		xf->off[i] = 0.0;
 		if (!in->selected[i])
 			continue;
 		otg_lim_t l;
@@ -255,6 +266,14 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			amax = ldexp(l.amax, ea);
 			amin = ldexp(l.amin, ea);
 		}
+		/* positions far beyond the motion's scale (a DOF almost at rest
+		 * far from 0, or the velocity interface): relative to p0 */
+		xf->off[i] = 0.0;
+		if (!in_range(p0) || !in_range(pt)) {
+			xf->off[i] = in->p0[i];
+			p0 = 0.0;
+			pt = pos ? scale2(in->pt[i] - in->p0[i], -el, exp_ok(el) ? pow2(-el) : 0.0) : 0.0;
+		}
 		/* reach bounds: velocity of the jerk-limited motion, then the
 		 * acceleration a velocity range allows */
 		const double aa = (a0 * a0 + at * at) / j;
@@ -282,7 +301,7 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 		sc->vmin[i] = vmin;
 		sc->amax[i] = amax;
 		sc->amin[i] = amin;
-		const bool ok = in_range(p0) && in_range(pt) && in_range(dp) && in_range(v0) && in_range(vt) &&
+		const bool ok = in_range(dp) && in_range(v0) && in_range(vt) &&
 				in_range(a0) && in_range(at) && lim_in_range(amax) && lim_in_range(amin) &&
 				(!pos || (lim_in_range(vmax) && lim_in_range(vmin)));
 		const int rc = ok ? check_target(sc, i) : PRIMO_ERANGE;
@@ -294,14 +313,6 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	if (err == 0 && !in_range(sc->min_duration_s))
 		err = PRIMO_ERANGE;
 	return err;
-}
-
-/* x * 2^e: a multiplication by f = 2^e where e is within 2^+-960 (exact
- * but for results below 2^-1022, rounded as ldexp() rounds them, and
- * overflows, which traj_sanitize() catches), else ldexp(). */
-static double scale2(double x, int e, double f)
-{
-	return exp_ok(e) ? x * f : ldexp(x, e);
 }
 
 /* The trajectory of the scaled problem in the input's units; unselected
@@ -321,16 +332,17 @@ static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_
 		const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
 		const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
 		const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
+		const double off = xf->off[i];
 		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 			otg_segment_t *s = &d->seg[k];
 			s->t0_s = scale2(s->t0_s, et, ft);
-			s->p = scale2(s->p, el, fp);
+			s->p = off != 0.0 ? off + scale2(s->p, el, fp) : scale2(s->p, el, fp);
 			s->v = scale2(s->v, ev, fv);
 			s->a = scale2(s->a, ea, fa);
 			s->j = scale2(s->j, ej, fj);
 		}
 		d->end_s = scale2(d->end_s, et, ft);
-		d->p_end = scale2(d->p_end, el, fp);
+		d->p_end = off != 0.0 ? off + scale2(d->p_end, el, fp) : scale2(d->p_end, el, fp);
 		d->v_end = scale2(d->v_end, ev, fv);
 		d->a_end = scale2(d->a_end, ea, fa);
 	}

@@ -1607,6 +1607,36 @@ static void test_scale_sweep(void **state)
 			printf("FAIL scale sweep, limits 1e308 (rc %d): %s\n", rc, c.why);
 		}
 	}
+	/* almost at rest far from 0 (soak seed 583425380 #267402: a0 = 5.9e-6
+	 * at p0 = -0.31, velocity interface, was PRIMO_ERANGE: the positions
+	 * are 1.5e19 in the motion's units): no range error, and in the
+	 * position interface a checked trajectory */
+	for (int q = 0; q < 4; q++) {
+		gen_case_t g;
+		memset(&g, 0, sizeof g);
+		otg_input_t *in = &g.in;
+		otg_input_init(in, 1);
+		in->iface = q < 2 ? OTG_IFACE_VELOCITY : OTG_IFACE_POSITION;
+		in->vmax[0] = 14.0;
+		in->amax[0] = 1.2;
+		in->jmax[0] = 99.0;
+		in->p0[0] = q % 2 == 0 ? -0.3076656688633149 : 1e6;
+		in->pt[0] = in->p0[0];
+		in->a0[0] = q % 2 == 0 ? 5.9232224800129508e-06 : 1e-9;
+		checker_t c = { in, &g, &tr, "", false, { 0.0 } };
+		n++;
+		const int rc = otg_calculate(in, &tr);
+		if (rc != 0) {
+			cfail(&c, "rc %d", rc);
+		} else if (in->iface == OTG_IFACE_POSITION) {
+			(void)check_case(&c, rc);
+		}
+		if (c.failed) {
+			failed++;
+			printf("FAIL scale sweep, at rest far from 0, case %d: %s\n", q, c.why);
+			print_case(in, 0, 0, c.why);
+		}
+	}
 	static const char *const names[5] = { "pt", "vmax", "amax", "v0", "a0" };
 	for (int q = 0; q < 5; q++) {
 		for (int e = -300; e <= 300; e += 5) {
