@@ -4,6 +4,7 @@
 #   make test     set up the host (apt, .venv) and run every test
 #   make demo     set up, build and run the demo
 #   make bench    run the benchmarks and print their figures
+#   make soak     the OTG's random test on fresh seeds (SOAK_S=seconds)
 #
 #   V=1               show the commands (make -s: nothing but errors)
 #   CROSS_COMPILE=    tool prefix for cross builds (e.g. arm-none-eabi-)
@@ -133,7 +134,7 @@ include $(foreach d,firmware hal fieldbus_sim plant tools tests,$(sort $(wildcar
 # Cross targets (TARGET=cortex-m7, TARGET=aarch64-linux) and their host side.
 include mk/target.mk
 
-.PHONY: all tests setup test test-run bench bench-run demo clean check-asan
+.PHONY: all tests setup test test-run bench bench-run demo clean check-asan soak soak-bins
 
 all: $(BINS)
 
@@ -151,6 +152,13 @@ test: setup
 bench: setup
 	$(Q)$(MAKE) --no-print-directory tests
 	$(Q)BUILD=$(BUILD) tests/run-bench.sh
+
+# SOAK_BINS: tools/otg_solve.mk
+soak: setup
+	$(Q)$(MAKE) --no-print-directory soak-bins
+	$(Q)BUILD=$(BUILD) tests/otg/soak.sh
+
+soak-bins: $(SOAK_BINS)
 
 demo: setup
 	$(Q)$(MAKE) --no-print-directory all

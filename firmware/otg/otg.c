@@ -37,6 +37,21 @@ static bool fin(double x)
 	return isfinite(x) != 0;
 }
 
+static double dmax_(double a, double b)
+{
+	return a > b ? a : b;
+}
+
+static int imax_(int a, int b)
+{
+	return a > b ? a : b;
+}
+
+static int imin_(int a, int b)
+{
+	return a < b ? a : b;
+}
+
 static void dof_limits(const otg_input_t *in, int i, otg_lim_t *l)
 {
 	l->vmax = in->vmax[i];
@@ -63,10 +78,21 @@ static int check_dof(const otg_input_t *in, int i)
 	dof_limits(in, i, &l);
 	if (!(l.vmax > 0.0) || !(l.amax > 0.0) || !(l.jmax > 0.0) || !(l.vmin < 0.0) || !(l.amin < 0.0))
 		return PRIMO_ELIMITS;
+	return 0;
+}
+
+/* The target's feasibility, on the scaled input (see scale_input()): its
+ * squares stay representable there. */
+static int check_target(const otg_input_t *in, int i)
+{
+	if (!in->selected[i])
+		return 0;
+	otg_lim_t l;
+	dof_limits(in, i, &l);
 	const double vt = in->vt[i], at = in->at[i];
 	if (at > l.amax || at < l.amin)
 		return PRIMO_EINFEASIBLE;
-	if (pos) {
+	if (in->iface == OTG_IFACE_POSITION) {
 		if (vt > l.vmax || vt < l.vmin)
 			return PRIMO_EINFEASIBLE;
 		/* arriving with at < 0 means the velocity was higher just before */
@@ -78,10 +104,284 @@ static int check_dof(const otg_input_t *in, int i)
 	return 0;
 }
 
-int otg_input_check(const otg_input_t *in, int *dof_out)
+static void traj_hold(double p, double v, double a, otg_dof_traj_t *d);
+
+/* ---- scaling ---------------------------------------------------------- */
+
+/*
+ * The problem is invariant under a change of the units of time (common to
+ * all DOFs) and of each DOF's position. The OTG solves it in units of
+ * powers of two (exact: no rounding is added) in which each DOF's jerk
+ * limit is in [1, 2) and the time unit is the natural one of the slowest
+ * DOF: the shorter of its jerk time amax / jmax and the time its motion
+ * needs at that jerk. Limits beyond any reach of the motion (more than
+ * 2^20 times what it can use) are lowered to that bound there (a profile
+ * within the lower limit keeps the original one, and none reaches it).
+ * What still lies beyond 2^+-OTG_RANGE_EXP there (the limits and the state
+ * span too many orders of magnitude for double precision) is refused with
+ * PRIMO_ERANGE.
+ */
+/* in_range(), lim_in_range(): 2^OTG_RANGE_EXP = 0x1p64 as a literal */
+#if OTG_RANGE_EXP != 64
+#error "in_range() and lim_in_range() use 0x1p64 for 2^OTG_RANGE_EXP"
+#endif
+
+typedef struct otg_scale {
+	int t;                 /* time unit 2^t s */
+	int l[OTG_MAX_DOF];    /* DOF i's position unit 2^l[i] */
+	double off[OTG_MAX_DOF]; /* DOF i's position origin (0, or p0 where
+	                            the positions are beyond 2^64 there) */
+} otg_scale_t;
+
+static int exp2_of(double x)
 {
-	if (dof_out)
-		*dof_out = -1;
+	return x != 0.0 ? ilogb(x) : INT32_MIN / 4;
+}
+
+/* log2 of DOF i's natural time (rounded), from its limits and motion. */
+static int dof_time_exp(const otg_input_t *in, int i)
+{
+	otg_lim_t l;
+	dof_limits(in, i, &l);
+	const int ej = exp2_of(l.jmax);
+	const int etj = exp2_of(dmax_(l.amax, -l.amin)) - ej;
+	int em = INT32_MIN / 4;
+	const double sq[2] = {in->v0[i], in->vt[i]}, li[2] = {in->a0[i], in->at[i]};
+	for (int k = 0; k < 2; k++) {
+		if (sq[k] != 0.0)
+			em = imax_(em, (exp2_of(sq[k]) - ej) / 2);
+		if (li[k] != 0.0)
+			em = imax_(em, exp2_of(li[k]) - ej);
+	}
+	if (in->iface == OTG_IFACE_POSITION && in->pt[i] != in->p0[i]) {
+		const double d = in->pt[i] - in->p0[i];
+		/* pt - p0 may overflow: the larger exponent then */
+		const int ed = fin(d) ? exp2_of(d) : imax_(exp2_of(in->pt[i]), exp2_of(in->p0[i])) + 1;
+		em = imax_(em, (ed - ej) / 3);
+	}
+	return em == INT32_MIN / 4 ? etj : imin_(etj, em);
+}
+
+/* 2^e for a normal e (-1022..1023), built from its IEEE 754 bits. */
+static double pow2(int e)
+{
+	union {
+		uint64_t b;
+		double x;
+	} u;
+	u.b = (uint64_t)(e + 1023) << 52;
+	return u.x;
+}
+
+static bool exp_ok(int e)
+{
+	return e >= -960 && e <= 960;
+}
+
+static bool in_range(double x)
+{
+	const double ax = fabs(x);
+	return ax <= 0x1p64;
+}
+
+static bool lim_in_range(double x)
+{
+	const double ax = fabs(x);
+	return ax >= 0x1p-64 && ax <= 0x1p64;
+}
+
+/* x * 2^e: a multiplication by f = 2^e where e is within 2^+-960 (exact
+ * but for results below 2^-1022, rounded as ldexp() rounds them, and
+ * overflows, which traj_sanitize() catches), else ldexp(). */
+static double scale2(double x, int e, double f)
+{
+	return exp_ok(e) ? x * f : ldexp(x, e);
+}
+
+/* Lowers a limit (> 0) far beyond the reach bound b to 2^20 b. */
+static double lim_clamp(double x, double b)
+{
+	const double c = dmax_(b, 1.0) * 0x1p20;
+	return x > c ? c : x;
+}
+
+/*
+ * The scaled input of a checked one (check_dof() passed for every DOF).
+ * Returns 0, or PRIMO_ERANGE (DOF in *dof) or PRIMO_EINFEASIBLE from
+ * check_target() on the scaled values.
+ */
+static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, int *dof)
+{
+	*dof = -1;
+	*sc = *in;
+	int err = 0;
+	int et = INT32_MIN / 4;
+	for (int i = 0; i < in->ndof; i++)
+		if (in->selected[i])
+			et = imax_(et, dof_time_exp(in, i));
+	if (et == INT32_MIN / 4)
+		et = 0;
+	xf->t = et;
+	sc->min_duration_s = ldexp(in->min_duration_s, -et);
+	sc->has_vmin = true;
+	sc->has_amin = true;
+	const bool pos = in->iface == OTG_IFACE_POSITION;
+	for (int i = 0; i < in->ndof; i++) {
+		xf->l[i] = 0;
+		xf->off[i] = 0.0;
+		if (!in->selected[i])
+			continue;
+		otg_lim_t l;
+		dof_limits(in, i, &l);
+		const int el = exp2_of(l.jmax) + 3 * et;
+		xf->l[i] = el;
+		const int ev = et - el, ea = 2 * et - el, ej = 3 * et - el;
+		double p0, pt, v0, vt, a0, at, j, vmax, vmin, amax, amin;
+		if (exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && exp_ok(et)) {
+			/* products of normal numbers with powers of two within
+			 * 2^+-960 and results checked below: exact unless they
+			 * leave the range, which the checks refuse */
+			const double fp = pow2(-el), fv = pow2(ev), fa = pow2(ea);
+			p0 = in->p0[i] * fp;
+			pt = pos ? in->pt[i] * fp : 0.0;
+			v0 = in->v0[i] * fv;
+			vt = in->vt[i] * fv;
+			a0 = in->a0[i] * fa;
+			at = in->at[i] * fa;
+			j = l.jmax * pow2(ej);
+			vmax = l.vmax * fv;
+			vmin = l.vmin * fv;
+			amax = l.amax * fa;
+			amin = l.amin * fa;
+		} else {
+			p0 = ldexp(in->p0[i], -el);
+			pt = pos ? ldexp(in->pt[i], -el) : 0.0;
+			v0 = ldexp(in->v0[i], ev);
+			vt = ldexp(in->vt[i], ev);
+			a0 = ldexp(in->a0[i], ea);
+			at = ldexp(in->at[i], ea);
+			j = ldexp(l.jmax, ej);
+			vmax = ldexp(l.vmax, ev);
+			vmin = ldexp(l.vmin, ev);
+			amax = ldexp(l.amax, ea);
+			amin = ldexp(l.amin, ea);
+		}
+		/* positions far beyond the motion's scale (a DOF almost at rest
+		 * far from 0, or the velocity interface): relative to p0 */
+		xf->off[i] = 0.0;
+		if (!in_range(p0) || !in_range(pt)) {
+			xf->off[i] = in->p0[i];
+			p0 = 0.0;
+			pt = pos ? scale2(in->pt[i] - in->p0[i], -el, exp_ok(el) ? pow2(-el) : 0.0) : 0.0;
+		}
+		/* reach bounds: velocity of the jerk-limited motion, then the
+		 * acceleration a velocity range allows */
+		const double aa = (a0 * a0 + at * at) / j;
+		const double dp = pos ? pt - p0 : 0.0;
+		/* (a limit within 2^20 is never lowered: the bounds are >= 1) */
+		if (pos && dmax_(vmax, -vmin) > 0x1p20) {
+			const double vb = 16.0 * (fabs(v0) + fabs(vt) + aa + cbrt(j * dp * dp));
+			vmax = lim_clamp(vmax, vb);
+			vmin = -lim_clamp(-vmin, vb);
+		}
+		if (dmax_(amax, -amin) > 0x1p20) {
+			const double w = pos ? vmax - vmin + fabs(v0) + fabs(vt) + aa : fabs(vt - v0) + aa;
+			const double ab = 16.0 * (fabs(a0) + fabs(at) + sqrt(j * w));
+			amax = lim_clamp(amax, ab);
+			amin = -lim_clamp(-amin, ab);
+		}
+		sc->p0[i] = p0;
+		sc->pt[i] = pt;
+		sc->v0[i] = v0;
+		sc->vt[i] = vt;
+		sc->a0[i] = a0;
+		sc->at[i] = at;
+		sc->jmax[i] = j;
+		sc->vmax[i] = vmax;
+		sc->vmin[i] = vmin;
+		sc->amax[i] = amax;
+		sc->amin[i] = amin;
+		const bool ok = in_range(dp) && in_range(v0) && in_range(vt) &&
+				in_range(a0) && in_range(at) && lim_in_range(amax) && lim_in_range(amin) &&
+				(!pos || (lim_in_range(vmax) && lim_in_range(vmin)));
+		const int rc = ok ? check_target(sc, i) : PRIMO_ERANGE;
+		if (rc != 0 && err == 0) {
+			*dof = i;
+			err = rc;
+		}
+	}
+	if (err == 0 && !in_range(sc->min_duration_s))
+		err = PRIMO_ERANGE;
+	return err;
+}
+
+/* The trajectory of the scaled problem in the input's units; unselected
+ * DOFs as the input holds them. */
+static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
+{
+	const int et = xf->t;
+	const double ft = exp_ok(et) ? pow2(et) : 0.0;
+	tr->duration_s = scale2(tr->duration_s, et, ft);
+	for (int i = 0; i < in->ndof; i++) {
+		otg_dof_traj_t *d = &tr->dof[i];
+		tr->dof_min_duration_s[i] = scale2(tr->dof_min_duration_s[i], et, ft);
+		if (!in->selected[i]) {
+			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
+			continue;
+		}
+		const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
+		const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
+		const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
+		const double off = xf->off[i];
+		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+			otg_segment_t *s = &d->seg[k];
+			s->t0_s = scale2(s->t0_s, et, ft);
+			s->p = off != 0.0 ? off + scale2(s->p, el, fp) : scale2(s->p, el, fp);
+			s->v = scale2(s->v, ev, fv);
+			s->a = scale2(s->a, ea, fa);
+			s->j = scale2(s->j, ej, fj);
+		}
+		d->end_s = scale2(d->end_s, et, ft);
+		d->p_end = off != 0.0 ? off + scale2(d->p_end, el, fp) : scale2(d->p_end, el, fp);
+		d->v_end = scale2(d->v_end, ev, fv);
+		d->a_end = scale2(d->a_end, ea, fa);
+	}
+}
+
+static bool dof_finite(const otg_dof_traj_t *d)
+{
+	bool ok = fin(d->end_s) && fin(d->p_end) && fin(d->v_end) && fin(d->a_end);
+	for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+		const otg_segment_t *s = &d->seg[k];
+		ok = ok && fin(s->t0_s) && fin(s->p) && fin(s->v) && fin(s->a) && fin(s->j);
+	}
+	return ok;
+}
+
+/* A DOF whose trajectory holds a value that is not finite keeps its start
+ * position at rest instead. Returns false if there was one. */
+static bool traj_sanitize(const otg_input_t *in, otg_traj_t *tr)
+{
+	bool ok = fin(tr->duration_s);
+	if (!ok)
+		tr->duration_s = 0.0;
+	for (int i = 0; i < tr->ndof && i < OTG_MAX_DOF; i++) {
+		if (!fin(tr->dof_min_duration_s[i])) {
+			tr->dof_min_duration_s[i] = 0.0;
+			ok = false;
+		}
+		if (!dof_finite(&tr->dof[i])) {
+			traj_hold(fin(in->p0[i]) ? in->p0[i] : 0.0, 0.0, 0.0, &tr->dof[i]);
+			ok = false;
+		}
+	}
+	return ok;
+}
+
+/* The checks of the input as given (enums, finite numbers, limits). */
+static int check_basic(const otg_input_t *in, int *dof_out)
+{
+	*dof_out = -1;
 	if (in->ndof < 1 || in->ndof > OTG_MAX_DOF)
 		return PRIMO_EINVAL;
 	if (in->iface != OTG_IFACE_POSITION && in->iface != OTG_IFACE_VELOCITY)
@@ -96,12 +396,25 @@ int otg_input_check(const otg_input_t *in, int *dof_out)
 	for (int i = 0; i < in->ndof; i++) {
 		const int rc = check_dof(in, i);
 		if (rc != 0) {
-			if (dof_out)
-				*dof_out = i;
+			*dof_out = i;
 			return rc;
 		}
 	}
 	return 0;
+}
+
+int otg_input_check(const otg_input_t *in, int *dof_out)
+{
+	int dof = -1;
+	int rc = check_basic(in, &dof);
+	if (rc == 0) {
+		otg_input_t sc;
+		otg_scale_t xf;
+		rc = scale_input(in, &sc, &xf, &dof);
+	}
+	if (dof_out)
+		*dof_out = dof;
+	return rc;
 }
 
 /* ---- output ----------------------------------------------------------- */
@@ -224,17 +537,34 @@ static double snap_tol(double T)
 	return 1e-10 * fmax(1.0, T);
 }
 
-static bool in_block(const otg_step1_t *s1, double T)
+/* Width above a blocked interval's lower edge where step 2 is asked
+ * before the duration counts as blocked: the edge is a double root of its
+ * family, known to the square root of the state's rounding only (a state
+ * fed back along a profile that ends at that edge moved it 2.2e-10 past
+ * the remaining duration; step 2 still meets that duration). */
+static double soft_tol(double T)
 {
+	return 1e-7 * fmax(1.0, T);
+}
+
+/* Is T in a blocked interval of DOF i (step 2 asked near a lower edge)? */
+static bool in_block(otg_work_t *w, int i, double T)
+{
+	const otg_step1_t *s1 = &w->s1[i];
 	const double tol = snap_tol(T);
-	for (int b = 0; b < s1->nblock; b++)
-		if (T > s1->block_lo[b] + tol && T < s1->block_hi[b] - tol)
-			return true;
+	for (int b = 0; b < s1->nblock; b++) {
+		if (!(T > s1->block_lo[b] + tol && T < s1->block_hi[b] - tol))
+			continue;
+		otg_prof_t pf;
+		if (T <= s1->block_lo[b] + soft_tol(T) && otg_dof_step2(&w->pr[i], T, &pf) == 0)
+			continue;
+		return true;
+	}
 	return false;
 }
 
 /* Smallest T >= lower bound that is in no DOF's blocked interval. */
-static double sync_duration(const otg_input_t *in, const otg_work_t *w, double lower)
+static double sync_duration(const otg_input_t *in, otg_work_t *w, double lower)
 {
 	double best = INFINITY;
 	for (int i = -1; i < in->ndof; i++) {
@@ -253,7 +583,7 @@ static double sync_duration(const otg_input_t *in, const otg_work_t *w, double l
 				continue;
 			bool ok = true;
 			for (int k = 0; k < in->ndof && ok; k++)
-				if (in->selected[k] && in_block(&w->s1[k], c))
+				if (in->selected[k] && in_block(w, k, c))
 					ok = false;
 			if (ok)
 				best = c;
@@ -415,7 +745,7 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T)
 	return bad;
 }
 
-static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
+static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, double tmax)
 {
 	const uint8_t n = in->ndof;
 	traj_clear(out, n);
@@ -435,6 +765,15 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		otg_dof_brake(pr);
 		if (pr->nbrake > 0)
 			out->flags |= OTG_FLAG_BRAKING;
+		/* a lower bound of the duration: the brake, then the distance
+		 * left at the velocity limit */
+		double tlow = 0.0;
+		for (uint8_t k = 0; k < pr->nbrake; k++)
+			tlow += pr->tb[k];
+		if (!pr->velocity)
+			tlow += fabs(pr->pt - pr->pb) / dmax_(pr->lim.vmax, -pr->lim.vmin);
+		if (!(tlow <= tmax))
+			return PRIMO_EINFEASIBLE;
 		if (otg_dof_step1(pr, &w->s1[i]) != 0)
 			return PRIMO_EINTERNAL;
 		out->dof_min_duration_s[i] = w->s1[i].T[0];
@@ -442,6 +781,9 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		if (w->s1[i].T[0] > lower)
 			lower = w->s1[i].T[0];
 	}
+	/* beyond the duration cap (in the scaled time unit): no such motion */
+	if (!(lower <= tmax))
+		return PRIMO_EINFEASIBLE;
 	enum otg_sync used = in->sync;
 	if (used == OTG_SYNC_PHASE)
 		used = OTG_SYNC_TIME;
@@ -452,13 +794,27 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		any_sync = any_sync || dof_synced(in, i);
 	if (any_sync) {
 		T = sync_duration(in, w, lower);
-		if (!(T <= OTG_MAX_DURATION_S))
-			return PRIMO_EINTERNAL;
+		if (!(T <= tmax))
+			return PRIMO_EINFEASIBLE;
 	}
 	for (int i = 0; i < n; i++)
 		if (!in->selected[i])
 			traj_hold(in->p0[i], in->v0[i], in->a0[i], &out->dof[i]);
-	int bad = sync_all(in, w, T);
+	/* phase synchronization first where the limiting DOF's own minimum is
+	 * the duration: every DOF a scaled copy of its step-1 profile, no
+	 * step 2 (else, or where that fails, step 2 for every DOF and phase
+	 * synchronization after it) */
+	bool phased = false;
+	if (in->sync == OTG_SYNC_PHASE && phase_sync(in, w, out->flags)) {
+		phased = true;
+		for (int i = 0; i < n && phased; i++)
+			phased = !in->selected[i] || fabs(w->prof[i].T - T) <= snap_tol(T);
+		if (!phased)
+			for (int i = 0; i < n; i++)
+				if (in->selected[i])
+					w->prof[i] = w->s1[i].prof[0];
+	}
+	int bad = phased ? -1 : sync_all(in, w, T);
 	if (bad >= 0) {
 		/* a duration infeasible for DOF bad: most likely a blocked
 		 * interval that step 1 missed. Its end is the smallest
@@ -467,7 +823,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		bool found = false;
 		for (int k = 0; k < 24 && !found; k++) {
 			hi = hi * 1.5 + 1e-3;
-			if (hi > OTG_MAX_DURATION_S)
+			if (hi > tmax)
 				break;
 			found = otg_dof_step2(&w->pr[bad], hi, &w->prof[bad]) == 0;
 			if (!found)
@@ -495,7 +851,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 		rc = PRIMO_EINTERNAL;
 	}
 	if (in->sync == OTG_SYNC_PHASE) {
-		if (rc == 0 && phase_sync(in, w, out->flags))
+		if (rc == 0 && (phased || phase_sync(in, w, out->flags)))
 			out->sync_used = OTG_SYNC_PHASE;
 		else
 			out->flags |= OTG_FLAG_PHASE_FALLBACK;
@@ -514,19 +870,37 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w)
 
 int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 {
-	int rc = otg_input_check(in, NULL);
+	int dof;
+	int rc = check_basic(in, &dof);
 	if (rc != 0) {
 		hold_still(in, out);
+		(void)traj_sanitize(in, out);
+		return rc;
+	}
+	otg_input_t sc;
+	otg_scale_t xf;
+	rc = scale_input(in, &sc, &xf, &dof);
+	if (rc != 0) {
+		hold_still(&sc, out);
+		traj_unscale(in, &xf, out);
+		(void)traj_sanitize(in, out);
 		return rc;
 	}
 	otg_work_t w;
-	rc = calculate(in, out, &w);
-	if (rc != 0 && !(out->flags & OTG_FLAG_FALLBACK)) {
+	rc = calculate(&sc, out, &w, ldexp(OTG_MAX_DURATION_S, -xf.t));
+	if (rc == PRIMO_EINFEASIBLE) {
+		hold_still(&sc, out);
+	} else if (rc != 0 && !(out->flags & OTG_FLAG_FALLBACK)) {
 		/* nothing usable: every selected DOF brakes to rest */
 		const uint32_t fl = out->flags;
-		hold_still(in, out);
+		hold_still(&sc, out);
 		out->flags = fl | OTG_FLAG_FALLBACK;
 		out->sync_used = OTG_SYNC_NONE;
+	}
+	traj_unscale(in, &xf, out);
+	if (!traj_sanitize(in, out)) {
+		out->flags |= OTG_FLAG_FALLBACK;
+		rc = PRIMO_EINTERNAL;
 	}
 	return rc;
 }

@@ -4,7 +4,8 @@
  *
  * Environment: OTG_RANDOM_SEED (default 20260314), OTG_RANDOM_CASES (default
  * 120000, also in the -m32 build), OTG_RANDOM_PRINT (failing cases printed,
- * default 10). Every case is generated from (seed, case index) alone, so a
+ * default 10), OTG_RANDOM_FIRST (index of the first case, default 0: one
+ * case alone is OTG_RANDOM_FIRST=i OTG_RANDOM_CASES=1). Every case is generated from (seed, case index) alone, so a
  * failure is reproducible; it is printed as ONE JSON line in otg-solve's
  * input format (extra keys "case", "seed", "reason" are ignored by otg-solve).
  * OTG_RANDOM_REPLAY=FILE instead checks every otg-solve input line of FILE
@@ -127,10 +128,11 @@ static double alo(const otg_input_t *in, int i)
 }
 
 /* Velocity peak reached from (v, a) when the acceleration is brought to 0
- * with full jerk: v + a|a| / (2 jmax). */
+ * with full jerk: v + a|a| / (2 jmax) (in this order: no overflow or
+ * underflow at scales 1e-300 to 1e300). */
 static double v_peak(double v, double a, double j)
 {
-	return v + a * fabs(a) / (2.0 * j);
+	return v + a * (fabs(a) / (2.0 * j));
 }
 
 /* Feasible target (vt, at) for limits: at^2/(2 jmax) <= min(vmax - vt, vt - vmin). */
@@ -324,6 +326,12 @@ static bool beyond_now(const otg_input_t *in, int i, double margin)
 	return v > vh || v < vl || pk > vh || pk < vl;
 }
 
+/* Opposite signs (no product: it underflows at 1e-300 scales). */
+static bool opposite(double x, double y)
+{
+	return (x < 0.0 && y > 0.0) || (x > 0.0 && y < 0.0);
+}
+
 /* Excess of x beyond [lo, hi] (0 inside). */
 static double excess(double x, double lo, double hi)
 {
@@ -362,7 +370,7 @@ static bool check_braking_segment(checker_t *c, int i, int k, const otg_segment_
 		return cfail(c, "dof %d: braking segment %d: acceleration excess grows from %.17g to %.17g", i, k,
 			ea0, ea1);
 	}
-	if (ea0 > tol_a && !(s->j * s->a < 0.0)) {
+	if (ea0 > tol_a && !(opposite(s->j, s->a))) {
 		return cfail(c, "dof %d: braking segment %d: a=%.17g beyond its limit, but j=%.17g", i, k, s->a,
 			s->j);
 	}
@@ -371,11 +379,35 @@ static bool check_braking_segment(checker_t *c, int i, int k, const otg_segment_
 	}
 	const double ev0 = excess(s->v, vl, vh), ev1 = excess(v1, vl, vh);
 	const bool a_out = (s->a > 0.0 && v1 > vh) || (s->a < 0.0 && v1 < vl);
-	if (ev1 > ev0 + tol_v && !(a_out && s->j * s->a < 0.0)) {
+	if (ev1 > ev0 + tol_v && !(a_out && opposite(s->j, s->a))) {
 		return cfail(c, "dof %d: braking segment %d: velocity excess grows from %.17g to %.17g (a=%.17g, "
 			"j=%.17g)", i, k, ev0, ev1, s->a, s->j);
 	}
 	return true;
+}
+
+/* The case's natural time: over the selected DOFs the largest of the
+ * shorter of its jerk time (amax / jmax) and the time its motion takes at
+ * that jerk (cbrt(|dp| / j), sqrt(|v| / j), |a| / j). Durations are
+ * compared relative to max(T, this): a DOF that ends 1e-10 of it before
+ * a short remaining duration is synchronized at any scale. */
+static double t_natural(const otg_input_t *in)
+{
+	double tn = 0.0;
+	for (int i = 0; i < in->ndof; i++) {
+		if (!in->selected[i]) {
+			continue;
+		}
+		const double j = in->jmax[i];
+		const double tj = fmax(in->amax[i], -alo(in, i)) / j;
+		double tm = fmax(fmax(sqrt(fabs(in->v0[i]) / j), sqrt(fabs(in->vt[i]) / j)),
+			fmax(fabs(in->a0[i]) / j, fabs(in->at[i]) / j));
+		if (in->iface == OTG_IFACE_POSITION) {
+			tm = fmax(tm, cbrt(fabs(in->pt[i] - in->p0[i]) / j));
+		}
+		tn = fmax(tn, tm > 0.0 ? fmin(tj, tm) : tj);
+	}
+	return tn;
 }
 
 static bool check_dof(checker_t *c, int i)
@@ -437,8 +469,13 @@ static bool check_dof(checker_t *c, int i)
 			vn = d->v_end;
 			an = d->a_end;
 		}
-		if (fabs(p1 - pn) > 1e-10 * (mp + mag_p) || fabs(v1 - vn) > 1e-10 * (mv + mag_v) ||
-		    fabs(a1 - an) > 1e-10 * (ma + mag_a)) {
+		/* plus what the rounding of the absolute segment times (a few
+		 * ulps of t1) does to a segment's end: a 1e-5 s jerk ramp at
+		 * t = 316 s is known to 1e-8 of its length only */
+		const double ut = 4.0 * 2.220446049250313e-16 * fabs(t1);
+		const double up = ut * (fabs(v1) + fabs(vn)), uv = ut * (fabs(a1) + fabs(an)), ua = ut * fabs(s->j);
+		if (fabs(p1 - pn) > 1e-10 * (mp + mag_p) + up || fabs(v1 - vn) > 1e-10 * (mv + mag_v) + uv ||
+		    fabs(a1 - an) > 1e-10 * (ma + mag_a) + ua) {
 			return cfail(c, "dof %d: discontinuity after segment %d at t=%.17g: (%.17g, %.17g, %.17g) "
 				"vs (%.17g, %.17g, %.17g)", i, k, t1, p1, v1, a1, pn, vn, an);
 		}
@@ -467,7 +504,7 @@ static bool check_dof(checker_t *c, int i)
 		if (s->j != 0.0) {
 			const double tx = -s->a / s->j;
 			if (tx > 0.0 && tx < dt) {
-				vx[nv++] = s->v - s->a * s->a / (2.0 * s->j);
+				vx[nv++] = s->v - s->a * (s->a / (2.0 * s->j));
 			}
 		}
 		for (int e = 0; e < nv; e++) {
@@ -486,9 +523,10 @@ static bool check_dof(checker_t *c, int i)
 	 * to a few ulps of those times only (a 5e-11 s ramp after 2.3 s carries
 	 * 1e-5 of its length): that rounding, u, times the rates it multiplies,
 	 * is allowed on top. */
+	double Mp = 0.0, Mv = 0.0, Ma = 0.0;
 	if (d->nseg > 0) {
 		double p = in->p0[i], v = in->v0[i], a = in->a0[i];
-		double Mp = 0.0, Mv = 0.0, Ma = 0.0, ea = 0.0, ev = 0.0;
+		double ea = 0.0, ev = 0.0;
 		for (int k = 0; k < d->nseg; k++) {
 			const double dt = seg_end(d, k) - d->seg[k].t0_s, j = d->seg[k].j;
 			const double u = 4.0 * 2.220446049250313e-16 * fmax(fabs(seg_end(d, k)), fabs(d->seg[k].t0_s));
@@ -519,19 +557,29 @@ static bool check_dof(checker_t *c, int i)
 		}
 	}
 	/* target */
+	/* relative to the DOF's values and to the motion's own magnitude (no
+	 * absolute floor: at any scale, 1e-300 to 1e300) */
+	/* plus 1e-10 of the DOF's own scales mag_p, mag_v (1e-12 of mag_a) and
+	 * the rounding of the absolute segment times (a few ulps of the end
+	 * time) times the rates: a DOF with almost no motion of its own,
+	 * synchronized to a long duration, keeps the rounding of its limits'
+	 * scale (seed 77896560 #144151: 2.2e-11 in v at vmax 10.6, jmax 2697) */
+	const double ue = 8.0 * 2.220446049250313e-16 * d->end_s;
 	if (in->iface == OTG_IFACE_POSITION) {
-		const double tp = 1e-8 * fmax(1.0, fmax(fabs(in->p0[i]), fabs(in->pt[i])));
+		const double tp = 1e-8 * (fmax(fabs(in->p0[i]), fabs(in->pt[i])) + Mp) + 1e-10 * mag_p + ue * mag_v;
 		if (!(fabs(d->p_end - in->pt[i]) <= tp)) {
 			return cfail(c, "dof %d: ends at p=%.17g, target %.17g", i, d->p_end, in->pt[i]);
 		}
 	}
-	if (!(fabs(d->v_end - in->vt[i]) <= 1e-8 * fmax(1.0, mag_v))) {
+	if (!(fabs(d->v_end - in->vt[i]) <= 1e-8 * (fmax(fabs(in->v0[i]), fabs(in->vt[i])) + Mv) + 1e-10 * mag_v +
+		ue * mag_a)) {
 		return cfail(c, "dof %d: ends at v=%.17g, target %.17g", i, d->v_end, in->vt[i]);
 	}
-	if (!(fabs(d->a_end - in->at[i]) <= 1e-10 * fmax(1.0, mag_a))) {
+	if (!(fabs(d->a_end - in->at[i]) <= 1e-10 * (fmax(fabs(in->a0[i]), fabs(in->at[i])) + Ma) + 1e-12 * mag_a +
+		ue * jm)) {
 		return cfail(c, "dof %d: ends at a=%.17g, target %.17g", i, d->a_end, in->at[i]);
 	}
-	const double T = tr->duration_s, tolT = 1e-9 * fmax(1.0, T);
+	const double T = tr->duration_s, tolT = 1e-9 * T + 1e-8 * t_natural(in);
 	if (!(d->end_s <= T + tolT) || !(d->end_s >= tr->dof_min_duration_s[i] - tolT)) {
 		return cfail(c, "dof %d: end %.17g outside [own minimum %.17g, duration %.17g]", i, d->end_s,
 			tr->dof_min_duration_s[i], T);
@@ -717,7 +765,7 @@ static bool check_case(checker_t *c, int rc)
 	}
 	/* the duration is the last end, or min_duration when that is longer (as
 	 * in ruckig, also where the DOFs are not synchronized) */
-	const double tolT = 1e-9 * fmax(1.0, T);
+	const double tolT = 1e-9 * T + 1e-8 * t_natural(in);
 	if (fabs(max_end - T) > tolT && !(T > max_end && fabs(T - in->min_duration_s) <= tolT)) {
 		return cfail(c, "duration %.17g, but the last DOF ends at %.17g (min_duration %.17g)", T, max_end,
 			in->min_duration_s);
@@ -1024,11 +1072,12 @@ static void test_random_cases(void **state)
 	}
 	const uint64_t seed = env_ulong("OTG_RANDOM_SEED", DEFAULT_SEED);
 	const unsigned long n = env_ulong("OTG_RANDOM_CASES", DEFAULT_CASES);
+	const unsigned long first = env_ulong("OTG_RANDOM_FIRST", 0u);
 	static otg_traj_t tr; /* test-local storage, too big for some stacks */
 	stats_t st;
 	memset(&st, 0, sizeof st);
 	st.max_printed = env_ulong("OTG_RANDOM_PRINT", MAX_PRINTED);
-	for (unsigned long idx = 0; idx < n; idx++) {
+	for (unsigned long idx = first; idx < first + n; idx++) {
 		run_one(seed, idx, &tr, &st);
 	}
 	printf("otg random: seed %llu, %lu cases (%lu beyond limits, %lu velocity interface, %lu phase used, "
@@ -1057,117 +1106,169 @@ static void test_random_cases(void **state)
  * one period before the end lasts one period and passes check_case(), so it
  * reaches the target. (The end itself is left out: a state a rounding error
  * past a moving target needs a long way back, for ruckig as well.)
- * OTG_CYCLE_CASES overrides the count (default 400).
+ * Each case runs twice: with its targets, and with every target at rest
+ * (vt = at = 0: the controller's common case). Then the closed-loop cases
+ * a soak found (closed_loop_regressions[]).
+ * OTG_CYCLE_CASES overrides the count (default 400 per mode),
+ * OTG_CYCLE_FIRST the first case index (default 0).
  */
+/* One closed-loop run of case idx of seed (at_rest: its targets' v and a
+ * set to 0). Returns -1 when the case is not one for the closed loop (not
+ * time sync, or starting beyond the limits), 0 when it passes, 1 when it
+ * fails (printed); *steps counts the cycles. */
+static int closed_loop_case(uint64_t seed, unsigned long idx, bool at_rest, unsigned long *steps, bool print)
+{
+	static otg_traj_t tr;
+	gen_case_t g;
+	gen(seed, idx, &g);
+	otg_input_t in = g.in;
+	bool skip = in.sync != OTG_SYNC_TIME;
+	for (int i = 0; i < in.ndof; i++) {
+		skip = skip || beyond_now(&in, i, 1e-6);
+		if (at_rest) {
+			in.vt[i] = 0.0;
+			in.at[i] = 0.0;
+		}
+	}
+	if (skip) {
+		return -1;
+	}
+	g.in = in;
+	in.min_duration_s = 0.0;
+	const otg_input_t start = in;
+	int rc = otg_calculate(&in, &tr);
+	const double T0 = tr.duration_s;
+	if (rc != 0 || !(T0 > 0.0)) {
+		return 0; /* the random test reports calculation failures */
+	}
+	const double dt = T0 / 160.0;
+	const int nsteps = 159; /* the last period is checked by a plain calculation */
+	/* The fed-back state and the computed profiles carry rounding errors
+	 * (taken as 1e-14 relative); where the rest of a profile is a short
+	 * jerk pulse, the remaining time depends on them like
+	 * cbrt(6 dp / j) + sqrt(4 dv / j) + da / j: allowed 4 times that. */
+	double tolT = 1e-7 * T0;
+	{
+		double worst = 0.0;
+		for (int i = 0; i < in.ndof; i++) {
+			const double j = in.jmax[i];
+			const double dp = in.iface == OTG_IFACE_POSITION ? 1e-14 * (fabs(in.p0[i]) + fabs(in.pt[i])) : 0.0;
+			const double dv = 1e-14 * fmax(fmax(in.vmax[i], -vlo(&in, i)), fabs(in.vt[i]));
+			const double da = 1e-14 * fmax(fmax(in.amax[i], -alo(&in, i)), fabs(in.at[i]));
+			worst = fmax(worst, cbrt(6.0 * dp / j) + sqrt(4.0 * dv / j) + da / j);
+		}
+		tolT += 4.0 * worst;
+	}
+	double T_prev = T0;
+	char why[400] = "";
+	for (int k = 0; k < nsteps && why[0] == '\0'; k++) {
+		otg_state_t next;
+		rc = otg_cycle(&in, dt, &tr, &next);
+		(*steps)++;
+		if (rc != 0) {
+			snprintf(why, sizeof why, "step %d: otg_cycle returned %d", k, rc);
+			break;
+		}
+		const double T = tr.duration_s;
+		if (k > 0 && fabs(T - (T_prev - dt)) > tolT) {
+			snprintf(why, sizeof why, "step %d: duration %.17g, expected %.17g - %.17g", k, T, T_prev, dt);
+			break;
+		}
+		if (k % 8 == 0) {
+			checker_t c = { &in, &g, &tr, "", false, { 0.0 } };
+			if (!check_case(&c, rc)) {
+				snprintf(why, sizeof why, "step %d: %s", k, c.why);
+				break;
+			}
+		}
+		for (int i = 0; i < in.ndof; i++) {
+			if (!in.selected[i]) {
+				continue;
+			}
+			const double vh = in.vmax[i], vl = vlo(&in, i), ah = in.amax[i], al = alo(&in, i);
+			const double tv = 1e-9 * fmax(vh, -vl), ta = 1e-9 * fmax(ah, -al);
+			if (next.a[i] > ah + ta || next.a[i] < al - ta ||
+			    (in.iface == OTG_IFACE_POSITION && (next.v[i] > vh + tv || next.v[i] < vl - tv))) {
+				snprintf(why, sizeof why, "step %d: dof %d leaves the limits: v=%.17g a=%.17g", k, i,
+					next.v[i], next.a[i]);
+				break;
+			}
+		}
+		for (int i = 0; i < in.ndof; i++) {
+			in.p0[i] = next.p[i];
+			in.v0[i] = next.v[i];
+			in.a0[i] = next.a[i];
+		}
+		T_prev = T;
+	}
+	if (why[0] == '\0') {
+		/* one period before the end: the rest is one period long and
+		 * reaches the target (check_case) */
+		rc = otg_calculate(&in, &tr);
+		checker_t c = { &in, &g, &tr, "", false, { 0.0 } };
+		if (!check_case(&c, rc)) {
+			snprintf(why, sizeof why, "last period: %s", c.why);
+		} else if (fabs(tr.duration_s - (T_prev - dt)) > tolT) {
+			snprintf(why, sizeof why, "last period: duration %.17g, expected %.17g", tr.duration_s,
+				T_prev - dt);
+		}
+	}
+	if (why[0] == '\0') {
+		return 0;
+	}
+	if (print) {
+		printf("FAIL closed loop%s, case %lu (dt %.17g): %s\n", at_rest ? " (targets at rest)" : "", idx, dt, why);
+		print_case(&start, seed, idx, why);
+		printf("input of the failing step (otg-solve line):\n");
+		print_case(&in, seed, idx, why);
+	}
+	return 1;
+}
+
+/* Closed-loop cases a soak found (seed, case index; the seed as the
+ * closed-loop test derives it, OTG_RANDOM_SEED ^ 0xC1C1E). */
+static const struct {
+	uint64_t seed;
+	unsigned long idx;
+	bool at_rest;
+} closed_loop_regressions[] = {
+	/* issue 11: seed 7 #6982, the remaining duration jumped from 1.99 s
+	 * to 12.39 s at step 98 (a lower block edge 2.2e-10 s below it) */
+	{ 7u ^ 0xC1C1Eu, 6982u, false },
+	/* soak, seeds 161803 #548 and 31337 #278 (-m32): one period before the
+	 * end a DOF ends 8.5e-10 s and 3.7e-11 s before the 0.2 s and 0.03 s
+	 * left, its extremal profile within 1e-8 of the case's natural time */
+	{ 161803u ^ 0xC1C1Eu, 548u, false },
+	{ 31337u ^ 0xC1C1Eu, 278u, false },
+};
+
 static void test_cycle_closed_loop(void **state)
 {
 	(void)state;
 	const uint64_t seed = env_ulong("OTG_RANDOM_SEED", DEFAULT_SEED) ^ 0xC1C1Eu;
 	const unsigned long n = env_ulong("OTG_CYCLE_CASES", 400u);
-	static otg_traj_t tr;
-	unsigned long failed = 0, steps = 0, done = 0;
-	for (unsigned long idx = 0; done < n && idx < 20u * n; idx++) {
-		gen_case_t g;
-		gen(seed, idx, &g);
-		otg_input_t in = g.in;
-		bool skip = in.sync != OTG_SYNC_TIME;
-		for (int i = 0; i < in.ndof; i++) {
-			skip = skip || beyond_now(&in, i, 1e-6);
-		}
-		if (skip) {
-			continue;
-		}
-		done++;
-		in.min_duration_s = 0.0;
-		const otg_input_t start = in;
-		int rc = otg_calculate(&in, &tr);
-		const double T0 = tr.duration_s;
-		if (rc != 0 || !(T0 > 0.0)) {
-			continue; /* the random test reports calculation failures */
-		}
-		const double dt = T0 / 160.0;
-		const int nsteps = 159; /* the last period is checked by a plain calculation */
-		/* The fed-back state and the computed profiles carry rounding errors
-		 * (taken as 1e-14 relative); where the rest of a profile is a short
-		 * jerk pulse, the remaining time depends on them like
-		 * cbrt(6 dp / j) + sqrt(4 dv / j) + da / j: allowed 4 times that. */
-		double tolT = 1e-7 * fmax(1.0, T0);
-		{
-			double worst = 0.0;
-			for (int i = 0; i < in.ndof; i++) {
-				const double j = in.jmax[i];
-				const double dp = in.iface == OTG_IFACE_POSITION ? 1e-14 * (fabs(in.p0[i]) + fabs(in.pt[i])) : 0.0;
-				const double dv = 1e-14 * fmax(fmax(in.vmax[i], -vlo(&in, i)), fabs(in.vt[i]));
-				const double da = 1e-14 * fmax(fmax(in.amax[i], -alo(&in, i)), fabs(in.at[i]));
-				worst = fmax(worst, cbrt(6.0 * dp / j) + sqrt(4.0 * dv / j) + da / j);
+	const unsigned long first = env_ulong("OTG_CYCLE_FIRST", 0u);
+	unsigned long failed = 0, steps = 0, done[2] = { 0, 0 }, nfail[2] = { 0, 0 };
+	for (int mode = 0; mode < 2; mode++) {
+		for (unsigned long idx = first; done[mode] < n && idx < first + 20u * n; idx++) {
+			const int r = closed_loop_case(seed, idx, mode == 1, &steps, failed < MAX_PRINTED);
+			if (r < 0) {
+				continue;
 			}
-			tolT += 4.0 * worst;
-		}
-		double T_prev = T0;
-		char why[400] = "";
-		for (int k = 0; k < nsteps && why[0] == '\0'; k++) {
-			otg_state_t next;
-			rc = otg_cycle(&in, dt, &tr, &next);
-			steps++;
-			if (rc != 0) {
-				snprintf(why, sizeof why, "step %d: otg_cycle returned %d", k, rc);
-				break;
-			}
-			const double T = tr.duration_s;
-			if (k > 0 && fabs(T - (T_prev - dt)) > tolT) {
-				snprintf(why, sizeof why, "step %d: duration %.17g, expected %.17g - %.17g", k, T, T_prev, dt);
-				break;
-			}
-			if (k % 8 == 0) {
-				checker_t c = { &in, &g, &tr, "", false, { 0.0 } };
-				if (!check_case(&c, rc)) {
-					snprintf(why, sizeof why, "step %d: %s", k, c.why);
-					break;
-				}
-			}
-			for (int i = 0; i < in.ndof; i++) {
-				if (!in.selected[i]) {
-					continue;
-				}
-				const double vh = in.vmax[i], vl = vlo(&in, i), ah = in.amax[i], al = alo(&in, i);
-				const double tv = 1e-9 * fmax(vh, -vl), ta = 1e-9 * fmax(ah, -al);
-				if (next.a[i] > ah + ta || next.a[i] < al - ta ||
-				    (in.iface == OTG_IFACE_POSITION && (next.v[i] > vh + tv || next.v[i] < vl - tv))) {
-					snprintf(why, sizeof why, "step %d: dof %d leaves the limits: v=%.17g a=%.17g", k, i,
-						next.v[i], next.a[i]);
-					break;
-				}
-			}
-			for (int i = 0; i < in.ndof; i++) {
-				in.p0[i] = next.p[i];
-				in.v0[i] = next.v[i];
-				in.a0[i] = next.a[i];
-			}
-			T_prev = T;
-		}
-		if (why[0] == '\0') {
-			/* one period before the end: the rest is one period long and
-			 * reaches the target (check_case) */
-			rc = otg_calculate(&in, &tr);
-			checker_t c = { &in, &g, &tr, "", false, { 0.0 } };
-			if (!check_case(&c, rc)) {
-				snprintf(why, sizeof why, "last period: %s", c.why);
-			} else if (fabs(tr.duration_s - (T_prev - dt)) > tolT) {
-				snprintf(why, sizeof why, "last period: duration %.17g, expected %.17g", tr.duration_s,
-					T_prev - dt);
-			}
-		}
-		if (why[0] != '\0') {
-			failed++;
-			if (failed <= MAX_PRINTED) {
-				printf("FAIL closed loop, case %lu (dt %.17g): %s\n", idx, dt, why);
-				print_case(&start, seed, idx, why);
-				printf("input of the failing step (otg-solve line):\n");
-				print_case(&in, seed, idx, why);
-			}
+			done[mode]++;
+			nfail[mode] += (unsigned long)r;
+			failed += (unsigned long)r;
 		}
 	}
-	printf("otg cycle closed loop: %lu cases, %lu cycles: %lu failed\n", done, steps, failed);
+	unsigned long nreg = 0;
+	for (size_t k = 0; k < sizeof closed_loop_regressions / sizeof closed_loop_regressions[0]; k++) {
+		const int r = closed_loop_case(closed_loop_regressions[k].seed, closed_loop_regressions[k].idx,
+			closed_loop_regressions[k].at_rest, &steps, true);
+		nreg += r >= 0;
+		failed += r > 0 ? 1u : 0u;
+	}
+	printf("otg cycle closed loop: %lu cases (%lu failed), %lu with targets at rest (%lu failed), %lu regression "
+		"cases, %lu cycles: %lu failed\n", done[0], nfail[0], done[1], nfail[1], nreg, steps, failed);
 	assert_int_equal(failed, 0);
 }
 
@@ -1233,7 +1334,18 @@ static const struct {
 	{ "{\"p0\":[0.0],\"pt\":[1.0],\"vt\":[0.5],\"at\":[1.0],\"vmax\":[1.0],\"amax\":[1.0],\"jmax\":[1.0]}", -1.0 },
 	{ "{\"p0\":[0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0],\"pt\":[1.0,-1.0,2.0,-2.0,0.0,0.001,1000.0,5.0],\"v0\":[0.1,-0.1,0,0,0.5,0,0,-0.2],\"vmax\":[1.0,1.0,1.0,1.0,1.0,1.0,1.0,2.0],\"amax\":[1.0,1.0,1.0,1.0,1.0,1.0,1.0,1.0],\"jmax\":[1.0,1.0,1.0,1.0,1.0,1.0,1.0,1.0],\"sync\":\"time\"}", -1.0 },
 	{ "{\"p0\":[0.0,0.0,0.0],\"pt\":[1.0,2.0,3.0],\"vmax\":[1.0,1.0,1.0],\"amax\":[1.0,1.0,1.0],\"jmax\":[1.0,1.0,1.0],\"selected\":[false,false,true],\"sync\":\"phase\"}", -1.0 },
-	{ "{\"p0\":[0.0,0.0],\"pt\":[1.0,2.0],\"vmax\":[1.0,1.0],\"amax\":[1.0,1.0],\"jmax\":[1.0,1.0],\"min_duration\":50000.0}", -1.0 },
+	{ "{\"p0\":[0.0,0.0],\"pt\":[1.0,2.0],\"vmax\":[1.0,1.0],\"amax\":[1.0,1.0],\"jmax\":[1.0,1.0],\"min_duration\":50000.0}", -1.0 },	/* soak, seed 987654321 #383160 and #467300: DOFs with almost no motion
+	 * of their own synchronized to several seconds end 3e-12 and 2e-14
+	 * off in v, rounding of their velocity limits (see check_dof) */
+	{ "{\"p0\":[451.3192476826294,1663.666955370221,44.332377969393654,-554.3940566455227,-577.9437637916351,-132.70321261322118,-1642.3098397720553,-2279.65074001695],\"v0\":[-144.04272556441657,0,216.1622638593837,0,-28.854075646755547,0,0,0],\"a0\":[-118.06064511086848,8412.659743904256,0,-0.26250565605378995,406.5595210113945,-16.92449160155695,0,-1839.3025865126708],\"pt\":[-1728.6021936705924,8322.054127188036,1576.0485472571147,-554.3940566455227,-224.82309394000458,-692.2343411241418,-2639.321664017184,-1672.3022382318545],\"vt\":[261.60976850062644,-5109.157397422028,0,0,0,-0.4202946648609318,-1871.9055928835771,-164.46827105458743],\"at\":[3.2890607102702063,-10610.679526965425,7.22080308127272,0,0,-23.540993330305817,0,0],\"vmax\":[350.13992080286306,17255.887111988755,261.9831001939441,29.53538459059074,185.64569702211227,7.158547141492369,1871.9055928835771,249.50598881027761],\"amax\":[2583.590735228122,23997.91539892257,19.10560785537944,57.096214434299014,794.0298964076528,626.3908000660789,220.30557873854025,2069.5646698632195],\"jmax\":[133.68454504463378,7648.742274682844,225.59945290368591,6868.299585386254,540.4494458909649,366.4921365293958,501.7353219705194,12996.763935034063],\"selected\":[true,true,true,true,true,true,true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", -1.0 },
+	{ "{\"p0\":[-0.15151056847538377,0.15563557037497025,0.07946603248366033,-0.202918976165877,0.34374272965227753,-0.33062110106925835,-0.06994516962264745],\"v0\":[0.013807917795415812,0.17117320746747894,-0.03613082726607318,0.27585157532488197,-0.11397773659862005,0.008656296389379986,0],\"a0\":[-0.012646993809300289,0.008273615234616893,0,0,0,7.833639093263811e-05,-0.00021074679485094672],\"pt\":[0.35979476768102747,-0.210581436487268,-0.29209592032279785,-0.8862594217938429,0.051665219951110564,-0.8478077450101655,-0.06994516962264745],\"vt\":[0,0.0020950459412470424,0,-0.3675309858554716,0.17866295912004032,-0.008817645139380104,0],\"at\":[0,0,0,0,-0.005491814598972289,0,0],\"vmax\":[0.016880450650644564,0.3999392945354184,0.05869732528155523,0.48533894446869,0.19891965001364992,0.009122826598437021,0.030396181604032516],\"amax\":[0.15564685976052722,0.12574245140924184,0.6541411807418032,0.09253914673922456,0.011516387849358288,0.02069015309626628,0.038841824102485496],\"jmax\":[0.978080793860834,0.031958460376339204,0.06785400632494248,0.012754229184150522,0.31384036694506373,0.017691145531058654,1.6199798435145059],\"selected\":[true,true,true,true,true,true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":138.99337225889917}", -1.0 },
+	/* soak, seed 77896560 #144151: a DOF stopping from a0 = 0.2, synchronized
+	 * to 20 s, ends 2.2e-11 off in v (vmax 10.6, jmax 2697) */
+	{ "{\"p0\":[-358.8735401088857,-390.81287544849175,491.3771525323249,121.44281998199979,-162.1063954933307,-45.50064769130237,-424.9265731296516],\"v0\":[0,0,0,-18.045875216791494,-27.992268754672,39.86901866638411,118.95527550261897],\"a0\":[-8.168288406124136,26.180577037825515,0.19888737542781953,-240.17324410788706,0,4.516223616709048,0],\"pt\":[-770.0206135645606,83.14169143203628,491.3771525323249,1122.2301345486956,102.5255699601492,-45.50064769130237,-1020.3674443242879],\"vt\":[0.7313395361007089,0,0,36.18855658503892,0,14.258963456533039,0],\"at\":[3.251169173054521,0,0,0,0,0,0],\"vmax\":[20.56451829911637,18.644193750159456,10.586058236374678,98.71716261856969,24.656645986920623,107.88648464119673,476.0365728341828],\"amax\":[222.1294881478112,151.05973680191678,11.961880001296434,573.0472979994216,87.42776683968675,19.53507766313344,10.383676394464876],\"jmax\":[30.103534958063,918.0492815270107,2697.022996281689,1027.817259644917,460.94426345969424,200.26907532847727,3077.155094901257],\"vmin\":[-16.862428486975357,-29.882688007303724,-4.340132261865439,-46.68002566989019,-36.699336938836474,-100.62667980834652,-488.65497150066324],\"selected\":[true,true,true,true,true,true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", -1.0 },
+	/* soak, seed 3081500412 #3302: a DOF at rest on its position with a
+	 * target acceleration took "the rest is one jerk ramp" with the ramp's
+	 * own velocity change (3e-11) left over, within 2e-13 vmax */
+	{ "{\"p0\":[108.7259248792554,495.1413024860256],\"v0\":[0,0],\"a0\":[0,0],\"pt\":[108.7259248792554,495.1413024860256],\"vt\":[0,0],\"at\":[0,-0.00035406792456171843],\"vmax\":[168.38105150596692,560.0192782857631],\"amax\":[587.7626395622442,22.081412216254744],\"jmax\":[129.3656237058563,2118.384982081079],\"selected\":[true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", -1.0 },
 };
 
 /* Every edge case passes the property checks (and, where known, has the exact duration). */
@@ -1256,7 +1368,7 @@ static void test_edge_cases(void **state)
 		checker_t c = { &g.in, &g, &tr, "", false, { 0.0 } };
 		(void)calc_and_check(&c, 0, &tr);
 		const double want = edge_cases[k].duration_s;
-		if (!c.failed && want >= 0.0 && fabs(tr.duration_s - want) > 1e-9 * fmax(1.0, want)) {
+		if (!c.failed && want >= 0.0 && fabs(tr.duration_s - want) > 1e-9 * want) {
 			cfail(&c, "duration %.17g, expected %.17g", tr.duration_s, want);
 		}
 		if (c.failed) {
@@ -1282,7 +1394,7 @@ static void test_edge_cases(void **state)
  */
 static bool same_T(double a, double b)
 {
-	return fabs(a - b) <= 1e-9 * fmax(1.0, fmax(fabs(a), fabs(b)));
+	return fabs(a - b) <= 1e-9 * fmax(fabs(a), fabs(b));
 }
 
 static void test_invariances(void **state)
@@ -1398,6 +1510,233 @@ static void test_invariances(void **state)
 	assert_int_equal(failed, 0);
 }
 
+
+/*
+ * The problem is scale-invariant: the OTG solves it in units of its own
+ * (otg.h, OTG_RANGE_EXP), so every scale from 1e-300 to 1e308 gives the
+ * right trajectory, and what double precision cannot represent is an input
+ * error (PRIMO_ERANGE), never "ok" with a trajectory that misses its target
+ * or its limits (the sweep of issue 11):
+ *  - 0 -> s at rest with every limit s: T_UNIT for every s = 10^e,
+ *    e = -300..308;
+ *  - random cases with every p, v, a, j and limit times 10^e, e = -300..300
+ *    step 20: the unscaled case's rc and its duration (1e-9);
+ *  - limits 1e308, pt = 1: (32 / 1e308)^(1/3);
+ *  - one quantity of 0 -> 1 at rest (pt, vmax, amax, v0, a0) at 10^e,
+ *    e = -300..300 step 5, the rest 1: ok and checked, or PRIMO_ERANGE, or
+ *    (only where the motion takes beyond 1e5 s) PRIMO_EINFEASIBLE; ok for
+ *    every |e| <= 12 that takes less than 1e4 s.
+ * Every ok is checked with check_case().
+ */
+static void test_scale_sweep(void **state)
+{
+	(void)state;
+	static otg_traj_t tr;
+	unsigned long failed = 0, n = 0, nrange = 0, ncap = 0;
+	for (int e = -300; e <= 308; e++) {
+		gen_case_t g;
+		memset(&g, 0, sizeof g);
+		const double s = pow(10.0, (double)e);
+		otg_input_init(&g.in, 1);
+		g.in.pt[0] = s;
+		g.in.vmax[0] = g.in.amax[0] = g.in.jmax[0] = s;
+		checker_t c = { &g.in, &g, &tr, "", false, { 0.0 } };
+		n++;
+		const int rc = calc_and_check(&c, 1, &tr);
+		if (!c.failed && fabs(tr.duration_s - T_UNIT) > 1e-12 * T_UNIT) {
+			cfail(&c, "duration %.17g, expected %.17g", tr.duration_s, T_UNIT);
+		}
+		if (c.failed || rc != 0) {
+			failed++;
+			printf("FAIL scale sweep, s = 1e%d (rc %d): %s\n", e, rc, c.why);
+		}
+	}
+	for (unsigned long idx = 0; idx < 20u; idx++) {
+		gen_case_t g0;
+		gen(DEFAULT_SEED ^ 0x5CA1Eu, idx, &g0);
+		g0.in.min_duration_s = fmax(g0.in.min_duration_s, 0.0);
+		const int rc0 = otg_calculate(&g0.in, &tr);
+		const double T0 = tr.duration_s;
+		for (int e = -300; e <= 300; e += 20) {
+			gen_case_t g = g0;
+			otg_input_t *in = &g.in;
+			const double s = pow(10.0, (double)e);
+			for (int i = 0; i < in->ndof; i++) {
+				in->p0[i] *= s;
+				in->pt[i] *= s;
+				in->v0[i] *= s;
+				in->vt[i] *= s;
+				in->a0[i] *= s;
+				in->at[i] *= s;
+				in->vmax[i] *= s;
+				in->vmin[i] *= s;
+				in->amax[i] *= s;
+				in->amin[i] *= s;
+				in->jmax[i] *= s;
+			}
+			checker_t c = { in, &g, &tr, "", false, { 0.0 } };
+			n++;
+			const int rc = rc0 == 0 ? calc_and_check(&c, 1, &tr) : otg_calculate(in, &tr);
+			if (rc != rc0) {
+				cfail(&c, "rc %d, unscaled %d", rc, rc0);
+			} else if (!c.failed && rc == 0 && fabs(tr.duration_s - T0) > 1e-9 * T0) {
+				cfail(&c, "duration %.17g, unscaled %.17g", tr.duration_s, T0);
+			}
+			if (c.failed) {
+				failed++;
+				printf("FAIL scale sweep, random case %lu x 1e%d: %s\n", idx, e, c.why);
+				print_case(in, DEFAULT_SEED ^ 0x5CA1Eu, idx, c.why);
+			}
+		}
+	}
+	{
+		gen_case_t g;
+		memset(&g, 0, sizeof g);
+		otg_input_init(&g.in, 1);
+		g.in.pt[0] = 1.0;
+		g.in.vmax[0] = g.in.amax[0] = g.in.jmax[0] = 1e308;
+		checker_t c = { &g.in, &g, &tr, "", false, { 0.0 } };
+		n++;
+		const int rc = calc_and_check(&c, 1, &tr);
+		const double want = cbrt(32.0 / 1e308);
+		if (!c.failed && fabs(tr.duration_s - want) > 1e-12 * want) {
+			cfail(&c, "duration %.17g, expected %.17g", tr.duration_s, want);
+		}
+		if (c.failed || rc != 0) {
+			failed++;
+			printf("FAIL scale sweep, limits 1e308 (rc %d): %s\n", rc, c.why);
+		}
+	}
+	/* almost at rest far from 0 (soak seed 583425380 #267402: a0 = 5.9e-6
+	 * at p0 = -0.31, velocity interface, was PRIMO_ERANGE: the positions
+	 * are 1.5e19 in the motion's units): no range error, and in the
+	 * position interface a checked trajectory */
+	for (int q = 0; q < 4; q++) {
+		gen_case_t g;
+		memset(&g, 0, sizeof g);
+		otg_input_t *in = &g.in;
+		otg_input_init(in, 1);
+		in->iface = q < 2 ? OTG_IFACE_VELOCITY : OTG_IFACE_POSITION;
+		in->vmax[0] = 14.0;
+		in->amax[0] = 1.2;
+		in->jmax[0] = 99.0;
+		in->p0[0] = q % 2 == 0 ? -0.3076656688633149 : 1e6;
+		in->pt[0] = in->p0[0];
+		in->a0[0] = q % 2 == 0 ? 5.9232224800129508e-06 : 1e-9;
+		checker_t c = { in, &g, &tr, "", false, { 0.0 } };
+		n++;
+		const int rc = otg_calculate(in, &tr);
+		if (rc != 0) {
+			cfail(&c, "rc %d", rc);
+		} else if (in->iface == OTG_IFACE_POSITION) {
+			(void)check_case(&c, rc);
+		}
+		if (c.failed) {
+			failed++;
+			printf("FAIL scale sweep, at rest far from 0, case %d: %s\n", q, c.why);
+			print_case(in, 0, 0, c.why);
+		}
+	}
+	static const char *const names[5] = { "pt", "vmax", "amax", "v0", "a0" };
+	for (int q = 0; q < 5; q++) {
+		for (int e = -300; e <= 300; e += 5) {
+			gen_case_t g;
+			memset(&g, 0, sizeof g);
+			otg_input_t *in = &g.in;
+			otg_input_init(in, 1);
+			in->pt[0] = 1.0;
+			in->vmax[0] = in->amax[0] = in->jmax[0] = 1.0;
+			const double x = pow(10.0, (double)e);
+			double est; /* a rough duration */
+			switch (q) {
+			case 0: in->pt[0] = x; est = x > 1.0 ? x + 2.0 : cbrt(x); break;
+			case 1: in->vmax[0] = x; est = 1.0 / fmin(x, 1.0) + 1.0 / sqrt(fmin(x, 1.0)); break;
+			case 2: in->amax[0] = x; est = 1.0 / fmin(x, 1.0); break;
+			case 3: in->v0[0] = x; in->vmax[0] = fmax(1.0, x); est = x > 1.0 ? x + 2.0 : 4.0; break;
+			default: in->a0[0] = x; in->amax[0] = fmax(1.0, x); est = x > 1.0 ? x * x : 4.0; break;
+			}
+			checker_t c = { in, &g, &tr, "", false, { 0.0 } };
+			n++;
+			const int rc = otg_calculate(in, &tr);
+			if (rc == 0) {
+				(void)check_case(&c, rc);
+			} else if (rc == PRIMO_ERANGE) {
+				nrange++;
+				if (abs(e) <= 12 && est < 1e4) {
+					cfail(&c, "PRIMO_ERANGE");
+				}
+			} else if (rc == PRIMO_EINFEASIBLE && est > 1e5) {
+				ncap++;
+			} else {
+				cfail(&c, "rc %d", rc);
+			}
+			if (c.failed) {
+				failed++;
+				printf("FAIL scale sweep, %s = 1e%d: %s\n", names[q], e, c.why);
+				print_case(in, 0, 0, c.why);
+			}
+		}
+	}
+	printf("otg scale sweep: %lu cases (%lu PRIMO_ERANGE, %lu beyond 1e5 s): %lu failed\n", n, nrange, ncap,
+		failed);
+	assert_int_equal(failed, 0);
+}
+
+/*
+ * Long synchronized durations (issue 11: a 2-DOF case reported 53 000 s
+ * while DOF 0 ended at 1.68 s; 18 of 100 durations from 1 000 to 100 000 s
+ * failed, and 21 of 100 min_durations): DOF 0 moves from (0.3, 0.2) to 1
+ * at rest while DOF 1 takes D (its distance at vmax 1, D + 2 s), and the
+ * same with min_duration D instead, for 100 D from 1e3 to 1e5 (log
+ * spaced): every case ok and checked (D + 2 > 1e5: PRIMO_EINFEASIBLE).
+ */
+static void test_long_durations(void **state)
+{
+	(void)state;
+	static otg_traj_t tr;
+	unsigned long failed = 0, n = 0;
+	for (int mode = 0; mode < 2; mode++) {
+		for (int k = 0; k < 100; k++) {
+			const double D = 1e3 * pow(10.0, 2.0 * (double)k / 99.0);
+			gen_case_t g;
+			memset(&g, 0, sizeof g);
+			otg_input_t *in = &g.in;
+			otg_input_init(in, 2);
+			for (int i = 0; i < 2; i++) {
+				in->vmax[i] = in->amax[i] = in->jmax[i] = 1.0;
+			}
+			in->pt[0] = 1.0;
+			in->v0[0] = 0.3;
+			in->a0[0] = 0.2;
+			if (mode == 0) {
+				in->pt[1] = D;
+			} else {
+				in->pt[1] = -0.5;
+				in->v0[1] = 0.1;
+				in->vt[1] = 0.2;
+				in->min_duration_s = D;
+			}
+			checker_t c = { in, &g, &tr, "", false, { 0.0 } };
+			n++;
+			if (mode == 0 && D + 2.0 > OTG_MAX_DURATION_S) {
+				const int rc = otg_calculate(in, &tr);
+				if (rc != PRIMO_EINFEASIBLE) {
+					cfail(&c, "rc %d beyond the duration cap", rc);
+				}
+			} else {
+				(void)calc_and_check(&c, 1, &tr);
+			}
+			if (c.failed) {
+				failed++;
+				printf("FAIL long duration %s %.17g: %s\n", mode == 0 ? "distance" : "min_duration", D, c.why);
+				print_case(in, 0, (unsigned long)k, c.why);
+			}
+		}
+	}
+	printf("otg long durations: %lu cases: %lu failed\n", n, failed);
+	assert_int_equal(failed, 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -1405,6 +1744,8 @@ int main(void)
 		cmocka_unit_test(test_cycle_closed_loop),
 		cmocka_unit_test(test_edge_cases),
 		cmocka_unit_test(test_invariances),
+		cmocka_unit_test(test_scale_sweep),
+		cmocka_unit_test(test_long_durations),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
