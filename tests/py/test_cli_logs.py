@@ -1,0 +1,195 @@
+"""`primo plot`, `primo dbc` and `primo monitor --input` on a candump log
+of a lockstep run (cli_rig.make_motion_log: the six drives enabled, a
+(1 - cos) move on every joint, then a set-point jump on drive 3 that ends
+in a following-error fault), and the bus-load model against primo-bus's own."""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import can
+import pytest
+
+from cli_rig import assert_one_line_error, fx, make_motion_log, primo
+
+CANTOOLS = Path(sys.executable).with_name("cantools")
+
+
+@pytest.fixture(scope="module")
+def motion_log(tmp_path_factory):
+    return make_motion_log(tmp_path_factory.mktemp("motion"))
+
+
+def _png(path: Path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
+    w, h = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    return w, h
+
+
+def test_plot_draws_axes_states_emcy_and_switches(motion_log, tmp_path):
+    ev = tmp_path / "switch.csv"
+    t0 = next(iter(can.LogReader(str(motion_log)))).timestamp
+    ev.write_text(f"# MP switch instants\nt,label\n{t0 + 0.15:.6f},MP1\n{t0 + 0.3:.6f},MP2 contact\n")
+    out = tmp_path / "m.png"
+    _, _, err = primo("plot", motion_log, "-o", out, "--events", ev, "--per-axis", check=0)
+    assert "drives 1, 2, 3, 4, 5, 6" in err and "2 MP switches" in err
+    assert re.search(r"[1-9]\d* EMCY", err), err  # the following error of drive 3
+    w, h = _png(out)
+    assert w > 600 and h > 900
+    for n in range(1, 7):
+        _png(tmp_path / f"m-axis{n}.png")
+    jl = tmp_path / "switch.jsonl"
+    jl.write_text(json.dumps({"t": t0 + 0.2, "label": "MP3"}) + "\n")
+    _, _, err = primo("plot", motion_log, "-o", tmp_path / "j.png", "--events", jl, "--axes", "3", check=0)
+    assert "drives 3" in err and "1 MP switches" in err
+
+
+def test_plot_motion_data(motion_log):
+    """What the plot draws: per-axis set-points and actuals, 402 states, EMCY."""
+    from primo_tools.cli import plot
+    from primo_tools.cli.logfile import read_log
+    from primo_tools.cli.monitor import build_layout
+    import argparse
+
+    lay = build_layout(argparse.Namespace(eds=[]))
+    d = plot.collect(list(read_log(motion_log)), lay)
+    assert sorted(d["sp"]) == sorted(d["act"]) == [1, 2, 3, 4, 5, 6]
+    ts, xs = d["sp"][1]
+    assert len(ts) >= 300 and max(xs) - min(xs) == pytest.approx(0.2 + 0.0, abs=0.01)
+    states3 = [s for _, s in d["state"][3]]
+    assert "OPERATION ENABLED" in states3 and states3[-1] in ("FAULT", "FAULT REACTION ACTIVE")
+    assert any(n == 3 and code == 0x8611 for _, n, code in d["emcy"])
+    assert [s for _, s in d["state"][1]][-1] == "OPERATION ENABLED"
+
+
+def test_plot_bad_input(motion_log, tmp_path):
+    assert_one_line_error(*primo("plot", tmp_path / "none.log"), "no such log file")
+    trunc = tmp_path / "cut.log"
+    data = motion_log.read_bytes()
+    trunc.write_bytes(data[: len(data) // 2 - 7])
+    rc, out, err = primo("plot", trunc, "-o", tmp_path / "cut.png")
+    assert_one_line_error(rc, out, err, "truncated", "plotted the frames before it")
+    _png(tmp_path / "cut.png")  # the complete part is still drawn
+    junk = tmp_path / "junk.log"
+    junk.write_bytes(bytes(range(256)) * 4)
+    assert_one_line_error(*primo("plot", junk), "not a candump -L log")
+    only_sync = tmp_path / "sync.log"
+    only_sync.write_text("(1.000000) can0 080#\n")
+    assert_one_line_error(*primo("plot", only_sync), "no drive set-points")
+    bad_ev = tmp_path / "ev.csv"
+    bad_ev.write_text("time,what\n1,x\n")
+    assert_one_line_error(*primo("plot", motion_log, "--events", bad_ev), "column t")
+    assert_one_line_error(*primo("plot", motion_log, "-o", tmp_path / "x.jpg"), ".png", status=2)
+    assert_one_line_error(*primo("plot", motion_log, "--axes", "5,9"), "drive(s) 9")
+
+
+def test_monitor_input_truncated_and_not_a_log(motion_log, tmp_path):
+    trunc = tmp_path / "cut.log"
+    data = motion_log.read_bytes()
+    trunc.write_bytes(data[:5000] + b"(17")
+    rc, out, err = primo("monitor", "--input", trunc, "--show", "pdo", "--interval", "0")
+    assert_one_line_error(rc, out, err, "truncated", "line")
+    assert "TPDO1" in out  # the complete lines were decoded first
+    notlog = tmp_path / "readme.log"
+    notlog.write_text("# just a note\n")
+    assert_one_line_error(*primo("monitor", "--input", notlog), "readme.log:1", "not a candump -L log")
+
+
+def _cantools_values(dbc: Path, log: Path) -> list[tuple[int, dict]]:
+    p = subprocess.run([str(CANTOOLS), "decode", "--single-line", str(dbc)],
+                       stdin=open(log), capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    out = []
+    for ln in p.stdout.splitlines():
+        m = re.match(r"^\(\S+\)\s+\S+\s+([0-9A-F]+)#\S*\s+::\s+(\w+)\((.*)\)\s*$", ln)
+        if not m:
+            continue
+        vals = {}
+        for part in m.group(3).split(", "):
+            k, v = part.split(": ", 1)
+            vals[k] = float(v.split()[0])
+        out.append((int(m.group(1), 16), vals))
+    return out
+
+
+def _monitor_values(log: Path) -> list[tuple[int, list[float]]]:
+    _, out, _ = primo("monitor", "--input", log, "--show", "pdo", "--interval", "0", check=0)
+    res = []
+    for ln in out.splitlines():
+        m = re.match(r"^\S+ [TR]PDO\d+\s+([0-9A-F]{3}) node \d+: (.*)$", ln)
+        if m:
+            vals = [float(v) for v in re.findall(r"=(-?[0-9.]+(?:e[-+]?\d+)?)", m.group(2))]
+            res.append((int(m.group(1), 16), vals))
+    return res
+
+
+@pytest.mark.parametrize("fmt", ["dbc", "kcd"])
+def test_cantools_decodes_the_log_as_the_monitor_shows_it(motion_log, tmp_path, fmt):
+    db = tmp_path / f"cell.{fmt}"
+    primo("dbc", db, "--from-eds", check=0)
+    import cantools
+    d = cantools.database.load_file(str(db))
+    m = d.get_message_by_frame_id(0x181)
+    assert [s.name for s in m.signals] == ["N1_Statusword", "N1_PositionActualValue"]
+    assert m.signals[1].unit == "rad" and m.signals[1].scale == pytest.approx(2 * math.pi / 104857600)
+    assert d.get_message_by_frame_id(0x190).signals[0].unit == "N"
+    assert d.get_message_by_frame_id(0x191).signals[0].unit == "mm"
+    if fmt != "dbc":
+        return
+    mon = _monitor_values(motion_log)
+    ct = _cantools_values(db, motion_log)
+    assert len(mon) == len(ct) > 2000
+    for (id_m, vm), (id_c, vc) in zip(mon, ct):
+        assert id_m == id_c
+        assert len(vm) == len(vc), (vm, vc)
+        for a, b in zip(vm, list(vc.values())):
+            assert a == pytest.approx(b, rel=1e-8, abs=1e-12), (hex(id_m), vm, vc)
+
+
+def test_dbc_bad_input(tmp_path):
+    assert_one_line_error(*primo("dbc", tmp_path / "x.txt", "--from-eds"), ".dbc or .kcd", status=2)
+    assert_one_line_error(*primo("dbc", tmp_path / "x.dbc", "--from-eds", "--eds",
+                                 f"16={tmp_path}/gone.eds"), "EDS of node 16 missing")
+
+
+def test_frame_bits_match_the_hub(hub):
+    """The monitor's bus load counts each frame's exact bits, stuff bits
+    included, as primo-bus does: per-ID totals equal the hub's statistics."""
+    from primo_tools.cli.busload import frame_bits
+
+    rng = random.Random(12)
+    msgs = []
+    for k in range(300):
+        kind = rng.randrange(5)
+        ident = rng.randrange(0x7FF) if kind != 1 else rng.randrange(0x1FFFFFFF)
+        n = rng.choice([0, 1, 2, 3, 5, 8])
+        if kind == 4:
+            n = rng.choice([0, 5, 8, 12, 20, 32, 64])
+            msgs.append(can.Message(arbitration_id=ident, is_extended_id=False, is_fd=True,
+                                    bitrate_switch=rng.random() < 0.5,
+                                    data=bytes(rng.choice([0, 0xFF, rng.randrange(256)]) for _ in range(n))))
+        elif kind == 3:
+            msgs.append(can.Message(arbitration_id=ident, is_extended_id=False, is_remote_frame=True, dlc=n))
+        else:
+            msgs.append(can.Message(arbitration_id=ident, is_extended_id=kind == 1,
+                                    data=bytes(rng.choice([0, 0xFF, rng.randrange(256)]) for _ in range(n))))
+    expect = {}
+    with can.Bus(interface="primo", channel=hub.path) as b, \
+            can.Bus(interface="primo", channel=hub.path) as rx:
+        for m in msgs:
+            b.send(m)
+            key = (m.arbitration_id, m.is_extended_id)
+            expect[key] = expect.get(key, 0) + frame_bits(m).total
+        for _ in msgs:  # every frame has been on the bus
+            assert rx.recv(10) is not None
+        st = b.stats()
+    got = {(e["id"], e["eff"]): e["bits"] for e in st["ids"]}
+    assert st["frames"] == len(msgs)
+    assert got == expect

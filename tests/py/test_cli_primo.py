@@ -1,0 +1,496 @@
+"""`primo`, the command line, against a running primo-plant.
+
+Over the `primo` interface (a primo-bus hub) on the host; the VM suite runs
+the same file with PRIMO_TEST_CAN=socketcan:vcan0. The plant runs in
+realtime mode (its heartbeats and state machines keep time without SYNC);
+one test repeats the SDO read against a lockstep plant.
+"""
+
+from __future__ import annotations
+
+import os
+import pty
+import re
+import select
+import signal
+import struct
+import subprocess
+import time
+from pathlib import Path
+
+import can
+import pytest
+
+from cli_rig import (PRIMO, ROOT, UNITS_PER_RAD, assert_one_line_error, primo, rpdo1,
+                     start_rig, stop_rig)
+
+ON_VCAN = bool(os.environ.get("PRIMO_TEST_CAN"))
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory):
+    r = start_rig(tmp_path_factory.mktemp("rig"))
+    yield r
+    stop_rig(r)
+
+
+SUBCOMMANDS = {
+    "sdo": ["INDEX[:SUB]|NAME", "--segmented", "--eds", "--can", "-i", "-c", "-b"],
+    "nmt": ["start", "reset-comm", "NODE|all", "--timeout"],
+    "scan": ["--nodes", "identity"],
+    "drive": ["status", "quick-stop", "fault-reset", "MODE", "--wait"],
+    "monitor": ["--plain", "--input", "--layout", "--window", "--show"],
+    "log": ["FILE", "--duration", ".blf", ".trc", ".asc"],
+    "replay": ["LOG", "--map", "--speed"],
+    "plot": ["LOG", "--events", "--per-axis"],
+    "dbc": ["--from-eds", ".kcd"],
+}
+
+
+@pytest.mark.parametrize("cmd", sorted(SUBCOMMANDS))
+def test_help(cmd):
+    rc, out, err = primo(cmd, "--help", check=0, subprocess_=True)
+    flat = " ".join(out.split())
+    for needle in SUBCOMMANDS[cmd]:
+        assert needle in flat, f"primo {cmd} --help lacks {needle!r}:\n{out}"
+
+
+def test_top_level_help_lists_every_subcommand():
+    rc, out, _ = primo("--help", check=0)
+    for cmd in SUBCOMMANDS:
+        assert re.search(rf"^\s+{cmd}\s", out, re.M), out
+
+
+# --- sdo -------------------------------------------------------------------------------
+
+def test_sdo_read_by_name_index_and_sub(rig):
+    _, out, _ = primo("sdo", "read", "1", "Statusword", *rig.can, check=0)
+    assert out.startswith("0x6041:00 Statusword = ") and "UNSIGNED16" in out and "expedited" in out
+    _, out, _ = primo("sdo", "read", "1", "0x1018:2", *rig.can, check=0)
+    assert "= 1026 (0x00000402)" in out
+    _, out, _ = primo("sdo", "read", "1", "Identity object:Product code", *rig.can, check=0)
+    assert "= 1026 (0x00000402)" in out
+    _, out, _ = primo("sdo", "read", "16", "1008", *rig.can, check=0)
+    assert "'primo F/T sensor'" in out and "segmented" in out
+
+
+def test_sdo_write_typed_and_segmented(rig):
+    _, out, _ = primo("sdo", "write", "2", "Following error window", "123456", *rig.can, check=0)
+    assert "123456" in out
+    _, out, _ = primo("sdo", "read", "2", "0x6065", *rig.can, check=0)
+    assert "= 123456 (0x0001E240)" in out
+    _, out, _ = primo("sdo", "write", "2", "0x6065", "0x186A0", "--segmented", *rig.can, check=0)
+    assert "segmented" in out
+    _, out, _ = primo("sdo", "read", "2", "0x6065", *rig.can, check=0)
+    assert "= 100000 " in out
+    _, out, _ = primo("sdo", "write", "2", "0x60C2:2", "-3", *rig.can, check=0)  # INTEGER8
+
+
+def test_sdo_abort_printed_with_meaning(rig):
+    rc, out, err = primo("sdo", "write", "1", "Statusword", "1", *rig.can)
+    assert_one_line_error(rc, out, err, "abort 0x06010002", "read only", "0x6041")
+    rc, out, err = primo("sdo", "write", "1", "0x6060", "5", *rig.can)  # mode not supported
+    assert_one_line_error(rc, out, err, "abort 0x0609003")
+
+
+def test_sdo_bad_input(rig):
+    assert_one_line_error(*primo("sdo", "read", "1", "No such object", *rig.can), "no object named")
+    assert_one_line_error(*primo("sdo", "read", "1", "0x2000", *rig.can), "0x2000", "not in the EDS")
+    assert_one_line_error(*primo("sdo", "read", "1", "0x1018", *rig.can), "sub-index")
+    assert_one_line_error(*primo("sdo", "write", "1", "0x6065", "lots", *rig.can), "bad value",
+                          status=2)
+    assert_one_line_error(*primo("sdo", "write", "1", "0x6060", "300", *rig.can), "does not fit",
+                          status=2)
+    assert_one_line_error(*primo("sdo", "read", "0", "0x1000", *rig.can), "out of range", status=2)
+    assert_one_line_error(*primo("sdo", "read", "9", "0x1000", *rig.can), "unknown node 9")
+
+
+def test_sdo_node_that_does_not_answer(rig):
+    # node 9 exists in no plant; its EDS is given, so only the bus can tell
+    rc, out, err = primo("sdo", "read", "9", "0x1000", "--eds", f"9={ROOT}/plant/eds/primo-drive.eds",
+                         "--timeout", "0.3", *rig.can)
+    assert_one_line_error(rc, out, err, "node 9 did not answer")
+
+
+def test_sdo_missing_eds(rig, tmp_path):
+    rc, out, err = primo("sdo", "read", "1", "0x1000", "--eds", f"1={tmp_path}/none.eds", *rig.can)
+    assert_one_line_error(rc, out, err, "EDS of node 1 missing", "none.eds")
+    bad = tmp_path / "bad.eds"
+    bad.write_text("this is no EDS\n")
+    rc, out, err = primo("sdo", "read", "1", "0x1000", "--eds", f"1={bad}", *rig.can)
+    assert_one_line_error(rc, out, err, "cannot read EDS")
+
+
+def test_sdo_interface_from_environment_and_canrc(rig, tmp_path):
+    if not rig.spec.startswith("simbus:"):
+        iface, chan = "socketcan", rig.spec.split(":", 1)[1]
+    else:
+        iface, chan = "primo", rig.spec[7:]
+    env = {"CAN_INTERFACE": iface, "CAN_CHANNEL": chan}
+    _, out, _ = primo("sdo", "read", "1", "0x1000", env=env, check=0)
+    assert "0x00020192" in out
+    (tmp_path / ".canrc").write_text(f"[default]\ninterface = {iface}\nchannel = {chan}\n")
+    env = {"HOME": str(tmp_path), "CAN_INTERFACE": "", "CAN_CHANNEL": ""}
+    e = {k: v for k, v in os.environ.items() if k not in ("CAN_INTERFACE", "CAN_CHANNEL")}
+    e["HOME"] = str(tmp_path)
+    p = subprocess.run([str(PRIMO), "sdo", "read", "1", "0x1000"], capture_output=True, text=True,
+                       env=e, cwd=ROOT, timeout=60)
+    assert p.returncode == 0 and "0x00020192" in p.stdout, p.stderr
+    _, out, _ = primo("sdo", "read", "1", "0x1000", "-i", iface, "-c", chan, check=0)
+    assert "0x00020192" in out
+
+
+# --- scan, nmt --------------------------------------------------------------------------
+
+def test_scan_lists_every_node_with_identity(rig):
+    _, out, _ = primo("scan", *rig.can, check=0)
+    rows = {int(ln.split()[0]): ln for ln in out.splitlines()[1:] if ln.strip()}
+    assert sorted(rows) == [1, 2, 3, 4, 5, 6, 16, 17], out
+    assert "0x00020192" in rows[1] and "0x00000402" in rows[1] and "primo servo drive" in rows[1]
+    assert "0x00000194" in rows[16] and "0x0000404F" in rows[16] and "F/T" in rows[16]
+    assert "0x0000404D" in rows[17]
+    _, out, _ = primo("scan", "--nodes", "16-17", *rig.can, check=0)
+    assert len(out.splitlines()) == 3
+
+
+def test_nmt_commands_confirmed_by_heartbeat(rig):
+    _, out, _ = primo("nmt", "start", "4", *rig.can, check=0)
+    assert "node 4: OPERATIONAL" in out
+    _, out, _ = primo("nmt", "stop", "4", *rig.can, check=0)
+    assert "node 4: STOPPED" in out
+    _, out, _ = primo("nmt", "preop", "all", *rig.can, check=0)
+    for n in (1, 2, 3, 4, 5, 6, 16, 17):
+        assert f"node {n}: PRE-OPERATIONAL" in out, out
+    _, out, _ = primo("nmt", "reset", "5", *rig.can, check=0)
+    assert "node 5: BOOT-UP" in out
+    _, out, _ = primo("nmt", "reset-comm", "6", *rig.can, check=0)
+    assert "node 6: BOOT-UP" in out
+    _, out, _ = primo("nmt", "start", "6", "--no-wait", *rig.can, check=0)
+
+
+def test_nmt_bad_input(rig):
+    assert_one_line_error(*primo("nmt", "start", "200", *rig.can), "out of range", status=2)
+    assert_one_line_error(*primo("nmt", "start", "eleven", *rig.can), "bad node", status=2)
+    assert_one_line_error(*primo("nmt", "start", "9", "--timeout", "0.4", *rig.can),
+                          "node 9 did not answer")
+
+
+# --- drive -------------------------------------------------------------------------------
+
+def test_drive_operations_and_status(rig):
+    n = "2"
+    primo("nmt", "start", n, *rig.can, check=0)
+    _, out, _ = primo("drive", n, "mode", "csv", *rig.can, check=0)
+    assert "mode 9 CYCLIC SYNCHRONOUS VELOCITY" in out
+    _, out, _ = primo("drive", n, "mode", "CYCLIC SYNCHRONOUS POSITION", *rig.can, check=0)
+    assert "mode 8" in out
+    _, out, _ = primo("drive", n, "enable", *rig.can, check=0)
+    assert "OPERATION ENABLED" in out
+    _, out, _ = primo("drive", n, "status", *rig.can, check=0)
+    assert out.startswith(f"node {n}: OPERATION ENABLED")
+    assert "2 operation enabled" in out and "5 quick stop" in out
+    assert "8 CYCLIC SYNCHRONOUS POSITION" in out and "following err" in out and "rad" in out
+    _, out, _ = primo("sdo", "write", n, "0x605A", "6", *rig.can, check=0)
+    _, out, _ = primo("drive", n, "quick-stop", *rig.can, check=0)
+    assert "QUICK STOP ACTIVE" in out
+    _, out, _ = primo("drive", n, "enable", *rig.can, check=0)
+    _, out, _ = primo("sdo", "write", n, "0x605A", "2", *rig.can, check=0)
+    _, out, _ = primo("drive", n, "quick-stop", *rig.can, check=0)
+    assert "now SWITCH ON DISABLED" in out and "0x605A = 2" in out
+    _, out, _ = primo("drive", n, "disable", *rig.can, check=0)
+    assert "SWITCH ON DISABLED" in out
+    rc, out, err = primo("drive", n, "quick-stop", *rig.can)
+    assert_one_line_error(rc, out, err, "only possible from OPERATION ENABLED")
+
+
+def test_drive_fault_status_and_reset(rig):
+    n = 3
+    primo("nmt", "start", str(n), *rig.can, check=0)
+    primo("drive", str(n), "mode", "csp", *rig.can, check=0)
+    primo("drive", str(n), "enable", *rig.can, check=0)
+    pos = int(primo("sdo", "read", str(n), "0x6064", *rig.can, check=0)[1].split("= ")[1].split()[0])
+    # a set-point 0.5 rad away, streamed with SYNC: following error (EMCY 0x8611)
+    frames = []
+    for _ in range(60):
+        frames += [rpdo1(n, 0x0F, pos + 0.5 * UNITS_PER_RAD), (0x080, b"")]
+    rig.send(frames, gap=0.0005)
+    deadline = time.monotonic() + 10
+    while True:
+        _, out, _ = primo("drive", str(n), "status", *rig.can, check=0)
+        if out.startswith(f"node {n}: FAULT"):
+            break
+        assert time.monotonic() < deadline, out
+        rig.syncs(20)
+    assert "3 fault" in out
+    assert "0x8611 following error" in out  # the error code and the last EMCY
+    assert re.search(r"last EMCY\s+0x8611 following error", out), out
+    _, out, _ = primo("drive", str(n), "fault-reset", *rig.can, check=0)
+    assert "SWITCH ON DISABLED" in out
+    _, out, _ = primo("drive", str(n), "fault-reset", *rig.can, check=0)
+    assert "no fault to reset" in out
+
+
+def test_drive_bad_input(rig):
+    assert_one_line_error(*primo("drive", "1", "mode", "warp", *rig.can), "unknown mode", status=2)
+    assert_one_line_error(*primo("drive", "1", "mode", "pp", *rig.can), "does not support")
+    assert_one_line_error(*primo("drive", "16", "status", *rig.can), "no CiA 402 drive")
+    assert_one_line_error(*primo("drive", "1", "enable", "now", *rig.can), "no further argument",
+                          status=2)
+    rc, out, err = primo("drive", "1", "fly", *rig.can)
+    assert rc == 2 and "invalid choice" in err and "Traceback" not in err
+
+
+# --- monitor -------------------------------------------------------------------------------
+
+def _monitor_proc(rig, *args):
+    return subprocess.Popen([str(PRIMO), "monitor", *rig.can, *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
+
+
+def _wait_line(proc, pattern, timeout=20):
+    deadline = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < deadline:
+        r, _, _ = select.select([proc.stdout], [], [], 0.2)
+        if r:
+            line = proc.stdout.readline()
+            if not line:
+                break
+            seen.append(line)
+            if re.search(pattern, line):
+                return seen
+    raise AssertionError(f"no line matching {pattern!r}; got:\n{''.join(seen[-30:])}")
+
+
+def test_monitor_plain_decodes_the_bus(rig):
+    primo("nmt", "start", "all", "--timeout", "0.5", *rig.can)
+    proc = _monitor_proc(rig, "--plain", "--interval", "0.5", "--duration", "8")
+    try:
+        _wait_line(proc, r"^-- monitoring")
+        # attached: SYNCs (TPDOs answer), an SDO read, a wrong-length RPDO (EMCY 0x8210)
+        rig.syncs(150, gap=0.004)
+        primo("sdo", "read", "1", "0x1008", *rig.can, check=0)
+        rig.send([(0x201, b"\x11\x22\x33")])
+        rig.syncs(50, gap=0.004)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err
+    lines = out.splitlines()
+    tp = [ln for ln in lines if re.match(r"^\S+ TPDO1 181 node 1: Statusword=\d+ \[0x[0-9A-F]{4} ", ln)]
+    assert tp and "Position actual value=" in tp[-1] and tp[-1].endswith(" rad")
+    assert any(re.search(r"TPDO2 281 node 1: Velocity actual value=\S+ rad/s; Torque actual value=\S+ N m", ln)
+               for ln in lines)
+    assert any(re.search(r"TPDO1 190 node 16: Fx=\S+ N; Fy=\S+ N", ln) for ln in lines)
+    assert any(re.search(r"TPDO1 191 node 17: Distance=\S+ mm", ln) for ln in lines)
+    assert any("SDO   601 node 1 <- read 0x1008:00 Manufacturer device name" in ln for ln in lines)
+    assert any("node 1 -> 0x1008:00 Manufacturer device name = 'primo servo drive'" in ln for ln in lines)
+    emcy = [ln for ln in lines if " EMCY " in ln and "node 1:" in ln]
+    assert emcy and "0x8210 PDO not processed due to length error" in emcy[0], lines[-40:]
+    assert any(re.match(r"-- SYNC \d+\.\d Hz \(period \d+\.\d us\), jitter", ln) for ln in lines)
+    assert any(re.match(r"-- node 1: OPERATIONAL, heartbeat \d+\.\d+ s ago; SWITCH ON DISABLED", ln)
+               for ln in lines), lines[-20:]
+    load = [ln for ln in lines if ln.startswith("-- load per ID:")]
+    assert load and "080 " in "".join(load)
+    assert any(re.search(r"bus load \d+\.\d % over 1 s", ln) for ln in lines)
+    assert "last EMCY 0x8210" in out
+
+
+def test_monitor_full_screen_on_a_terminal(rig):
+    """On a terminal: rich's full-screen view with the nodes, load and events tables."""
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([str(PRIMO), "monitor", *rig.can, "--duration", "4"], stdin=slave,
+                            stdout=slave, stderr=slave, cwd=ROOT,
+                            env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1", COLUMNS="160",
+                                     LINES="60", TERM="xterm"))
+    os.close(slave)
+    buf = b""
+    try:
+        t_end = time.monotonic() + 60
+        while time.monotonic() < t_end:
+            r, _, _ = select.select([master], [], [], 0.3)
+            if r:
+                try:
+                    chunk = os.read(master, 65536)
+                except OSError:
+                    break
+                if not chunk:
+                    break
+                buf += chunk
+            elif proc.poll() is not None:
+                break
+            if b"nodes" in buf and b"load per ID" in buf:
+                rig.syncs(20)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        os.close(master)
+    text = buf.decode(errors="replace")
+    assert proc.returncode == 0, text[-2000:]
+    assert "\x1b[?1049h" in text  # the alternate screen
+    for needle in ("primo monitor", "nodes", "heartbeat age", "CiA 402 state", "load per ID",
+                   "PDO values", "bus load"):
+        assert needle in text, needle
+    assert "Traceback" not in text
+
+
+def test_monitor_sigint_ends_cleanly(rig):
+    proc = _monitor_proc(rig, "--plain")
+    _wait_line(proc, r"^-- monitoring")
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0 and "Traceback" not in err, err
+    assert "-- t=" in out  # the final summary
+
+
+def test_monitor_bad_input(rig, tmp_path):
+    assert_one_line_error(*primo("monitor", "--input", tmp_path / "none.log"), "no such log file")
+    assert_one_line_error(*primo("monitor", "--show", "pdo,gossip", *rig.can), "gossip", status=2)
+
+
+# --- log, replay ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf", ".trc"])
+def test_log_formats_read_back(rig, tmp_path, suffix):
+    out_file = tmp_path / f"rec{suffix}"
+    proc = subprocess.Popen([str(PRIMO), "log", str(out_file), *rig.can, "--count", "120"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    time.sleep(1.5)  # attached (the frames after it are the ones counted)
+    rig.syncs(100, gap=0.004)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    assert re.search(r"primo log: 120 frames, \d+\.\d{3} s of bus time, \d+ frames/s -> ", err), err
+    got = list(can.LogReader(str(out_file)))
+    assert len(got) == 120
+    assert any(m.arbitration_id == 0x080 for m in got)
+    assert any(m.arbitration_id == 0x181 and len(m.data) == 6 for m in got)
+
+
+def test_log_sigint_keeps_every_frame(rig, tmp_path):
+    out_file = tmp_path / "int.log"
+    proc = subprocess.Popen([str(PRIMO), "log", str(out_file), *rig.can], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    time.sleep(1.5)
+    rig.syncs(50, gap=0.004)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0 and "Traceback" not in err, err
+    m = re.search(r"primo log: (\d+) frames", err.splitlines()[-1])
+    assert m and "(interrupted)" in err
+    text = out_file.read_text()
+    assert text.endswith("\n") and len(text.splitlines()) == int(m.group(1))
+
+
+def test_log_bad_input(rig, tmp_path):
+    assert_one_line_error(*primo("log", tmp_path / "x.xyz", *rig.can), "format", status=2)
+    assert_one_line_error(*primo("log", tmp_path / "no" / "x.log", *rig.can), "no such directory")
+
+
+def test_replay_with_timing_and_mapping(rig, tmp_path):
+    """A log of two interfaces: rx frames go to the bus, tx frames are dropped."""
+    log = tmp_path / "two.log"
+    lines = []
+    for k in range(20):
+        lines.append(f"({100 + 0.01 * k:.6f}) rx 123#{k:02X}")
+        lines.append(f"({100 + 0.01 * k + 0.001:.6f}) tx 456#{k:02X}")
+    log.write_text("\n".join(lines) + "\n")
+    with rig.bus(can_filters=[{"can_id": 0x123, "can_mask": 0x7FF}, {"can_id": 0x456, "can_mask": 0x7FF}]) as b:
+        rc, out, err = primo("replay", log, *rig.can, "--map", "tx=-")
+        assert rc == 0, err
+        assert "20 frames sent, 20 dropped" in err
+        got = []
+        while True:
+            m = b.recv(1.0)
+            if m is None:
+                break
+            got.append(m)
+    assert [m.arbitration_id for m in got] == [0x123] * 20
+    assert [m.data[0] for m in got] == list(range(20))
+    if rig.mode == "realtime" and not ON_VCAN:
+        # the hub's realtime clock stamps them: the gaps are the log's (10 ms) in order
+        assert got[-1].timestamp - got[0].timestamp > 0.15
+
+
+def test_replay_bad_input(rig, tmp_path):
+    assert_one_line_error(*primo("replay", tmp_path / "none.log", *rig.can), "no such log file")
+    junk = tmp_path / "junk.log"
+    junk.write_bytes(b"\x89PNG\r\n\x1a\n\0\0\0")
+    assert_one_line_error(*primo("replay", junk, *rig.can), "not a candump -L log")
+    text = tmp_path / "text.log"
+    text.write_text("hello world\n")
+    assert_one_line_error(*primo("replay", text, *rig.can), "text.log:1", "not a candump -L log")
+    assert_one_line_error(*primo("replay", text, *rig.can, "--map", "nonsense"), "bad --map",
+                          status=2)
+
+
+# --- bus problems ----------------------------------------------------------------------------
+
+def test_bus_not_running_and_interface_missing(tmp_path):
+    sock = tmp_path / "gone.sock"
+    for cmd in (["sdo", "read", "1", "0x1000"], ["nmt", "start", "all"], ["scan"],
+                ["drive", "1", "status"], ["monitor"], ["log", tmp_path / "x.log"], ["dbc", tmp_path / "x.dbc"]):
+        rc, out, err = primo(*cmd, "--can", f"simbus:{sock}")
+        assert_one_line_error(rc, out, err, "bus not running", str(sock))
+    # a stale socket file with no hub behind it
+    import socket as so
+    s = so.socket(so.AF_UNIX, so.SOCK_SEQPACKET)
+    s.bind(str(sock))
+    s.close()
+    rc, out, err = primo("sdo", "read", "1", "0x1000", "--can", f"simbus:{sock}")
+    assert_one_line_error(rc, out, err, "cannot open primo channel")
+    rc, out, err = primo("sdo", "read", "1", "0x1000", "--can", "socketcan:nosuch0")
+    assert_one_line_error(rc, out, err, "cannot open socketcan channel nosuch0")
+    rc, out, err = primo("scan", "--can", "bogus:1")
+    assert_one_line_error(rc, out, err, "bad --can", status=2)
+    rc, out, err = primo("scan", env={"CAN_INTERFACE": "", "CAN_CHANNEL": "", "HOME": str(tmp_path)})
+    assert_one_line_error(rc, out, err, "no CAN interface given", status=2)
+
+
+def test_a_bus_without_the_plant(tmp_path):
+    """A hub with no node on it: every node-facing command says nobody answered."""
+    import cli_rig
+    hub, d = cli_rig.fx.start_hub()
+    try:
+        spec = ["--can", hub.spec]
+        assert_one_line_error(*primo("sdo", "read", "1", "0x1000", "--timeout", "0.3", *spec),
+                              "node 1 did not answer")
+        assert_one_line_error(*primo("scan", "--timeout", "0.3", *spec), "no node answered")
+        assert_one_line_error(*primo("nmt", "start", "all", "--timeout", "0.3", *spec),
+                              "no node answered")
+        assert_one_line_error(*primo("drive", "1", "status", "--timeout", "0.3", *spec),
+                              "node 1 did not answer")
+        assert_one_line_error(*primo("dbc", tmp_path / "x.dbc", "--sdo-timeout", "0.1", *spec),
+                              "no node answered")
+    finally:
+        cli_rig.fx.stop_process(hub.proc)
+        import shutil
+        shutil.rmtree(d, ignore_errors=True)
+
+
+def test_ctrl_c_while_waiting(rig):
+    """SIGINT during a wait (nmt for a node that never answers): 130, one line."""
+    proc = subprocess.Popen([str(PRIMO), "nmt", "start", "9", "--timeout", "60", *rig.can],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    _wait_line(proc, r"^NMT start")
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 130 and err.strip() == "primo nmt: interrupted", err
+
+
+def test_lockstep_plant_answers_sdo(tmp_path):
+    """The same reads against a lockstep plant (time only on SYNC)."""
+    if ON_VCAN:
+        pytest.skip("the lockstep run uses a primo-bus hub; this run is on SocketCAN")
+    r = start_rig(tmp_path, mode="lockstep")
+    try:
+        _, out, _ = primo("sdo", "read", "6", "Device type", *r.can, check=0)
+        assert "0x00020192" in out
+        _, out, _ = primo("scan", "--nodes", "1-6", *r.can, check=0)
+        assert len(out.splitlines()) == 7
+    finally:
+        stop_rig(r)

@@ -1,0 +1,156 @@
+"""Bus load: the exact length of a frame on the wire, and a sliding window of it.
+
+The bit stream is built field by field (ISO 11898-1) and stuffed as a
+transmitter stuffs it, so a frame's length includes the stuff bits of its
+real content — the model of primo-bus (fieldbus_sim/include/simbus/bittime.h),
+which `canbusload -e` approximates the same way: classic frames are stuffed
+from SOF to the last CRC-15 bit (CRC over the unstuffed bits); FD frames
+dynamically up to the last data bit, then a fixed stuff bit, the stuff count
+and the CRC-17/21 with a fixed stuff bit after every 4th bit. Then 13 bits:
+CRC delimiter, ACK slot and delimiter, EOF, intermission. With BRS the bits
+after BRS up to the last CRC bit run at the data bit rate.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import can
+
+TAIL_BITS = 13
+FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
+
+
+def _bits(value: int, n: int) -> list[int]:
+    return [(value >> (n - 1 - i)) & 1 for i in range(n)]
+
+
+def _crc15(bits: list[int]) -> int:
+    crc = 0
+    for b in bits:
+        nxt = b ^ ((crc >> 14) & 1)
+        crc = (crc << 1) & 0x7FFF
+        if nxt:
+            crc ^= 0x4599
+    return crc
+
+
+def _stuff_count(bits: list[int], drop_final: bool = False) -> int:
+    """Number of dynamic stuff bits a transmitter inserts in bits. With
+    drop_final, a stuff bit due right after the last bit is not counted
+    (FD: the first fixed stuff bit takes its place)."""
+    count = 0
+    run = 0
+    prev = None
+    n = len(bits)
+    for i, b in enumerate(bits):
+        if b == prev:
+            run += 1
+        else:
+            prev, run = b, 1
+        if run == 5:
+            if not (drop_final and i == n - 1):
+                count += 1
+            prev, run = 1 - b, 1  # the stuff bit starts a new run
+    return count
+
+
+@dataclass(frozen=True)
+class FrameBits:
+    nominal: int
+    data: int
+
+    def seconds(self, bitrate: int, dbitrate: int) -> float:
+        return self.nominal / bitrate + (self.data / dbitrate if self.data else 0.0)
+
+    @property
+    def total(self) -> int:
+        return self.nominal + self.data
+
+
+def frame_bits(msg: can.Message) -> FrameBits:
+    """Exact on-the-wire bits of a frame (nominal-rate and data-rate parts)."""
+    ident = msg.arbitration_id
+    if msg.is_error_frame:
+        return FrameBits(17, 0)
+    data = bytes(msg.data or b"")
+    if msg.is_fd:
+        n = len(data)
+        dlc = next(i for i, ln in enumerate(FD_LENGTHS) if ln >= n)
+        data = data + bytes(FD_LENGTHS[dlc] - n)
+        head = [0]
+        if msg.is_extended_id:
+            head += _bits(ident >> 18, 11) + [1, 1] + _bits(ident & 0x3FFFF, 18)
+        else:
+            head += _bits(ident, 11) + [0]  # RRS
+        head += [0, 1, 0]  # standard: IDE, FDF, res; extended: RRS, FDF, res
+        brs = 1 if msg.bitrate_switch else 0
+        head_until_brs = head + [brs]
+        rest = [1 if msg.error_state_indicator else 0] + _bits(dlc, 4)
+        for byte in data:
+            rest += _bits(byte, 8)
+        stream = head_until_brs + rest
+        stuff_head = _stuff_count(head_until_brs)
+        stuff_all = _stuff_count(stream, drop_final=True)
+        crcw = 17 if len(data) <= 16 else 21
+        fixed = 1 + (4 + crcw) // 4
+        after_brs = (len(rest) + stuff_all - stuff_head) + fixed + 4 + crcw
+        before = len(head_until_brs) + stuff_head
+        if brs:
+            return FrameBits(before + TAIL_BITS, after_brs)
+        return FrameBits(before + after_brs + TAIL_BITS, 0)
+    # classic
+    rtr = 1 if msg.is_remote_frame else 0
+    dlc = msg.dlc if msg.is_remote_frame else len(data)
+    if msg.is_extended_id:
+        stream = [0] + _bits(ident >> 18, 11) + [1, 1] + _bits(ident & 0x3FFFF, 18) + [rtr, 0, 0]
+    else:
+        stream = [0] + _bits(ident, 11) + [rtr, 0, 0]
+    stream += _bits(min(dlc, 15), 4)
+    if not rtr:
+        for byte in data:
+            stream += _bits(byte, 8)
+    stream += _bits(_crc15(stream), 15)
+    return FrameBits(len(stream) + _stuff_count(stream) + TAIL_BITS, 0)
+
+
+class LoadWindow:
+    """Bus time used over the last `window` seconds, total and per ID."""
+
+    def __init__(self, bitrate: int, dbitrate: int, window: float = 1.0) -> None:
+        self.bitrate, self.dbitrate, self.window = bitrate, dbitrate, window
+        self.q: deque = deque()
+        self.busy = 0.0
+        self.per_id: dict[int, float] = {}
+        self.count_id: dict[int, int] = {}
+        self.last = None
+
+    def add(self, t: float, msg: can.Message) -> None:
+        key = msg.arbitration_id | (0x80000000 if msg.is_extended_id else 0)
+        s = frame_bits(msg).seconds(self.bitrate, self.dbitrate)
+        self.q.append((t, key, s))
+        self.busy += s
+        self.per_id[key] = self.per_id.get(key, 0.0) + s
+        self.count_id[key] = self.count_id.get(key, 0) + 1
+        self.last = t
+        self.expire(t)
+
+    def expire(self, now: float) -> None:
+        while self.q and self.q[0][0] <= now - self.window:
+            _, key, s = self.q.popleft()
+            self.busy -= s
+            left = self.per_id[key] - s
+            c = self.count_id[key] - 1
+            if c <= 0:
+                del self.per_id[key], self.count_id[key]
+            else:
+                self.per_id[key], self.count_id[key] = left, c
+
+    def load(self) -> float:
+        return max(0.0, self.busy) / self.window
+
+    def top(self, n: int = 10) -> list[tuple[int, float, int]]:
+        """(id key, load fraction, frames) of the busiest IDs."""
+        items = sorted(self.per_id.items(), key=lambda kv: -kv[1])[:n]
+        return [(k, v / self.window, self.count_id[k]) for k, v in items]
