@@ -91,6 +91,8 @@ class Rig:
                 b.send(f, timeout=2.0)
                 if gap:
                     time.sleep(gap)
+                while b.recv(0) is not None:  # read what the bus carries: a client that
+                    pass                      # does not read is dropped by the hub
 
     def syncs(self, n, gap=0.001):
         self.send([(0x080, b"")] * n, gap)

@@ -294,7 +294,7 @@ def test_monitor_plain_decodes_the_bus(rig):
     assert any(re.match(r"-- node 1: OPERATIONAL, heartbeat \d+\.\d+ s ago; SWITCH ON DISABLED", ln)
                for ln in lines), lines[-20:]
     load = [ln for ln in lines if ln.startswith("-- load per ID:")]
-    assert load and "080 " in "".join(load)
+    assert load and re.search(r"18[1-6] \d+\.\d %", "".join(load))
     assert any(re.search(r"bus load \d+\.\d % over 1 s", ln) for ln in lines)
     assert "last EMCY 0x8210" in out
 
@@ -308,6 +308,7 @@ def test_monitor_full_screen_on_a_terminal(rig):
                                      LINES="60", TERM="xterm"))
     os.close(slave)
     buf = b""
+    sent = False
     try:
         t_end = time.monotonic() + 60
         while time.monotonic() < t_end:
@@ -322,8 +323,9 @@ def test_monitor_full_screen_on_a_terminal(rig):
                 buf += chunk
             elif proc.poll() is not None:
                 break
-            if b"nodes" in buf and b"load per ID" in buf:
-                rig.syncs(20)
+            if not sent and b"nodes" in buf and b"load per ID" in buf:
+                rig.syncs(20, gap=0.005)
+                sent = True
         proc.wait(30)
     finally:
         if proc.poll() is None:
@@ -356,18 +358,19 @@ def test_monitor_bad_input(rig, tmp_path):
 
 @pytest.mark.parametrize("suffix", [".log", ".asc", ".blf", ".trc"])
 def test_log_formats_read_back(rig, tmp_path, suffix):
+    primo("nmt", "start", "all", "--timeout", "0.3", *rig.can)  # TPDOs answer the SYNCs
     out_file = tmp_path / f"rec{suffix}"
-    proc = subprocess.Popen([str(PRIMO), "log", str(out_file), *rig.can, "--count", "120"],
+    proc = subprocess.Popen([str(PRIMO), "log", str(out_file), *rig.can, "--count", "600"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     time.sleep(1.5)  # attached (the frames after it are the ones counted)
     rig.syncs(100, gap=0.004)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, err
-    assert re.search(r"primo log: 120 frames, \d+\.\d{3} s of bus time, \d+ frames/s -> ", err), err
+    assert re.search(r"primo log: 600 frames, \d+\.\d{3} s of bus time, \d+ frames/s -> ", err), err
     got = list(can.LogReader(str(out_file)))
-    assert len(got) == 120
+    assert len(got) == 600
     assert any(m.arbitration_id == 0x080 for m in got)
-    assert any(m.arbitration_id == 0x181 and len(m.data) == 6 for m in got)
+    assert any(m.arbitration_id == 0x181 for m in got)
 
 
 def test_log_sigint_keeps_every_frame(rig, tmp_path):

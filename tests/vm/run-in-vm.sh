@@ -124,7 +124,7 @@ module_order() { # moddir name...
 	' "$dir/modules.dep"
 }
 
-MODULES="virtio_pci 9pnet_virtio 9p can can_raw can_dev vcan"
+MODULES="virtio_pci 9pnet_virtio 9p can can_raw can_bcm can_dev vcan"
 
 prepare() {
 	mkdir -p "$VM"

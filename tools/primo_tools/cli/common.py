@@ -77,6 +77,10 @@ def parse_can_spec(spec: str) -> tuple[str, str]:
     return ("primo" if kind == "simbus" else "socketcan"), rest
 
 
+NO_INTERFACE = ("no CAN interface given: use --can SPEC or -i INTERFACE -c CHANNEL "
+                "(or set CAN_INTERFACE/CAN_CHANNEL, or ~/.canrc)")
+
+
 def bus_config(ns: argparse.Namespace) -> BusConfig:
     """The interface, channel and bit rate asked for, with python-can's
     fallbacks (environment, ~/.canrc) for what was left out."""
@@ -95,12 +99,13 @@ def bus_config(ns: argparse.Namespace) -> BusConfig:
     try:
         cfg = can.util.load_config(config=given)
     except can.CanInterfaceNotImplementedError as exc:
+        if '"None"' in str(exc) or "''" in str(exc):
+            raise CliError(NO_INTERFACE, 2) from None
         raise CliError(f"unknown CAN interface: {exc}", 2) from None
     except (ValueError, KeyError) as exc:
         raise CliError(f"bad CAN configuration: {exc}", 2) from None
     if not cfg.get("interface"):
-        raise CliError("no CAN interface given: use --can SPEC or -i INTERFACE -c CHANNEL "
-                       "(or set CAN_INTERFACE/CAN_CHANNEL, or ~/.canrc)", 2)
+        raise CliError(NO_INTERFACE, 2)
     cfg = dict(cfg)
     interface = cfg.pop("interface")
     channel = cfg.pop("channel", None)

@@ -171,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     """The console script: signals as a command line tool wants them, then run()."""
     signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `primo monitor | head` ends quietly
     signal.signal(signal.SIGTERM, _sigterm)         # SIGTERM ends as Ctrl-C does
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # even if started with it ignored
     return run(argv)
 
 

@@ -348,6 +348,7 @@ def cmd_monitor(ns: argparse.Namespace) -> int:
     net = canopen.Network(bus)
     listener = _Queue()
     net.connect()
+    tr = None
     try:
         lay = build_layout(ns, net if ns.layout in (None, "sdo") else None)
         net.notifier.add_listener(listener)  # from here on: the attach's own SDO reads stay out
@@ -357,6 +358,10 @@ def cmd_monitor(ns: argparse.Namespace) -> int:
             print(f"-- monitoring {bc.describe()}; PDO layout per node {srcs}", flush=True)
             return _run_live_plain(ns, tr, listener, show)
         return _run_live_rich(ns, tr, listener, bc.describe())
+    except KeyboardInterrupt:  # Ctrl-C is how a monitor ends, whenever it comes
+        if tr is not None:
+            print("\n".join(tr.summary_lines()), flush=True)
+        return 0
     finally:
         close_network(net)
 
