@@ -362,15 +362,16 @@ def test_log_formats_read_back(rig, tmp_path, suffix):
     out_file = tmp_path / f"rec{suffix}"
     proc = subprocess.Popen([str(PRIMO), "log", str(out_file), *rig.can, "--count", "600"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    time.sleep(1.5)  # attached (the frames after it are the ones counted)
-    rig.syncs(100, gap=0.004)
-    _, err = proc.communicate(timeout=60)
+    deadline = time.monotonic() + 60
+    while proc.poll() is None and time.monotonic() < deadline:  # until it has its 600
+        rig.syncs(25, gap=0.004)
+    _, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err
     assert re.search(r"primo log: 600 frames, \d+\.\d{3} s of bus time, \d+ frames/s -> ", err), err
     got = list(can.LogReader(str(out_file)))
     assert len(got) == 600
-    assert any(m.arbitration_id == 0x080 for m in got)
-    assert any(m.arbitration_id == 0x181 for m in got)
+    ids = {m.arbitration_id for m in got}
+    assert 0x080 in ids and 0x181 in ids, sorted(map(hex, ids))
 
 
 def test_log_sigint_keeps_every_frame(rig, tmp_path):
@@ -497,3 +498,31 @@ def test_lockstep_plant_answers_sdo(tmp_path):
         assert len(out.splitlines()) == 7
     finally:
         stop_rig(r)
+
+
+@pytest.mark.skipif(not ON_VCAN, reason="SocketCAN's broadcast manager (can-bcm): the VM run only")
+def test_socketcan_periodic_sends_through_can_bcm(rig):
+    """python-can's periodic send and canopen's SYNC producer on socketcan use
+    the kernel's broadcast manager; primo monitor sees the SYNCs they make."""
+    import canopen
+
+    chan = rig.spec.split(":", 1)[1]
+    with rig.bus() as b:
+        task = b.send_periodic(can.Message(arbitration_id=0x7E0, data=b"\x01", is_extended_id=False), 0.01)
+        got = 0
+        deadline = time.monotonic() + 10
+        while got < 5 and time.monotonic() < deadline:
+            m = b.recv(0.5)
+            got += m is not None and m.arbitration_id == 0x7E0
+        task.stop()
+    assert got >= 5
+    net = canopen.Network()
+    net.connect(interface="socketcan", channel=chan)
+    try:
+        net.sync.start(0.01)
+        rc, out, err = primo("log", rig.tmp / "bcm.log", *rig.can, "--count", "40", "--quiet")
+        net.sync.stop()
+    finally:
+        net.disconnect()
+    assert rc == 0, err
+    assert any("080#" in ln for ln in (rig.tmp / "bcm.log").read_text().splitlines())

@@ -11,6 +11,7 @@ check() { # description, command...
 check "cwd is ROOT ($ROOT)" test "$(pwd)" = "${ROOT:-unset}"
 check "PRIMO_VM=1" test "${PRIMO_VM:-}" = 1
 check "kernel has CAN (can_raw loaded)" grep -q '^can_raw ' /proc/modules
+check "kernel has the CAN broadcast manager (can_bcm loaded)" grep -q '^can_bcm ' /proc/modules
 check "host root is read-only" sh -c 'p=$ROOT/.primo-vm-rw-probe.$$; if touch "$p" 2>/dev/null; then rm -f "$p"; exit 1; fi'
 probe=$BUILD/vm/.primo-vm-rw-probe.$$
 check "BUILD ($BUILD) is writable" sh -c "echo x >'$probe' && rm '$probe'"

@@ -40,6 +40,20 @@ else
 	PRIMO_TEST_CAN=socketcan:vcan0 "$py" -m pytest -rfEs -p no:cacheprovider "$interop" ||
 		{ echo "vm: interop test FAILED"; rc=1; }
 fi
+# The primo command line (tests/py/test_cli_primo.py) against primo-plant on
+# vcan0, with the can-bcm module loaded (periodic sends, canopen's SYNC producer).
+cli=tests/py/test_cli_primo.py
+note "pytest $cli (PRIMO_TEST_CAN=socketcan:vcan0)"
+if [ ! -f "$cli" ]; then
+	echo "vm: FAILED: $cli missing"
+	rc=1
+elif [ ! -x "$py" ]; then
+	echo "vm: FAILED: $py missing (make setup creates the venv)"
+	rc=1
+else
+	PYTHONDONTWRITEBYTECODE=1 PRIMO_TEST_CAN=socketcan:vcan0 "$py" -m pytest -rfEs -p no:cacheprovider "$cli" ||
+		{ echo "vm: primo CLI test FAILED"; rc=1; }
+fi
 # The fieldbus_sim worker's SocketCAN bridge check (primo-bus --bridge
 # socketcan:vcan0, both ways), run here to share the boot when it exists.
 bridge=tests/fieldbus_sim/bridge-vm.sh
