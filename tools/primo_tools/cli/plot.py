@@ -159,6 +159,7 @@ def draw(data, drives, events, path: Path, dpi: int, title: str) -> None:
                             gridspec_kw={"height_ratios": [3, 3, 3, 3, 2.2]})
     names = ["position (rad)", "velocity (rad/s)", "acceleration (rad/s²)", "jerk (rad/s³)"]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    sp_peak = [0.0] * 4  # the set-points' range bounds the rows of derivatives of measurements
     for k, n in enumerate(drives):
         c = colors[k % len(colors)]
         series = []
@@ -179,10 +180,14 @@ def draw(data, drives, events, path: Path, dpi: int, title: str) -> None:
             d.append(_diff(*d[1]))
             d.append(_diff(*d[2]))
             for row in range(4):
+                if label == "set-point" and d[row][1]:
+                    sp_peak[row] = max(sp_peak[row], max(abs(v) for v in d[row][1]))
                 axs[row].plot(d[row][0], d[row][1], ls, color=c, lw=0.9 if ls == "-" else 0.8,
                               label=f"axis {n} {label}" if row == 0 else None)
     for row in range(4):
         axs[row].set_ylabel(names[row])
+        if row >= 2 and sp_peak[row] > 0:
+            axs[row].set_ylim(-1.6 * sp_peak[row], 1.6 * sp_peak[row])
     axs[0].legend(loc="upper right", ncol=max(1, min(4, len(drives))), fontsize=6, frameon=False)
     axs[0].set_title(title, fontsize=9)
     # timeline: one lane per drive (CiA 402) and per node (NMT), EMCY markers
