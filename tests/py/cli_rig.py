@@ -123,7 +123,11 @@ def start_rig(tmp: Path, mode: str = "realtime", extra=()) -> Rig:
         spec = hub.spec
     plog = open(tmp / "plant.out", "wb")
     plant = subprocess.Popen([str(fx.binary("primo-plant")), "--can", spec, "--mode", mode,
-                              "--quiet", "--log", str(tmp / "plant.log"), *extra],
+                              "--quiet", "--log", str(tmp / "plant.log"),
+                              # 1 kHz physics: an eighth of the default's CPU on the wall
+                              # clock (a shared host, or the VM under TCG); enough for SDO,
+                              # NMT and the 402 state machine these tests drive
+                              "--physics-hz", "1000", *extra],
                              cwd=ROOT, stdout=plog, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     rig = Rig(spec, hub, plant, tmp, mode)
     # booted: node 17 (the last) answers an SDO read of its device type

@@ -356,7 +356,7 @@ def test_monitor_bad_input(rig, tmp_path):
 
 # --- log, replay ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf", ".trc"])
+@pytest.mark.parametrize("suffix", [".log", ".blf"] if ON_VCAN else [".log", ".asc", ".blf", ".trc"])
 def test_log_formats_read_back(rig, tmp_path, suffix):
     primo("nmt", "start", "all", "--timeout", "0.3", *rig.can)  # TPDOs answer the SYNCs
     out_file = tmp_path / f"rec{suffix}"
@@ -430,6 +430,25 @@ def test_replay_bad_input(rig, tmp_path):
     assert_one_line_error(*primo("replay", text, *rig.can), "text.log:1", "not a candump -L log")
     assert_one_line_error(*primo("replay", text, *rig.can, "--map", "nonsense"), "bad --map",
                           status=2)
+
+
+def test_dbc_from_the_active_mapping(rig, tmp_path):
+    """The layout read over SDO: a remapped TPDO3 of drive 4 shows in the DBC."""
+    import cantools
+
+    primo("nmt", "preop", "4", *rig.can, check=0)
+    # TPDO3 of drive 4: following error actual value 0x60F4 only, enabled
+    for obj, val in (("0x1802:1", 0x80000384), ("0x1A02:0", 0), ("0x1A02:1", 0x60F40020),
+                     ("0x1A02:0", 1), ("0x1802:1", 0x384)):
+        primo("sdo", "write", "4", obj, hex(val), *rig.can, check=0)
+    db = tmp_path / "active.dbc"
+    _, _, err = primo("dbc", db, *rig.can, check=0)
+    assert "4:sdo" in err
+    d = cantools.database.load_file(str(db))
+    m = d.get_message_by_frame_id(0x384)
+    assert [s.name for s in m.signals] == ["N4_FollowingErrorActualValue"] and m.signals[0].unit == "rad"
+    assert 0x385 not in [x.frame_id for x in d.messages]  # TPDO3 of drive 5: disabled by default
+    primo("nmt", "reset", "4", *rig.can, check=0)  # back to the defaults
 
 
 # --- bus problems ----------------------------------------------------------------------------

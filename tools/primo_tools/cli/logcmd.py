@@ -44,6 +44,9 @@ def cmd_log(ns: argparse.Namespace) -> int:
             writer = can.Logger(str(path), append=ns.append) if ns.append else can.Logger(str(path))
         except Exception as exc:
             raise CliError(f"cannot write {path} ({suffix}): {exc}") from None
+        # the interface column: a primo hub's socket path is no interface name; "simbus" is
+        # what primo-bus --log writes
+        iface_name = "simbus" if bc.interface == "primo" else None
         n = 0
         first = last = None
         t0 = time.monotonic()
@@ -61,6 +64,8 @@ def cmd_log(ns: argparse.Namespace) -> int:
                 except can.CanError as exc:
                     raise CliError(f"the bus failed after {n} frames: {exc}") from None
                 if msg is not None:
+                    if iface_name is not None:
+                        msg.channel = iface_name
                     writer.on_message_received(msg)
                     n += 1
                     first = msg.timestamp if first is None else first

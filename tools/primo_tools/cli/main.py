@@ -97,7 +97,9 @@ def _parser() -> argparse.ArgumentParser:
             "Record every frame to FILE, in the format its extension names (python-can's "
             "writers: .log candump -L, .asc, .blf, .trc, .csv, .db, .mf4 where asammdf is "
             "installed, .txt). A progress line on stderr shows frames, duration and rate; "
-            "Ctrl-C stops and closes the file cleanly.")
+            "Ctrl-C stops and closes the file cleanly. Timestamps are the bus's: a primo hub's bus "
+            "clock (virtual or realtime), SocketCAN's kernel time; a primo bus is logged as interface "
+            "simbus.")
     from . import logcmd
     logcmd.add_log_arguments(s)
     add_bus_options(s)
