@@ -166,14 +166,17 @@ def test_frame_bits_match_the_hub(hub):
 
     rng = random.Random(12)
     msgs = []
-    for k in range(300):
+    for k in range(300):  # the hub lists up to 512 IDs one by one
         kind = rng.randrange(5)
         ident = rng.randrange(0x7FF) if kind != 1 else rng.randrange(0x1FFFFFFF)
         n = rng.choice([0, 1, 2, 3, 5, 8])
         if kind == 4:
             n = rng.choice([0, 5, 8, 12, 20, 32, 64])
-            msgs.append(can.Message(arbitration_id=ident, is_extended_id=False, is_fd=True,
+            ext = rng.random() < 0.3
+            msgs.append(can.Message(arbitration_id=rng.randrange(0x1FFFFFFF) if ext else ident,
+                                    is_extended_id=ext, is_fd=True,
                                     bitrate_switch=rng.random() < 0.5,
+                                    error_state_indicator=rng.random() < 0.2,
                                     data=bytes(rng.choice([0, 0xFF, rng.randrange(256)]) for _ in range(n))))
         elif kind == 3:
             msgs.append(can.Message(arbitration_id=ident, is_extended_id=False, is_remote_frame=True, dlc=n))

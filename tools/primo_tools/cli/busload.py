@@ -13,6 +13,7 @@ after BRS up to the last CRC bit run at the data bit rate.
 
 from __future__ import annotations
 
+import re
 from collections import deque
 from dataclasses import dataclass
 
@@ -22,37 +23,52 @@ TAIL_BITS = 13
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 
 
-def _bits(value: int, n: int) -> list[int]:
-    return [(value >> (n - 1 - i)) & 1 for i in range(n)]
+_RUNS = re.compile(r"0+|1+")
 
 
-def _crc15(bits: list[int]) -> int:
+def _crc15_table() -> list[int]:
+    t = []
+    for byte in range(256):
+        crc = byte << 7
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x4599) if crc & 0x4000 else crc << 1
+            crc &= 0x7FFF
+        t.append(crc)
+    return t
+
+
+_CRC15 = _crc15_table()
+
+
+def _crc15(bits: str) -> int:
+    """CRC-15 (poly 0x4599, init 0) of a bit string. With init 0 leading zero
+    bits change nothing, so the string is padded in front to whole bytes and
+    taken a byte at a time."""
+    pad = -len(bits) % 8
+    value = int(bits, 2) if bits else 0
+    data = value.to_bytes((len(bits) + pad) // 8, "big")
     crc = 0
-    for b in bits:
-        nxt = b ^ ((crc >> 14) & 1)
-        crc = (crc << 1) & 0x7FFF
-        if nxt:
-            crc ^= 0x4599
+    for byte in data:
+        crc = ((crc << 8) & 0x7FFF) ^ _CRC15[((crc >> 7) ^ byte) & 0xFF]
     return crc
 
 
-def _stuff_count(bits: list[int], drop_final: bool = False) -> int:
-    """Number of dynamic stuff bits a transmitter inserts in bits. With
-    drop_final, a stuff bit due right after the last bit is not counted
-    (FD: the first fixed stuff bit takes its place)."""
+def _stuff_count(bits: str, drop_final: bool = False) -> int:
+    """Number of dynamic stuff bits a transmitter inserts in bits: per run of
+    equal bits, one after every 5 (counting a stuff bit of the same value that
+    precedes the run). With drop_final, a stuff bit due right after the last
+    bit is not counted (FD: the first fixed stuff bit takes its place)."""
     count = 0
-    run = 0
-    prev = None
-    n = len(bits)
-    for i, b in enumerate(bits):
-        if b == prev:
-            run += 1
-        else:
-            prev, run = b, 1
-        if run == 5:
-            if not (drop_final and i == n - 1):
-                count += 1
-            prev, run = 1 - b, 1  # the stuff bit starts a new run
+    carry = 0
+    k = 0
+    r = 0
+    for m in _RUNS.finditer(bits):
+        r = m.end() - m.start()
+        k = (r + carry) // 5
+        count += k
+        carry = 1 if k and (r + carry) % 5 == 0 else 0
+    if drop_final and carry:
+        count -= 1
     return count
 
 
@@ -69,30 +85,50 @@ class FrameBits:
         return self.nominal + self.data
 
 
+def _bin(value: int, n: int) -> str:
+    return format(value, f"0{n}b") if n else ""
+
+
+def _data_bits(data: bytes) -> str:
+    return _bin(int.from_bytes(data, "big"), 8 * len(data)) if data else ""
+
+
+_CACHE: dict = {}
+
+
 def frame_bits(msg: can.Message) -> FrameBits:
     """Exact on-the-wire bits of a frame (nominal-rate and data-rate parts)."""
-    ident = msg.arbitration_id
     if msg.is_error_frame:
         return FrameBits(17, 0)
     data = bytes(msg.data or b"")
+    key = (msg.arbitration_id, msg.is_extended_id, msg.is_remote_frame, msg.is_fd,
+           msg.bitrate_switch, msg.error_state_indicator, msg.dlc if msg.is_remote_frame else 0, data)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        return hit
+    fb = _frame_bits(msg, data)
+    if len(_CACHE) > 8192:  # frames repeat (SYNC, heartbeats, a drive at rest); bounded
+        _CACHE.clear()
+    _CACHE[key] = fb
+    return fb
+
+
+def _frame_bits(msg: can.Message, data: bytes) -> FrameBits:
+    ident = msg.arbitration_id
     if msg.is_fd:
         n = len(data)
         dlc = next(i for i, ln in enumerate(FD_LENGTHS) if ln >= n)
         data = data + bytes(FD_LENGTHS[dlc] - n)
-        head = [0]
         if msg.is_extended_id:
-            head += _bits(ident >> 18, 11) + [1, 1] + _bits(ident & 0x3FFFF, 18)
+            head = "0" + _bin(ident >> 18, 11) + "11" + _bin(ident & 0x3FFFF, 18)
         else:
-            head += _bits(ident, 11) + [0]  # RRS
-        head += [0, 1, 0]  # standard: IDE, FDF, res; extended: RRS, FDF, res
+            head = "0" + _bin(ident, 11) + "0"  # RRS
+        head += "010"  # standard: IDE, FDF, res; extended: RRS, FDF, res
         brs = 1 if msg.bitrate_switch else 0
-        head_until_brs = head + [brs]
-        rest = [1 if msg.error_state_indicator else 0] + _bits(dlc, 4)
-        for byte in data:
-            rest += _bits(byte, 8)
-        stream = head_until_brs + rest
+        head_until_brs = head + str(brs)
+        rest = ("1" if msg.error_state_indicator else "0") + _bin(dlc, 4) + _data_bits(data)
         stuff_head = _stuff_count(head_until_brs)
-        stuff_all = _stuff_count(stream, drop_final=True)
+        stuff_all = _stuff_count(head_until_brs + rest, drop_final=True)
         crcw = 17 if len(data) <= 16 else 21
         fixed = 1 + (4 + crcw) // 4
         after_brs = (len(rest) + stuff_all - stuff_head) + fixed + 4 + crcw
@@ -101,17 +137,16 @@ def frame_bits(msg: can.Message) -> FrameBits:
             return FrameBits(before + TAIL_BITS, after_brs)
         return FrameBits(before + after_brs + TAIL_BITS, 0)
     # classic
-    rtr = 1 if msg.is_remote_frame else 0
+    rtr = "1" if msg.is_remote_frame else "0"
     dlc = msg.dlc if msg.is_remote_frame else len(data)
     if msg.is_extended_id:
-        stream = [0] + _bits(ident >> 18, 11) + [1, 1] + _bits(ident & 0x3FFFF, 18) + [rtr, 0, 0]
+        stream = "0" + _bin(ident >> 18, 11) + "11" + _bin(ident & 0x3FFFF, 18) + rtr + "00"
     else:
-        stream = [0] + _bits(ident, 11) + [rtr, 0, 0]
-    stream += _bits(min(dlc, 15), 4)
-    if not rtr:
-        for byte in data:
-            stream += _bits(byte, 8)
-    stream += _bits(_crc15(stream), 15)
+        stream = "0" + _bin(ident, 11) + rtr + "00"
+    stream += _bin(min(dlc, 15), 4)
+    if rtr == "0":
+        stream += _data_bits(data)
+    stream += _bin(_crc15(stream), 15)
     return FrameBits(len(stream) + _stuff_count(stream) + TAIL_BITS, 0)
 
 
