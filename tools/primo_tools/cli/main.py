@@ -67,7 +67,8 @@ def _parser() -> argparse.ArgumentParser:
             "CiA 402 operations over SDO. status: the power state, the statusword bits, the "
             "mode, the error code and the last EMCY (0x1003), the following error. enable / "
             "disable / quick-stop walk the state machine (canopen's transition table) to "
-            "OPERATION ENABLED / SWITCH ON DISABLED / QUICK STOP ACTIVE; fault-reset gives the "
+            "OPERATION ENABLED / SWITCH ON DISABLED / QUICK STOP ACTIVE (and shutdown / switch-on "
+            "to READY TO SWITCH ON / SWITCHED ON); fault-reset gives the "
             "rising edge of controlword bit 7; mode MODE writes 0x6060 (csp, csv, cst, ... or "
             "a number) and waits for 0x6061. A master that streams controlwords in RPDOs "
             "overrides what this writes.")
