@@ -23,6 +23,8 @@ import conftest as fx  # noqa: E402  (the tests/py fixtures: binaries, hubs)
 ROOT = fx.ROOT
 PRIMO = Path(sys.executable).with_name("primo")
 UNITS_PER_RAD = (1 << 20) * 100 / (2 * math.pi)
+#: on SocketCAN in the VM (PRIMO_TEST_CAN): code runs several times slower under TCG
+SLOW = bool(os.environ.get("PRIMO_TEST_CAN"))
 
 
 def primo(*args, timeout=60, env=None, check=None, input_=None, subprocess_=False):
@@ -31,6 +33,14 @@ def primo(*args, timeout=60, env=None, check=None, input_=None, subprocess_=Fals
     set-up: a Python start-up per call would make the suite slow), or as the
     installed console script with env or subprocess_."""
     argv = [str(a) for a in args]
+    if SLOW and argv:
+        # in the VM (TCG, several times slower) the node-facing waits get room
+        if argv[0] in ("sdo", "drive", "nmt", "scan") and "--timeout" not in argv and "--help" not in argv:
+            argv += ["--timeout", "3" if argv[0] == "scan" else "5"]
+        if argv[0] == "drive" and "--wait" not in argv:
+            argv += ["--wait", "20"]
+        if argv[0] in ("monitor", "dbc") and "--sdo-timeout" not in argv and "--input" not in argv:
+            argv += ["--sdo-timeout", "3"]
     if env is None and not subprocess_:
         import contextlib
         import io

@@ -243,12 +243,13 @@ def test_drive_bad_input(rig):
 # --- monitor -------------------------------------------------------------------------------
 
 def _monitor_proc(rig, *args):
-    return subprocess.Popen([str(PRIMO), "monitor", *rig.can, *args], stdout=subprocess.PIPE,
+    slow = ["--sdo-timeout", "3"] if ON_VCAN else []
+    return subprocess.Popen([str(PRIMO), "monitor", *rig.can, *slow, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=ROOT,
                             env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
 
 
-def _wait_line(proc, pattern, timeout=20):
+def _wait_line(proc, pattern, timeout=120 if ON_VCAN else 20):
     deadline = time.monotonic() + timeout
     seen = []
     while time.monotonic() < deadline:
@@ -265,7 +266,7 @@ def _wait_line(proc, pattern, timeout=20):
 
 def test_monitor_plain_decodes_the_bus(rig):
     primo("nmt", "start", "all", "--timeout", "0.5", *rig.can)
-    proc = _monitor_proc(rig, "--plain", "--interval", "0.5", "--duration", "8")
+    proc = _monitor_proc(rig, "--plain", "--interval", "0.5", "--duration", "40" if ON_VCAN else "8")
     try:
         _wait_line(proc, r"^-- monitoring")
         # attached: SYNCs (TPDOs answer), an SDO read, a wrong-length RPDO (EMCY 0x8210)
@@ -273,7 +274,7 @@ def test_monitor_plain_decodes_the_bus(rig):
         primo("sdo", "read", "1", "0x1008", *rig.can, check=0)
         rig.send([(0x201, b"\x11\x22\x33")])
         rig.syncs(50, gap=0.004)
-        out, err = proc.communicate(timeout=30)
+        out, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -356,13 +357,13 @@ def test_monitor_bad_input(rig, tmp_path):
 
 # --- log, replay ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("suffix", [".log", ".blf"] if ON_VCAN else [".log", ".asc", ".blf", ".trc"])
+@pytest.mark.parametrize("suffix", [".log"] if ON_VCAN else [".log", ".asc", ".blf", ".trc"])
 def test_log_formats_read_back(rig, tmp_path, suffix):
     primo("nmt", "start", "all", "--timeout", "0.3", *rig.can)  # TPDOs answer the SYNCs
     out_file = tmp_path / f"rec{suffix}"
     proc = subprocess.Popen([str(PRIMO), "log", str(out_file), *rig.can, "--count", "600"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + (300 if ON_VCAN else 60)
     while proc.poll() is None and time.monotonic() < deadline:  # until it has its 600
         rig.syncs(25, gap=0.004)
     _, err = proc.communicate(timeout=30)

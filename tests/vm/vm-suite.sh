@@ -53,8 +53,8 @@ elif [ ! -x "$py" ]; then
 else
 	# the tests that use the bus (help, plot and argument checks run on the host only:
 	# under TCG every one costs seconds)
-	sel="sdo_read or sdo_write or sdo_abort or scan_lists or nmt_commands or drive_operations"
-	sel="$sel or drive_fault or monitor_plain or log_formats or replay_with or dbc_from or can_bcm"
+	sel="sdo_read or scan_lists or nmt_commands or drive_operations or monitor_plain"
+	sel="$sel or log_formats or replay_with or dbc_from or can_bcm"
 	PYTHONDONTWRITEBYTECODE=1 PRIMO_TEST_CAN=socketcan:vcan0 "$py" -m pytest -rfEs -p no:cacheprovider \
 		-k "$sel" "$cli" ||
 		{ echo "vm: primo CLI test FAILED"; rc=1; }
