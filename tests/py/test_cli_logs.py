@@ -38,13 +38,15 @@ def test_plot_draws_axes_states_emcy_and_switches(motion_log, tmp_path):
     t0 = next(iter(can.LogReader(str(motion_log)))).timestamp
     ev.write_text(f"# MP switch instants\nt,label\n{t0 + 0.15:.6f},MP1\n{t0 + 0.3:.6f},MP2 contact\n")
     out = tmp_path / "m.png"
-    _, _, err = primo("plot", motion_log, "-o", out, "--events", ev, "--per-axis", check=0)
+    _, _, err = primo("plot", motion_log, "-o", out, "--events", ev, check=0)
     assert "drives 1, 2, 3, 4, 5, 6" in err and "2 MP switches" in err
     assert re.search(r"[1-9]\d* EMCY", err), err  # the following error of drive 3
     w, h = _png(out)
     assert w > 600 and h > 900
-    for n in range(1, 7):
-        _png(tmp_path / f"m-axis{n}.png")
+    _, _, err = primo("plot", motion_log, "-o", tmp_path / "p.png", "--axes", "2,5", "--per-axis", check=0)
+    for n in (2, 5):
+        _png(tmp_path / f"p-axis{n}.png")
+    assert not (tmp_path / "p-axis1.png").exists()
     jl = tmp_path / "switch.jsonl"
     jl.write_text(json.dumps({"t": t0 + 0.2, "label": "MP3"}) + "\n")
     _, _, err = primo("plot", motion_log, "-o", tmp_path / "j.png", "--events", jl, "--axes", "3", check=0)

@@ -80,6 +80,38 @@ class Pdo:
     def name(self) -> str:
         return f"N{self.node}_{self.kind}{self.num}"
 
+    def raws(self, data: bytes) -> list:
+        """The raw value of every field (None where the frame is too short).
+        Byte-aligned layouts (all of the plant's) are unpacked in one struct call."""
+        fmt = self.__dict__.get("_fmt")
+        if fmt is None:
+            fmt = self.__dict__["_fmt"] = _struct_of(self.fields) or ""
+        if fmt and len(data) >= fmt.size:
+            return list(fmt.unpack_from(data))
+        return [f.raw(data) for f in self.fields]
+
+
+_SIZES = {(8, False): "B", (8, True): "b", (16, False): "H", (16, True): "h", (32, False): "I",
+          (32, True): "i", (64, False): "Q", (64, True): "q"}
+
+
+def _struct_of(fields) -> Optional[struct.Struct]:
+    fmt = "<"
+    pos = 0
+    for f in fields:
+        if f.start % 8 or f.start < pos:
+            return None
+        fmt += "x" * ((f.start - pos) // 8)
+        if f.is_float:
+            c = {32: "f", 64: "d"}.get(f.bits)
+        else:
+            c = _SIZES.get((f.bits, f.signed))
+        if c is None:
+            return None
+        fmt += c
+        pos = f.start + f.bits
+    return struct.Struct(fmt) if fields else None
+
 
 def camel(name: str) -> str:
     words = re.findall(r"[A-Za-z0-9]+", name)
@@ -219,14 +251,13 @@ def format_number(v: float) -> str:
     return f"{v:.9g}"
 
 
-def format_fields(pdo: Pdo, data: bytes) -> str:
+def format_fields(pdo: Pdo, data: bytes, raws: Optional[list] = None) -> str:
     parts = []
-    for f in pdo.fields:
-        raw = f.raw(data)
+    for f, raw in zip(pdo.fields, raws if raws is not None else pdo.raws(data)):
         if raw is None:
             parts.append(f"{f.name}=<short>")
             continue
-        v = f.value(data)
+        v = raw * f.scale if f.scale != 1 else raw
         s = f"{f.name}={format_number(v)}" + (f" {f.unit}" if f.unit else "")
         if f.index == 0x6041:
             s += f" [0x{int(raw):04X} {texts.drive_state(int(raw))}]"

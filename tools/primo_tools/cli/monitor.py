@@ -153,17 +153,17 @@ class Traffic:
             return ev
         if cid in self.layout.pdos and not msg.is_remote_frame:
             pdo = self.layout.pdos[cid]
-            text = format_fields(pdo, data)
+            raws = pdo.raws(data)
+            text = format_fields(pdo, data, raws)
             ni = self.node(pdo.node)
-            for f in pdo.fields:
-                raw = f.raw(data)
+            for f, raw in zip(pdo.fields, raws):
                 if raw is None:
                     continue
                 if f.index == 0x6041:
                     ni.sw = int(raw)
                 elif f.index == 0x6061:
                     ni.mode = int(raw)
-                ni.values[f.name] = (f.value(data), f.unit)
+                ni.values[f.name] = (raw * f.scale if f.scale != 1 else raw, f.unit)
             emit("pdo", f"{pdo.kind}{pdo.num}", f"node {pdo.node}: {text}")
             return ev
         fn, n = cid & 0x780, cid & 0x7F
