@@ -249,13 +249,14 @@ def _monitor_proc(rig, *args):
                             env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
 
 
-def _wait_line(proc, pattern, timeout=120 if ON_VCAN else 20):
+def _wait_line(proc, pattern, timeout=120 if ON_VCAN else 20, stream=None):
+    stream = stream or proc.stdout
     deadline = time.monotonic() + timeout
     seen = []
     while time.monotonic() < deadline:
-        r, _, _ = select.select([proc.stdout], [], [], 0.2)
+        r, _, _ = select.select([stream], [], [], 0.2)
         if r:
-            line = proc.stdout.readline()
+            line = stream.readline()
             if not line:
                 break
             seen.append(line)
@@ -376,16 +377,18 @@ def test_log_formats_read_back(rig, tmp_path, suffix):
 
 
 def test_log_sigint_keeps_every_frame(rig, tmp_path):
+    primo("nmt", "start", "all", "--timeout", "0.3", *rig.can)
     out_file = tmp_path / "int.log"
     proc = subprocess.Popen([str(PRIMO), "log", str(out_file), *rig.can], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    time.sleep(1.5)
+    _wait_line(proc, r"^primo log: \d+ frames", stream=proc.stderr)  # running: its first progress line
     rig.syncs(50, gap=0.004)
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 0 and "Traceback" not in err, err
     m = re.search(r"primo log: (\d+) frames", err.splitlines()[-1])
+    assert m and int(m.group(1)) > 50 * 6, err  # the SYNCs and the TPDOs answering them
     assert m and "(interrupted)" in err
     text = out_file.read_text()
     assert text.endswith("\n") and len(text.splitlines()) == int(m.group(1))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import signal
 import sys
 
@@ -180,6 +181,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def run(argv: list[str] | None = None) -> int:
     """Parses argv and runs the subcommand; the exit status (argparse exits 2 itself)."""
+    import can  # here, not at the top: main() has its signal handlers before the slow imports
+
     # python-can and canopen log their own complaints; ours are the one error line
     logging.basicConfig(level=logging.CRITICAL)
     p = _parser()
@@ -194,6 +197,18 @@ def run(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except can.CanError as exc:  # the bus went away or refused a frame mid-command
+        print(f"primo {ns.cmd}: CAN error: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        print(f"primo {ns.cmd}: {exc}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a bug of ours: still one line (PRIMO_DEBUG=1 shows the traceback)
+        if os.environ.get("PRIMO_DEBUG"):
+            raise
+        print(f"primo {ns.cmd}: internal error: {type(exc).__name__}: {exc} "
+              "(PRIMO_DEBUG=1 shows where)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

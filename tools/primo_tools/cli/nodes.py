@@ -480,6 +480,9 @@ def _quick_stop(rn, node: int, wait: float, to: float) -> int:
     if state != "OPERATION ENABLED":
         raise CliError(f"node {node}: quick stop is only possible from OPERATION ENABLED "
                        f"(the drive is {state})")
+    option = _s(_read(rn, 0x605A, 0, node, to))
+    # 1..4: the drive stops, then disables by itself (transition 12); else it stays, holding
+    final = "SWITCH ON DISABLED" if 1 <= option <= 4 else "QUICK STOP ACTIVE"
     try:
         rn.sdo.download(0x6040, 0, State402.CW_QUICK_STOP.to_bytes(2, "little"))
     except (SdoAbortedError, SdoCommunicationError) as exc:
@@ -487,15 +490,15 @@ def _quick_stop(rn, node: int, wait: float, to: float) -> int:
     deadline = time.monotonic() + wait
     while True:
         state = texts.drive_state(_u(_read(rn, 0x6041, 0, node, to)))
-        if state in ("QUICK STOP ACTIVE", "SWITCH ON DISABLED"):
+        if state == final or state == "SWITCH ON DISABLED":
             break
         if state in ("FAULT", "FAULT REACTION ACTIVE"):
             err = _u(_read(rn, 0x603F, 0, node, to))
             raise CliError(f"node {node} went to {state}: 0x{err:04X} {texts.emcy_text(err)}")
         if time.monotonic() > deadline:
-            raise CliError(f"node {node} stayed in {state} after the quick stop for {wait:g} s")
+            raise CliError(f"node {node} is in {state} {wait:g} s after the quick stop, "
+                           f"not {final} (quick stop option 0x605A = {option})")
         time.sleep(0.005)
-    option = _s(_read(rn, 0x605A, 0, node, to))
     if state == "SWITCH ON DISABLED":
         print(f"node {node}: quick stop done, now SWITCH ON DISABLED "
               f"(quick stop option 0x605A = {option}: stop, then disable)")
