@@ -243,7 +243,8 @@ def test_drive_bad_input(rig):
 # --- monitor -------------------------------------------------------------------------------
 
 def _monitor_proc(rig, *args):
-    slow = ["--sdo-timeout", "3"] if ON_VCAN else []
+    # in the VM the EDS layout: the attach's ~130 SDO reads would take minutes under TCG
+    slow = ["--layout", "eds"] if ON_VCAN else []
     return subprocess.Popen([str(PRIMO), "monitor", *rig.can, *slow, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=ROOT,
                             env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
@@ -364,6 +365,7 @@ def test_log_formats_read_back(rig, tmp_path, suffix):
     out_file = tmp_path / f"rec{suffix}"
     proc = subprocess.Popen([str(PRIMO), "log", str(out_file), *rig.can, "--count", "600"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    _wait_line(proc, r"^primo log: \d+ frames", stream=proc.stderr)  # attached
     deadline = time.monotonic() + (300 if ON_VCAN else 60)
     while proc.poll() is None and time.monotonic() < deadline:  # until it has its 600
         rig.syncs(25, gap=0.004)
