@@ -36,7 +36,7 @@ def primo(*args, timeout=60, env=None, check=None, input_=None, subprocess_=Fals
     if SLOW and argv:
         # in the VM (TCG, several times slower) the node-facing waits get room
         if argv[0] in ("sdo", "drive", "nmt", "scan") and "--timeout" not in argv and "--help" not in argv:
-            argv += ["--timeout", "5" if argv[0] == "scan" else "15"]
+            argv += ["--timeout", "15"]
         if argv[0] == "drive" and "--wait" not in argv:
             argv += ["--wait", "60"]
         if argv[0] in ("monitor", "dbc") and "--sdo-timeout" not in argv and "--input" not in argv:

@@ -268,7 +268,7 @@ def _wait_line(proc, pattern, timeout=120 if ON_VCAN else 20, stream=None):
 
 def test_monitor_plain_decodes_the_bus(rig):
     primo("nmt", "start", "all", "--timeout", "0.5", *rig.can)
-    proc = _monitor_proc(rig, "--plain", "--interval", "0.5", "--duration", "40" if ON_VCAN else "8")
+    proc = _monitor_proc(rig, "--plain", "--interval", "0.5")
     try:
         _wait_line(proc, r"^-- monitoring")
         # attached: SYNCs (TPDOs answer), an SDO read, a wrong-length RPDO (EMCY 0x8210)
@@ -276,6 +276,8 @@ def test_monitor_plain_decodes_the_bus(rig):
         primo("sdo", "read", "1", "0x1008", *rig.can, check=0)
         rig.send([(0x201, b"\x11\x22\x33")])
         rig.syncs(50, gap=0.004)
+        time.sleep(10 if ON_VCAN else 1)  # it has read what is on the bus
+        proc.send_signal(signal.SIGINT)    # and ends as Ctrl-C ends it: summary, status 0
         out, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
