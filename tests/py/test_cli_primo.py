@@ -266,11 +266,20 @@ def _wait_line(proc, pattern, timeout=120 if ON_VCAN else 20, stream=None):
     raise AssertionError(f"no line matching {pattern!r}; got:\n{''.join(seen[-30:])}")
 
 
-def test_monitor_plain_decodes_the_bus(rig):
+def test_monitor_plain_decodes_the_bus(rig, tmp_path):
     primo("nmt", "start", "all", "--timeout", "0.5", *rig.can)
-    proc = _monitor_proc(rig, "--plain", "--interval", "0.5")
+    # its output to a file: a pipe nobody reads would stall it until the SIGINT
+    out_path = tmp_path / "monitor.txt"
+    slow = ["--layout", "eds"] if ON_VCAN else []
+    outf = open(out_path, "w")
+    proc = subprocess.Popen([str(PRIMO), "monitor", *rig.can, *slow, "--plain", "--interval", "0.5"],
+                            stdout=outf, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
     try:
-        _wait_line(proc, r"^-- monitoring")
+        deadline = time.monotonic() + (120 if ON_VCAN else 20)
+        while not out_path.read_text().startswith("-- monitoring"):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+            time.sleep(0.1)
         # attached: SYNCs (TPDOs answer), an SDO read, a wrong-length RPDO (EMCY 0x8210)
         rig.syncs(150, gap=0.004)
         primo("sdo", "read", "1", "0x1008", *rig.can, check=0)
@@ -278,10 +287,12 @@ def test_monitor_plain_decodes_the_bus(rig):
         rig.syncs(50, gap=0.004)
         time.sleep(10 if ON_VCAN else 1)  # it has read what is on the bus
         proc.send_signal(signal.SIGINT)    # and ends as Ctrl-C ends it: summary, status 0
-        out, err = proc.communicate(timeout=120)
+        _, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
+        outf.close()
+    out = out_path.read_text()
     assert proc.returncode == 0, err
     assert "Traceback" not in err
     lines = out.splitlines()
@@ -291,7 +302,8 @@ def test_monitor_plain_decodes_the_bus(rig):
                for ln in lines)
     assert any(re.search(r"TPDO1 190 node 16: Fx=\S+ N; Fy=\S+ N", ln) for ln in lines)
     assert any(re.search(r"TPDO1 191 node 17: Distance=\S+ mm", ln) for ln in lines)
-    assert any("SDO   601 node 1 <- read 0x1008:00 Manufacturer device name" in ln for ln in lines)
+    assert any("SDO   601 node 1 <- read 0x1008:00 Manufacturer device name" in ln for ln in lines), \
+        [ln for ln in lines if " SDO " in ln]
     assert any("node 1 -> 0x1008:00 Manufacturer device name = 'primo servo drive'" in ln for ln in lines)
     emcy = [ln for ln in lines if " EMCY " in ln and "node 1:" in ln]
     assert emcy and "0x8210 PDO not processed due to length error" in emcy[0], lines[-40:]
