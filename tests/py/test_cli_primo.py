@@ -432,7 +432,8 @@ def test_replay_with_timing_and_mapping(rig, tmp_path):
             m = b.recv(1.0)
             if m is None:
                 break
-            got.append(m)
+            if m.arbitration_id in (0x123, 0x456):  # a kernel filter lets by what came before it
+                got.append(m)
     assert [m.arbitration_id for m in got] == [0x123] * 20
     assert [m.data[0] for m in got] == list(range(20))
     if rig.mode == "realtime" and not ON_VCAN:
