@@ -285,7 +285,10 @@ def test_monitor_plain_decodes_the_bus(rig, tmp_path):
         primo("sdo", "read", "1", "0x1008", *rig.can, check=0)
         rig.send([(0x201, b"\x11\x22\x33")])
         rig.syncs(50, gap=0.004)
-        time.sleep(10 if ON_VCAN else 1)  # it has read what is on the bus
+        deadline = time.monotonic() + (120 if ON_VCAN else 10)
+        while "0x8210" not in out_path.read_text() and time.monotonic() < deadline:
+            time.sleep(0.2)  # the plant's EMCY, and all before it, has been shown
+        time.sleep(1)
         proc.send_signal(signal.SIGINT)    # and ends as Ctrl-C ends it: summary, status 0
         _, err = proc.communicate(timeout=120)
     finally:
