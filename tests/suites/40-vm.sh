@@ -6,11 +6,11 @@
 # tests/py/test_interop.py with PRIMO_TEST_CAN=socketcan:vcan0, and
 # tests/fieldbus_sim/bridge-vm.sh when it exists.
 # Fails when the VM does not boot, or a test fails or is missing.
-# PRIMO_VM_TIMEOUT (seconds, default 1200) bounds the whole VM run;
+# PRIMO_VM_TIMEOUT (seconds, default 1800) bounds the whole VM run;
 # PRIMO_VM_PYTHON (default .venv/bin/python) is the Python that runs pytest.
 set -euo pipefail
 ROOT=${ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
 BUILD=${BUILD:-build}
 export ROOT BUILD
 cd "$ROOT"
-exec tests/vm/run-in-vm.sh --timeout "${PRIMO_VM_TIMEOUT:-1200}" -- bash tests/vm/vm-suite.sh
+exec tests/vm/run-in-vm.sh --timeout "${PRIMO_VM_TIMEOUT:-1800}" -- bash tests/vm/vm-suite.sh

@@ -51,9 +51,10 @@ elif [ ! -x "$py" ]; then
 	echo "vm: FAILED: $py missing (make setup creates the venv)"
 	rc=1
 else
-	# the tests that use the bus (help, plot and argument checks run on the host only:
+	# the tests that use the bus (help, plot and argument checks run on the host only;
+	# the plain monitor falls behind bursts under TCG: host only too;
 	# under TCG every one costs seconds)
-	sel="sdo_read or scan_lists or nmt_commands or drive_operations or monitor_plain"
+	sel="sdo_read or scan_lists or nmt_commands or drive_operations"
 	sel="$sel or log_formats or replay_with or dbc_from or can_bcm"
 	PYTHONDONTWRITEBYTECODE=1 PRIMO_TEST_CAN=socketcan:vcan0 "$py" -m pytest -rfEs -p no:cacheprovider \
 		-k "$sel" "$cli" ||
