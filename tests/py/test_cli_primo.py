@@ -477,7 +477,8 @@ def test_dbc_from_the_active_mapping(rig, tmp_path):
     d = cantools.database.load_file(str(db))
     m = d.get_message_by_frame_id(0x384)
     assert [s.name for s in m.signals] == ["N4_FollowingErrorActualValue"] and m.signals[0].unit == "rad"
-    assert 0x385 not in [x.frame_id for x in d.messages]  # TPDO3 of drive 5: disabled by default
+    # TPDO3 of drive 5 keeps the plant's default (on since issue 10: 0x6061, 0x603F, 0x60F4)
+    assert len(d.get_message_by_frame_id(0x385).signals) == 3
     primo("nmt", "reset", "4", *rig.can, check=0)  # back to the defaults
 
 
