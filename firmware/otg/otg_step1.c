@@ -670,14 +670,14 @@ bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
 	return true;
 }
 
+/* step1()'s answer when the direction it chose gave nothing: run it again
+ * on both directions (a second pass, no recursion: the stack stays bounded) */
+#define STEP1_BOTH_DIRECTIONS 1
+
 int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
 {
-	return step1(pr, s1, false);
-}
-
-static int step1_all(const otg_dof_problem_t *pr, otg_step1_t *s1)
-{
-	return step1(pr, s1, true);
+	const int rc = step1(pr, s1, false);
+	return rc == STEP1_BOTH_DIRECTIONS ? step1(pr, s1, true) : rc;
 }
 
 static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
@@ -748,7 +748,7 @@ static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	/* a direction that gave nothing (a state at the rounding level of
 	 * the decision): the other one as well */
 	if (s1->ncand == 0 && !pr->velocity && dirs != 3 && !scanned)
-		return step1_all(pr, s1);
+		return STEP1_BOTH_DIRECTIONS;
 	/* nothing found in closed form (a root lost to the rounding of the
 	 * squared polynomial): the bounded sampled scan as the fallback */
 	if (s1->ncand == 0 && !pr->velocity && !scanned)

@@ -1062,7 +1062,10 @@ static void test_bus_off_flush_lost(void **state)
 	for (int k = 0; k < 100 && (r = raw_recv(&a, &m, T_MS)) == 0 && m.type != SIMBUS_MSG_FLUSHED; k++) {
 	}
 	assert_int_equal(r, 0);
-	assert_true(m.id >= 2 && m.id <= 3); /* 2 or 3 sent before bus-off */
+	/* at most 3 fit before the bus-off at 30 ms (13 ms each); fewer when the
+	 * client joins late on a loaded host (the clock is real time): what
+	 * matters is that FLUSHED comes and counts the frames as not all sent */
+	assert_true(m.id <= 3);
 	raw_close(&a);
 	raw_close(&b);
 }

@@ -161,6 +161,7 @@ static int load(void)
 		return -1;
 	}
 	app_cfg_default(&g_cfg, &g_km, CO_PROFILE_CLASSIC, cycle_us);
+	g_cfg.bus.sync_first = true; /* lockstep, as the host primo-ctrl */
 	if (app_init(&g_app, &g_cfg, &g_km, &g_prog) != 0) {
 		say("ctrl_m7: bad configuration\n");
 		return -1;
@@ -219,7 +220,9 @@ int main(void)
 		}
 		const enum app_state s = app_state(&g_app);
 		if (s == APP_FAULT || s == APP_DONE) {
-			if (++finish > (s == APP_DONE ? g_cfg.settle_cycles + 20u : 20u) || !app_cyclic(&g_app)) {
+			/* the host primo-ctrl's end: done and settled, or 20 cycles after a fault */
+			const bool over = s == APP_DONE ? app_finished(&g_app) : ++finish > 20u;
+			if (over || !app_cyclic(&g_app)) {
 				status = s == APP_DONE ? 0 : 1;
 				say(s == APP_DONE ? "ctrl_m7: program done" : "ctrl_m7: FAULT, arm at rest");
 				break;
