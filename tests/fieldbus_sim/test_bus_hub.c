@@ -1062,10 +1062,11 @@ static void test_bus_off_flush_lost(void **state)
 	for (int k = 0; k < 100 && (r = raw_recv(&a, &m, T_MS)) == 0 && m.type != SIMBUS_MSG_FLUSHED; k++) {
 	}
 	assert_int_equal(r, 0);
-	/* at most 3 fit before the bus-off at 30 ms (13 ms each); fewer when the
-	 * client joins late on a loaded host (the clock is real time): what
-	 * matters is that FLUSHED comes and counts the frames as not all sent */
-	assert_true(m.id <= 3);
+	/* FLUSHED counts the frames not transmitted: at most 3 of the 5 fit
+	 * before the bus-off at 30 ms (13 ms each), so 2 or more are lost;
+	 * more (up to all 5) when the client joins late on a loaded host (the
+	 * clock is real time: under ASan it failed with 2..3) */
+	assert_true(m.id >= 2 && m.id <= 5);
 	raw_close(&a);
 	raw_close(&b);
 }
