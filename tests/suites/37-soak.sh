@@ -123,12 +123,16 @@ plant_pid=$!
 pids+=("$plant_pid")
 sleep 0.3
 coproc M { "$master" --can "simbus:$S" --cycles 100000 --mark 2000 2>&1; }
-read -r -t 60 line <&"${M[0]}"
+# bash unsets M_PID (and M) when the coprocess ends: keep copies now
+m_pid=$M_PID
+exec {m_out}<&"${M[0]}"
+read -r -t 60 line <&"$m_out"
 [ "$line" = "cycle 2000" ] || bad "the master did not reach cycle 2000: $line"
 sleep 0.1
 kill -KILL "$plant_pid" "$hub_pid"
 wait "$plant_pid" "$hub_pid" 2>/dev/null
-wait "$M_PID" 2>/dev/null
+wait "$m_pid" 2>/dev/null
+exec {m_out}<&-
 sleep 0.2
 "$PY" - "$tmp/cbus.log" "$tmp/cplant.log" "$tmp/cdump.log" <<'EOF' || rc=1
 import sys
