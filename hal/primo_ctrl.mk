@@ -1,8 +1,8 @@
-# primo-ctrl — the controller firmware (firmware/app + kin + fieldbus + otg)
+# primo-ctrl — the controller firmware (firmware/app + ctrl + mp + kin + fieldbus + otg)
 # on a Linux host: hal/linux/primo_ctrl.c is the board's main loop,
 # hal/linux/board.c its time and real-time services. Read after firmware/*.mk
 # and hal/hal.mk (sorted include), so every source list is defined here.
-CTRL_FW_SRC := $(APP_SRC) $(KIN_SRC) $(FIELDBUS_SRC) $(OTG_SRC) $(FW_COMMON_SRC)
+CTRL_FW_SRC := $(APP_SRC) $(CTRL_SRC) $(MP_SRC) $(KIN_SRC) $(FIELDBUS_SRC) $(OTG_SRC) $(FW_COMMON_SRC)
 CTRL_BOARD_SRC := hal/linux/primo_ctrl.c hal/linux/board.c
 
 $(eval $(call c_program,$(BIN)/primo-ctrl,$(CTRL_BOARD_SRC) $(CTRL_FW_SRC) $(HAL_SRC),-lm))

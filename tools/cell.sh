@@ -5,7 +5,7 @@
 # in that order and stopped cleanly when the controller ends (or on Ctrl-C:
 # the controller first brings the arm to rest, then everything stops).
 #
-#   tools/cell.sh --moves FILE [--profile fd|classic] [--cycle-us N]
+#   tools/cell.sh (--moves FILE | --mp FILE) [--profile fd|classic] [--cycle-us N]
 #                 [--mode lockstep|realtime] [--physics-hz N] [--out DIR]
 #                 [--bus-arg ARG]... [--plant-arg ARG]... [--ctrl-arg ARG]...
 #
@@ -13,6 +13,7 @@
 # log, the input of primo-ctrl --replay), trace.csv (commanded and measured
 # joint state per cycle), bus.log (every frame on the bus, bus time),
 # plant.log, bus-stats.txt, plant-stats.txt, ctrl.out. Prints the bus load.
+# --mp FILE runs an MP net (primo-ctrl --mp) instead of a moves program.
 # Exit status: the controller's (0 = program done), 2 for bad arguments.
 set -uo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -20,14 +21,15 @@ BUILD=${BUILD:-$ROOT/build}
 case $BUILD in /*) ;; *) BUILD=$ROOT/$BUILD ;; esac
 BIN=$BUILD/bin
 
-usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; }
 die() { echo "cell: $*" >&2; exit 2; }
 
-moves= profile=fd cycle_us= mode=lockstep physics_hz=2000 out=$BUILD/cell
+moves= mp= profile=fd cycle_us= mode=lockstep physics_hz=2000 out=$BUILD/cell
 bus_args=() plant_args=() ctrl_args=()
 while [ $# -gt 0 ]; do
 	case $1 in
 	--moves) moves=${2:?}; shift ;;
+	--mp) mp=${2:?}; shift ;;
 	--profile) profile=${2:?}; shift ;;
 	--cycle-us) cycle_us=${2:?}; shift ;;
 	--mode) mode=${2:?}; shift ;;
@@ -44,8 +46,15 @@ while [ $# -gt 0 ]; do
 	esac
 	shift
 done
-[ -n "$moves" ] || die "--moves FILE is required"
-[ -r "$moves" ] || die "cannot read the moves file '$moves'"
+[ -n "$moves" ] || [ -n "$mp" ] || die "--moves FILE or --mp FILE is required"
+[ -n "$moves" ] && [ -n "$mp" ] && die "--moves and --mp exclude each other"
+if [ -n "$moves" ]; then
+	[ -r "$moves" ] || die "cannot read the moves file '$moves'"
+	program=(--moves "$moves")
+else
+	[ -r "$mp" ] || die "cannot read the MP file '$mp'"
+	program=(--mp "$mp")
+fi
 case $profile in fd|classic) ;; *) die "--profile: expected fd or classic, got '$profile'" ;; esac
 case $mode in lockstep|realtime) ;; *) die "--mode: expected lockstep or realtime, got '$mode'" ;; esac
 if [ -z "$cycle_us" ]; then
@@ -98,7 +107,7 @@ if ! wait "$watch"; then
 	exit 1
 fi
 
-setsid "$BIN/primo-ctrl" --can "simbus:$sock" --moves "$moves" --profile "$profile" --cycle-us "$cycle_us" \
+setsid "$BIN/primo-ctrl" --can "simbus:$sock" "${program[@]}" --profile "$profile" --cycle-us "$cycle_us" \
 	--mode "$mode" --log "$out/ctrl.log" --trace "$out/trace.csv" "${ctrl_args[@]}" \
 	> >(trap '' INT TERM; tee "$out/ctrl.out") 2>&1 &
 ctrl=$!

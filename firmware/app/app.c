@@ -59,6 +59,26 @@ void app_cfg_default(app_cfg_t *cfg, const kin_model_t *km, enum co_profile prof
 	cfg->enable_timeout_cycles = (uint32_t)(2.0 / cfg->cycle_s);
 	cfg->arrive_tol_rad = 2e-3;
 	cfg->settle_cycles = (uint32_t)(0.2 / cfg->cycle_s);
+	mpc_cfg_default(&cfg->mpc, cfg->cycle_s);
+}
+
+/* the MP controller's limits are the cycle's */
+static void mpc_limits(app_cfg_t *c)
+{
+	c->mpc.cycle_s = c->cycle_s;
+	for (int i = 0; i < NJ; i++) {
+		c->mpc.q_min_rad[i] = c->q_min_rad[i];
+		c->mpc.q_max_rad[i] = c->q_max_rad[i];
+		c->mpc.vmax[i] = c->vmax[i];
+		c->mpc.amax[i] = c->amax[i];
+		c->mpc.jmax[i] = c->jmax[i];
+	}
+	for (int g = 0; g < 2; g++) {
+		c->mpc.cart_vmax[g] = c->cart_vmax[g];
+		c->mpc.cart_amax[g] = c->cart_amax[g];
+		c->mpc.cart_jmax[g] = c->cart_jmax[g];
+	}
+	c->mpc.ik_sigma_dls = c->ik_sigma_dls;
 }
 
 static bool positive3(const double *v, int n)
@@ -148,7 +168,30 @@ int app_init(app_t *a, const app_cfg_t *cfg, const kin_model_t *km, const app_pr
 	app_trace_t tz = {0};
 	a->trace = tz;
 	a->trace.move = -1;
+	a->net = (const mp_net_t *)0;
+	a->mpc = (mpc_t *)0;
+	a->mp_running = false;
+	a->dout = 0;
+	mpc_limits(&a->cfg);
 	return 0;
+}
+
+int app_init_mp(app_t *a, const app_cfg_t *cfg, const kin_model_t *km, const mp_net_t *net, mpc_t *mpc)
+{
+	static const app_program_t no_moves = {0};
+	if (!net || !mpc || net->n_prims == 0)
+		return PRIMO_EINVAL;
+	int rc = app_init(a, cfg, km, &no_moves);
+	if (rc)
+		return rc;
+	a->net = net;
+	a->mpc = mpc;
+	return 0;
+}
+
+const mpc_trace_t *app_mp_trace(const app_t *a)
+{
+	return a->mp_running ? mpc_trace(a->mpc) : (const mpc_trace_t *)0;
 }
 
 /* ---------- events and faults ---------- */
@@ -685,6 +728,79 @@ static void take_actual(app_t *a)
 	a->have_plan = false;
 }
 
+/* ---------- an MP net ---------- */
+
+static void mp_inputs(const app_t *a, mpc_in_t *in)
+{
+	for (int i = 0; i < NJ; i++) {
+		in->q_act[i] = a->inb.drive[i].q_rad;
+		in->dq_act[i] = a->inb.drive[i].dq_rad_s;
+	}
+	for (int i = 0; i < 6; i++)
+		in->wrench[i] = a->inb.wrench[i];
+	/* 0x2002 / 0x2101: bit 0 a fault; the distance's bit 1: no target in range */
+	in->ft_ok = a->inb.ft_fresh && !(a->inb.ft_status & 1u);
+	in->dist_m = a->inb.dist_m;
+	in->dist_ok = a->inb.dist_fresh && !(a->inb.dist_status & 1u);
+	in->dist_in_range = !(a->inb.dist_status & 2u);
+	in->din = 0;
+	in->din_ok = false;
+	in->enc_pos_m = in->enc_vel_m_s = 0.0;
+	in->enc_age_cycles = 0;
+	in->enc_ok = false;
+}
+
+static void mp_begin(app_t *a, uint64_t now_us)
+{
+	mpc_in_t in;
+	mp_inputs(a, &in);
+	if (mpc_start(a->mpc, &a->cfg.mpc, a->km, a->net, a->q, &in) != 0) {
+		fault(a, APP_CAUSE_OTG, (const co_event_t *)0, 0, now_us);
+		return;
+	}
+	a->mp_running = true;
+	a->arrived = false;
+	a->space = APP_SPACE_JOINT;
+	a->have_plan = false;
+}
+
+static void mp_cycle(app_t *a, uint64_t now_us)
+{
+	mpc_in_t in;
+	mp_inputs(a, &in);
+	const enum mpc_status s = mpc_step(a->mpc, &in, a->q, a->dq, a->ddq, &a->dout);
+	a->space = APP_SPACE_JOINT; /* a stop plans from the commanded joint state */
+	a->have_plan = false;
+	a->arrived = false;
+	for (int i = 0; i < NJ; i++) {
+		if (fabs(a->dq[i]) > a->stats.max_abs_dq[i])
+			a->stats.max_abs_dq[i] = fabs(a->dq[i]);
+		if (fabs(a->ddq[i]) > a->stats.max_abs_ddq[i])
+			a->stats.max_abs_ddq[i] = fabs(a->ddq[i]);
+	}
+	const mpc_trace_t *t = mpc_trace(a->mpc);
+	a->trace.switched = t->sw >= 0 && t->sw != MPC_SWITCH_CTRL;
+	a->move = t->mp;
+	switch (s) {
+	case MPC_RUNNING:
+		break;
+	case MPC_SUCCESS:
+		set_state(a, APP_DONE);
+		hold(a);
+		break;
+	case MPC_ERROR:
+		fault(a, APP_CAUSE_MP, (const co_event_t *)0, 0, now_us);
+		break;
+	case MPC_FAULT: {
+		uint8_t axis = 0;
+		const enum mpc_fault f = mpc_fault_cause(a->mpc, &axis);
+		fault(a, f == MPC_FAULT_LIMIT ? APP_CAUSE_LIMIT : f == MPC_FAULT_IK ? APP_CAUSE_IK : APP_CAUSE_OTG,
+		      (const co_event_t *)0, axis, now_us);
+		break;
+	}
+	}
+}
+
 static void run_cycle(app_t *a, uint64_t now_us)
 {
 	bool all_fresh = true;
@@ -712,6 +828,15 @@ static void run_cycle(app_t *a, uint64_t now_us)
 				fault(a, APP_CAUSE_ENABLE, (const co_event_t *)0, 0, now_us);
 			break;
 		}
+		if (a->net) {
+			if (!a->mp_running)
+				mp_begin(a, now_us);
+			if (a->st == APP_ENABLE)
+				set_state(a, APP_RUN);
+			if (a->st == APP_RUN)
+				mp_cycle(a, now_us);
+			break;
+		}
 		if (a->prog->n == 0 || (a->move >= 0 && a->move + 1 >= (int16_t)a->prog->n)) {
 			set_state(a, APP_DONE);
 			break;
@@ -724,6 +849,10 @@ static void run_cycle(app_t *a, uint64_t now_us)
 			break;
 		/* FALLTHROUGH */
 	case APP_RUN: {
+		if (a->net) {
+			mp_cycle(a, now_us);
+			break;
+		}
 		bool done = false;
 		(void)advance(a, false, now_us, &done);
 		if (a->st != APP_RUN)
@@ -772,6 +901,11 @@ static void run_cycle(app_t *a, uint64_t now_us)
 		break;
 	}
 
+	if (a->mp_running && a->st != APP_RUN) {
+		mpc_in_t in;
+		mp_inputs(a, &in);
+		mpc_idle(a->mpc, &in);
+	}
 	/* the trace of this cycle */
 	app_trace_t *t = &a->trace;
 	t->cycle = a->cycle;
@@ -915,6 +1049,7 @@ const char *app_cause_name(enum app_fault_cause c)
 	case APP_CAUSE_LIMIT: return "set-point beyond a joint limit";
 	case APP_CAUSE_OTG: return "trajectory input error";
 	case APP_CAUSE_COMMAND: return "stop requested";
+	case APP_CAUSE_MP: return "the MP net ended in error";
 	}
 	return "?";
 }

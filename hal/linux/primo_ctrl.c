@@ -3,9 +3,9 @@
  * board's main loop. It owns the CAN channel (HAL), the time, the log and
  * the trace; the firmware gets frames and time in and gives frames out.
  *
- *   primo-ctrl --can SPEC --moves FILE [--profile classic|fd] [--cycle-us N]
- *              [--mode lockstep|realtime] [--log FILE] [--trace FILE] ...
- *   primo-ctrl --replay LOG --moves FILE [same options as the run]
+ *   primo-ctrl --can SPEC (--moves FILE | --mp FILE) [--profile classic|fd]
+ *              [--cycle-us N] [--mode lockstep|realtime] [--log FILE] [--trace FILE] ...
+ *   primo-ctrl --replay LOG (--moves FILE | --mp FILE) [same options as the run]
  *
  * Time passed to the firmware (and written into the log): lockstep — during
  * boot 1 µs per frame, and 100 ms for a wait of 100 ms without one (so that
@@ -37,7 +37,8 @@ static void on_signal(int s)
 }
 
 typedef struct opts {
-	const char *can, *moves, *log, *trace, *replay;
+	const char *can, *moves, *mp, *log, *trace, *replay;
+	bool naive; /* --switching naive */
 	enum co_profile profile;
 	uint32_t cycle_us;
 	bool realtime, quiet, stats;
@@ -51,10 +52,15 @@ typedef struct opts {
 static void usage(FILE *f)
 {
 	fprintf(f,
-		"usage: " PROG " --can SPEC --moves FILE [options]\n"
-		"       " PROG " --replay LOG --moves FILE [the run's --profile, --cycle-us, --mode]\n"
+		"usage: " PROG " --can SPEC (--moves FILE | --mp FILE) [options]\n"
+		"       " PROG " --replay LOG (--moves FILE | --mp FILE) [the run's --profile, --cycle-us, --mode,\n"
+		"                  --switching]\n"
 		"  --can SPEC          simbus:PATH, socketcan:IFNAME, loopback:N\n"
 		"  --moves FILE        the moves program (joint / cart lines; see README)\n"
+		"  --mp FILE           an MP net (Manipulation Primitives; firmware/mp/README.md)\n"
+		"  --switching S       continuous (default: every new controller starts from the commanded\n"
+		"                      state of motion) or naive (from the measured state, acceleration 0:\n"
+		"                      for comparison)\n"
 		"  --profile P         classic (default: CAN 2.0A, 8-byte PDOs) or fd (CAN FD 12-byte PDOs)\n"
 		"  --cycle-us N        SYNC period, 250..100000 (default 1000; classic needs >= 2000 for 6 axes)\n"
 		"  --mode M            lockstep (default: SYNC, wait for the TPDOs, compute, send) or\n"
@@ -120,6 +126,17 @@ static int parse_args(int argc, char **argv, opts_t *o)
 		} else if (!strcmp(a, "--moves")) {
 			NEED_ARG();
 			o->moves = v;
+		} else if (!strcmp(a, "--mp")) {
+			NEED_ARG();
+			o->mp = v;
+		} else if (!strcmp(a, "--switching")) {
+			NEED_ARG();
+			if (!strcmp(v, "continuous"))
+				o->naive = false;
+			else if (!strcmp(v, "naive"))
+				o->naive = true;
+			else
+				return bad("--switching: expected continuous or naive, got", v);
 		} else if (!strcmp(a, "--log")) {
 			NEED_ARG();
 			o->log = v;
@@ -176,8 +193,10 @@ static int parse_args(int argc, char **argv, opts_t *o)
 		}
 #undef NEED_ARG
 	}
-	if (!o->moves)
-		return bad("--moves FILE is required", NULL);
+	if (!o->moves && !o->mp)
+		return bad("--moves FILE or --mp FILE is required", NULL);
+	if (o->moves && o->mp)
+		return bad("--moves and --mp exclude each other", NULL);
 	if (!o->replay && !o->can)
 		return bad("--can SPEC is required (or --replay LOG)", NULL);
 	if (o->replay && o->can)
@@ -195,17 +214,19 @@ static int parse_args(int argc, char **argv, opts_t *o)
 static app_program_t g_prog;  /* the board's static instances (STYLE: only here) */
 static app_t g_app;
 static kin_model_t g_km;
+static mp_net_t g_net;
+static mpc_t g_mpc;
 
-static int load_moves(const char *path)
+/* the whole file into buf; 0, or 1 with the reason printed */
+static int read_file(const char *path, char *buf, size_t size, size_t *n_out)
 {
 	FILE *f = fopen(path, "rb");
 	if (!f) {
 		fprintf(stderr, PROG ": %s: %s\n", path, strerror(errno));
 		return 1;
 	}
-	static char buf[1 << 20];
-	size_t n = fread(buf, 1, sizeof buf, f);
-	const bool more = n == sizeof buf && fgetc(f) != EOF;
+	size_t n = fread(buf, 1, size, f);
+	const bool more = n == size && fgetc(f) != EOF;
 	const bool err = ferror(f) != 0;
 	fclose(f);
 	if (err) {
@@ -213,9 +234,46 @@ static int load_moves(const char *path)
 		return 1;
 	}
 	if (more) {
-		fprintf(stderr, PROG ": %s: larger than %zu bytes\n", path, sizeof buf);
+		fprintf(stderr, PROG ": %s: larger than %zu bytes\n", path, size);
 		return 1;
 	}
+	*n_out = n;
+	return 0;
+}
+
+static int load_mp(const char *path)
+{
+	static char buf[1 << 18];
+	size_t n;
+	if (read_file(path, buf, sizeof buf, &n))
+		return 1;
+	mp_parse_err_t pe;
+	if (mp_parse(buf, n, &g_net, &pe) != 0) {
+		if (pe.line)
+			fprintf(stderr, "%s:%u:%u: %s\n", path, pe.line, pe.col, pe.msg);
+		else
+			fprintf(stderr, "%s: %s\n", path, pe.msg);
+		return 1;
+	}
+	return 0;
+}
+
+/* the firmware's init for the moves program or the MP net */
+static int init_app(const opts_t *o, app_cfg_t *cfg)
+{
+	cfg->mpc.naive = o->naive;
+	int rc = o->mp ? app_init_mp(&g_app, cfg, &g_km, &g_net, &g_mpc) : app_init(&g_app, cfg, &g_km, &g_prog);
+	if (rc)
+		fprintf(stderr, PROG ": bad configuration: %s\n", primo_strerror(rc));
+	return rc;
+}
+
+static int load_moves(const char *path)
+{
+	static char buf[1 << 20];
+	size_t n;
+	if (read_file(path, buf, sizeof buf, &n))
+		return 1;
 	app_parse_err_t pe;
 	if (app_moves_parse(buf, n, &g_prog, &pe) != 0) {
 		fprintf(stderr, "%s:%u:%u: %s\n", path, pe.line, pe.col, pe.msg);
@@ -270,7 +328,9 @@ static void print_fault(app_t *a)
 {
 	const app_fault_t *ft = app_fault(a);
 	char where[64] = "";
-	if (ft->move != 0xFFFFu && ft->move < g_prog.n)
+	if (g_app.net && ft->move != 0xFFFFu && ft->move < g_net.n_prims)
+		snprintf(where, sizeof where, ", MP '%s' (line %u)", g_net.prim[ft->move].name, g_net.prim[ft->move].line);
+	else if (!g_app.net && ft->move != 0xFFFFu && ft->move < g_prog.n)
 		snprintf(where, sizeof where, ", move %u (line %u)", ft->move + 1u, g_prog.move[ft->move].line);
 	fprintf(stderr, PROG ": FAULT at %.6f s (cycle %" PRIu32 "%s): %s", (double)ft->time_us * 1e-6, ft->cycle,
 		where, app_cause_name(ft->cause));
@@ -328,7 +388,60 @@ static void log_frame(io_t *io, const co_frame_t *c, const char *dir, uint64_t n
 		fprintf(io->log, "%s\n", line);
 }
 
-static void trace_header(FILE *f)
+static void trace_cols(FILE *f, const char *name)
+{
+	for (int i = 1; i <= 6; i++)
+		fprintf(f, ",%s%d", name, i);
+}
+
+static void trace_vals(FILE *f, const double *v, int digits)
+{
+	for (int i = 0; i < 6; i++) {
+		fputc(',', f);
+		if (isfinite(v[i]))
+			fprintf(f, "%.*g", digits, v[i]);
+		else
+			fputs("nan", f);
+	}
+}
+
+/* the MP controller's columns (--mp) */
+static void trace_mp_header(FILE *f)
+{
+	fprintf(f, ",mp,mp_name,space,switch,sel");
+	static const char *const names[] = {"c", "cv", "ca", "cj", "m", "vmax", "amax", "jmax", "sp", "F", "bv", "ba"};
+	for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
+		trace_cols(f, names[k]);
+	fprintf(f, ",dist,din,dout,ef_x,ef_y,ef_z,ef_v,xa,ya,za");
+}
+
+static void trace_mp_line(FILE *f, const mpc_trace_t *t)
+{
+	const char *name = t->mp == MP_NEXT_SUCCESS ? "success"
+			   : t->mp == MP_NEXT_ERROR ? "error"
+			   : (t->mp >= 0 && t->mp < (int)g_net.n_prims) ? g_net.prim[t->mp].name : "";
+	fprintf(f, ",%d,%s,%s,%s,%.6s", t->mp, name, t->joint ? "joint" : "task", mpc_switch_name(t->sw), t->sel);
+	trace_vals(f, t->c, 12);
+	trace_vals(f, t->cv, 12);
+	trace_vals(f, t->ca, 12);
+	trace_vals(f, t->cj, 9);
+	trace_vals(f, t->m, 9);
+	trace_vals(f, t->vmax, 6);
+	trace_vals(f, t->amax, 6);
+	trace_vals(f, t->jmax, 6);
+	trace_vals(f, t->sp, 9);
+	trace_vals(f, t->ft, 6);
+	trace_vals(f, t->bv, 12);
+	trace_vals(f, t->ba, 12);
+	if (isfinite(t->dist_m))
+		fprintf(f, ",%.6g", t->dist_m);
+	else
+		fputs(",nan", f);
+	fprintf(f, ",%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t->din, t->dout, t->ef_p[0], t->ef_p[1], t->ef_p[2],
+		t->ef_v, t->tcp_act[0], t->tcp_act[1], t->tcp_act[2]);
+}
+
+static void trace_header(FILE *f, bool mp)
 {
 	fprintf(f, "cycle,t_s,state,move,switched,cart,ik_flags");
 	for (int i = 1; i <= 6; i++)
@@ -339,10 +452,13 @@ static void trace_header(FILE *f)
 		fprintf(f, ",ddq%d", i);
 	for (int i = 1; i <= 6; i++)
 		fprintf(f, ",qa%d", i);
-	fprintf(f, ",x,y,z,rx,ry,rz\n");
+	fprintf(f, ",x,y,z,rx,ry,rz");
+	if (mp)
+		trace_mp_header(f);
+	fputc('\n', f);
 }
 
-static void trace_line(FILE *f, const app_trace_t *t, double cycle_s)
+static void trace_line(FILE *f, const app_trace_t *t, double cycle_s, bool mp)
 {
 	fprintf(f, "%" PRIu32 ",%.6f,%s,%d,%d,%d,%" PRIu32, t->cycle, (double)t->cycle * cycle_s, app_state_name(t->state),
 		t->move, t->switched ? 1 : 0, t->cart ? 1 : 0, t->ik_flags);
@@ -356,7 +472,25 @@ static void trace_line(FILE *f, const app_trace_t *t, double cycle_s)
 		fprintf(f, ",%.9g", t->q_act[i]);
 	for (int i = 0; i < 6; i++)
 		fprintf(f, ",%.12g", t->x[i]);
-	fprintf(f, "\n");
+	if (mp) {
+		static mpc_trace_t idle = {0};
+		const mpc_trace_t *m = app_mp_trace(&g_app);
+		if (!m) {
+			/* before the net starts: the joints at rest, nothing selected */
+			idle.mp = -1;
+			idle.joint = true;
+			idle.sw = -1;
+			memcpy(idle.sel, "PPPPPP", 6);
+			for (int i = 0; i < 6; i++) {
+				idle.c[i] = idle.m[i] = t->q[i];
+				idle.ft[i] = (double)NAN;
+			}
+			idle.dist_m = (double)NAN;
+			m = &idle;
+		}
+		trace_mp_line(f, m);
+	}
+	fputc('\n', f);
 }
 
 /* sends a step's frames; a frame the HAL refuses is counted and reported */
@@ -408,12 +542,10 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 	if (io.log)
 		setvbuf(io.log, logbuf, _IOFBF, sizeof logbuf);
 	if (io.trace)
-		trace_header(io.trace);
-	int rc = app_init(&g_app, cfg, &g_km, &g_prog);
-	if (rc) {
-		fprintf(stderr, PROG ": bad configuration: %s\n", primo_strerror(rc));
+		trace_header(io.trace, o->mp != NULL);
+	int rc;
+	if (init_app(o, cfg))
 		return 1;
-	}
 	if (o->realtime) {
 		char rtmsg[200];
 		const int got = hal_board_rt_setup(o->rt_prio, rtmsg, sizeof rtmsg);
@@ -421,9 +553,10 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 			fprintf(stderr, PROG ": realtime: %s\n", rtmsg);
 	}
 	if (!o->quiet)
-		printf(PROG ": %s, %s profile, cycle %" PRIu32 " us, %u moves, on %s\n",
+		printf(PROG ": %s, %s profile, cycle %" PRIu32 " us, %s%u %s, on %s\n",
 		       o->realtime ? "realtime" : "lockstep", o->profile == CO_PROFILE_FD ? "fd" : "classic",
-		       o->cycle_us, g_prog.n, o->can);
+		       o->cycle_us, o->mp ? "an MP net of " : "", o->mp ? g_net.n_prims : g_prog.n,
+		       o->mp ? "MPs" : "moves", o->can);
 	fflush(stdout);
 
 	static co_frame_t rx[MAX_RX];    /* frames for the next step */
@@ -470,7 +603,7 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 		if (was_cyclic) {
 			cycles++;
 			if (io.trace)
-				trace_line(io.trace, app_trace(&g_app), cfg->cycle_s);
+				trace_line(io.trace, app_trace(&g_app), cfg->cycle_s, o->mp != NULL);
 		}
 		co_event_t ev;
 		while (app_event_pop(&g_app, &ev) == 0)
@@ -493,7 +626,9 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 			const bool over = s == APP_DONE ? app_finished(&g_app) : ++finish_cycles > 20u;
 			if (over || !app_cyclic(&g_app)) {
 				exit_rc = s == APP_DONE ? 0 : 1;
-				if (s == APP_DONE && !o->quiet)
+				if (s == APP_DONE && !o->quiet && o->mp)
+					printf(PROG ": MP net done: success, %" PRIu32 " cycles\n", cycles);
+				else if (s == APP_DONE && !o->quiet)
 					printf(PROG ": program done: %u moves, %" PRIu32 " cycles\n", g_prog.n, cycles);
 				if (s == APP_FAULT && app_fault(&g_app)->cause == APP_CAUSE_COMMAND && max_reached) {
 					printf(PROG ": stopped after --max-cycles %" PRIu32 "; arm at rest, drives quick-stopped\n",
@@ -636,9 +771,7 @@ static int replay(const opts_t *o, app_cfg_t *cfg)
 		fprintf(stderr, PROG ": %s: %s\n", o->replay, strerror(errno));
 		return 1;
 	}
-	int rc = app_init(&g_app, cfg, &g_km, &g_prog);
-	if (rc) {
-		fprintf(stderr, PROG ": bad configuration: %s\n", primo_strerror(rc));
+	if (init_app(o, cfg)) {
 		fclose(f);
 		return 1;
 	}
@@ -772,7 +905,7 @@ int main(int argc, char **argv)
 		fprintf(stderr, PROG ": the kinematics table is not a 6R arm with a spherical wrist\n");
 		return 1;
 	}
-	if (load_moves(o.moves))
+	if (o.mp ? load_mp(o.mp) : load_moves(o.moves))
 		return 1;
 	static app_cfg_t cfg;
 	app_cfg_default(&cfg, &g_km, o.profile, o.cycle_us);
@@ -790,6 +923,25 @@ int main(int argc, char **argv)
 					cfg.q_max_rad[i] * 180 / M_PI);
 				return 1;
 			}
+	}
+	for (uint16_t k = 0; o.mp && k < g_net.n_prims; k++) {
+		const mp_prim_t *p = &g_net.prim[k];
+		if (p->space != MP_SPACE_JOINT)
+			continue;
+		for (int i = 0; i < PRIMO_MAX_AXES; i++) {
+			const mp_dof_t *d = &p->dof[i];
+			for (uint8_t l = 0; l < d->n; l++) {
+				const mp_setpoint_t *sp = &g_net.sp[d->first + l];
+				if (sp->ctrl != MP_CTRL_POSE || sp->hold)
+					continue;
+				if (sp->target < cfg.q_min_rad[i] || sp->target > cfg.q_max_rad[i]) {
+					fprintf(stderr, "%s:%u: MP '%s': q%d target %.3f deg outside its limits [%.3f, %.3f] deg\n",
+						o.mp, p->line, p->name, i + 1, sp->target * 180 / M_PI,
+						cfg.q_min_rad[i] * 180 / M_PI, cfg.q_max_rad[i] * 180 / M_PI);
+					return 1;
+				}
+			}
+		}
 	}
 	struct sigaction sa;
 	memset(&sa, 0, sizeof sa);

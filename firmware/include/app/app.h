@@ -29,6 +29,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "ctrl/mpc.h"
 #include "fieldbus/co_master.h"
 #include "kin/kin.h"
 #include "otg/otg.h"
@@ -75,6 +76,8 @@ typedef struct app_cfg {
 	uint32_t enable_timeout_cycles;     /* drives OPERATION ENABLED within this */
 	double arrive_tol_rad;              /* |q_actual - q_target| for "arrived" */
 	uint32_t settle_cycles;             /* the end: at rest this long, then done */
+	mpc_cfg_t mpc;                      /* an MP net's controller (app_init_mp); its joint
+	                                       and task limits are the ones above */
 } app_cfg_t;
 
 /* Defaults for primo's cell (rx60 limits, stop limits 2x, 100 mm/s, ...),
@@ -99,7 +102,8 @@ enum app_fault_cause {
 	APP_CAUSE_IK,         /* Cartesian target unreachable / IK failure */
 	APP_CAUSE_LIMIT,      /* a set-point would leave the joint limits */
 	APP_CAUSE_OTG,        /* OTG input error */
-	APP_CAUSE_COMMAND     /* stop on request (app_request_stop) */
+	APP_CAUSE_COMMAND,    /* stop on request (app_request_stop) */
+	APP_CAUSE_MP          /* the MP net ended in its error state */
 };
 
 typedef struct app_fault {
@@ -137,6 +141,20 @@ typedef struct app_stats {
 
 /* @retval 0, PRIMO_EINVAL (cfg or program invalid), as co_master_init */
 int app_init(app_t *a, const app_cfg_t *cfg, const kin_model_t *km, const app_program_t *prog);
+
+/*
+ * Like app_init, but the cycle runs the MP net `net` (ctrl/mpc.h) once the
+ * drives are enabled: the net's success ends the run as a finished program
+ * does (APP_DONE), its error stops the arm and latches APP_FAULT with
+ * APP_CAUSE_MP, a fault of the MP controller (IK, joint limit, OTG) stops
+ * the arm from the commanded state of motion like any fault. net and mpc
+ * (the controller's state, caller storage) must outlive a. The MP
+ * controller's limits are taken from cfg (cfg->mpc gets them).
+ * @retval as app_init
+ */
+int app_init_mp(app_t *a, const app_cfg_t *cfg, const kin_model_t *km, const mp_net_t *net, mpc_t *mpc);
+/* the MP controller's trace of this cycle, NULL when no net runs (yet) */
+const mpc_trace_t *app_mp_trace(const app_t *a);
 
 /*
  * The cycle (and, during boot, every step): rx[0..n_rx) are the frames

@@ -49,6 +49,12 @@ typedef struct app {
 	double q_target[PRIMO_MAX_AXES];
 	double x_target[6];
 
+	/* an MP net instead of the moves program (app_init_mp) */
+	const mp_net_t *net;
+	mpc_t *mpc;
+	bool mp_running;         /* mpc_start done */
+	uint8_t dout;            /* the digital outputs the net commands */
+
 	bool stop_requested;
 	bool quick_stop_sent;
 	app_fault_t fault;
