@@ -421,6 +421,29 @@ static int measured_state(mpc_t *c, const mpc_in_t *in)
 	return 0;
 }
 
+/* the joint state of the commanded tool motion pose[0..2] at -h, 0, +h:
+ * central differences of the three IKs, or, where they fail or disagree with
+ * the commanded sequence (a configuration change is no motion), the
+ * backward differences of what was sent */
+static void joint_state(mpc_t *c, const kin_frame_t pose[3], double h)
+{
+	double qs[3][NJ];
+	bool ok = true;
+	for (int m = 0; m < 3 && ok; m++)
+		ok = kin_ik(c->km, &pose[m], c->q, qs[m], (kin_ik_info_t *)0) == 0;
+	for (int i = 0; i < NJ; i++) {
+		c->x[i] = c->q[i];
+		c->v[i] = ok ? (qs[2][i] - qs[0][i]) / (2 * h) : c->dq[i];
+		c->a[i] = ok ? (qs[2][i] - 2 * qs[1][i] + qs[0][i]) / (h * h) : c->ddq[i];
+		if (!isfinite(c->v[i]) || !isfinite(c->a[i]) || fabs(c->v[i] - c->dq[i]) > 0.5 * c->cfg.vmax[i] ||
+		    fabs(c->a[i] - c->ddq[i]) > 2 * c->cfg.amax[i]) {
+			c->v[i] = c->dq[i];
+			c->a[i] = c->ddq[i];
+		}
+		c->j[i] = 0.0;
+	}
+}
+
 /*
  * Enters MP `next` from the commanded state of motion: the commanded tool
  * motion at -h, 0, +h (Taylor of the old coordinates) re-expressed in the new
@@ -450,31 +473,10 @@ static int enter(mpc_t *c, int16_t next, const mpc_in_t *in, int *kind_out)
 	if (np->space == MP_SPACE_JOINT) {
 		c->joint = true;
 		kin_frame_identity(&c->tf);
-		if (!keep) {
-			double qs[3][NJ];
-			bool ok = true;
-			for (int m = 0; m < 3 && ok; m++)
-				ok = kin_ik(c->km, &pose[m], c->q, qs[m], (kin_ik_info_t *)0) == 0;
-			for (int i = 0; i < NJ; i++) {
-				c->x[i] = c->q[i];
-				if (ok) {
-					c->v[i] = (qs[2][i] - qs[0][i]) / (2 * h);
-					c->a[i] = (qs[2][i] - 2 * qs[1][i] + qs[0][i]) / (h * h);
-				} else {
-					c->v[i] = c->dq[i];
-					c->a[i] = c->ddq[i];
-				}
-				/* a configuration change between the three is no motion */
-				if (!isfinite(c->v[i]) || !isfinite(c->a[i]) || fabs(c->v[i] - c->dq[i]) > 0.5 * c->cfg.vmax[i] ||
-				    fabs(c->a[i] - c->ddq[i]) > 2 * c->cfg.amax[i]) {
-					c->v[i] = c->dq[i];
-					c->a[i] = c->ddq[i];
-				}
-				c->j[i] = 0.0;
-			}
-			/* the orientation reference of the joint MP's signals */
-			memcpy(c->r0, pose[1].r, sizeof c->r0);
-		}
+		if (!keep)
+			joint_state(c, pose, h);
+		if (!keep)
+			memcpy(c->r0, pose[1].r, sizeof c->r0); /* the joint MP's signals' reference */
 		memcpy(r_new, c->tf.r, sizeof r_new);
 	} else {
 		c->joint = false;
@@ -815,13 +817,30 @@ static void fill_trace(mpc_t *c)
 static void end_step(mpc_t *c)
 {
 	if (!c->joint) {
-		/* the joint state of the commanded motion: its backward differences */
-		for (int i = 0; i < NJ; i++) {
-			c->x[i] = c->q[i];
-			c->v[i] = c->dq[i];
-			c->a[i] = c->ddq[i];
+		/* the joint state of the commanded motion, as at a switch */
+		const double h = SWITCH_H_FRACTION * c->cfg.cycle_s;
+		kin_frame_t pose[3];
+		bool ok = true;
+		for (int m = 0; m < 3 && ok; m++)
+			ok = cmd_pose_at(c, (double)(m - 1) * h, &pose[m]) == 0;
+		if (ok) {
+			joint_state(c, pose, h);
+		} else {
+			for (int i = 0; i < NJ; i++) {
+				c->x[i] = c->q[i];
+				c->v[i] = c->dq[i];
+				c->a[i] = c->ddq[i];
+			}
 		}
 		c->joint = true;
+		kin_frame_identity(&c->tf);
+	}
+	for (int i = 0; i < NJ; i++) {
+		c->sel[i] = 'P';
+		c->trace.vmax[i] = c->cfg.vmax[i];
+		c->trace.amax[i] = c->cfg.amax[i];
+		c->trace.jmax[i] = c->cfg.jmax[i];
+		c->trace.sp[i] = c->x[i];
 	}
 	bool moving = false;
 	for (int i = 0; i < NJ; i++)
