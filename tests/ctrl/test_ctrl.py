@@ -43,10 +43,11 @@ class Cell:
     """primo-bus + primo-plant + primo-ctrl, each a process, on a private socket."""
 
     def __init__(self, tmp: Path, moves: str = MOVES, profile: str = "fd", cycle_us: int = 1000,
-                 hub_args=(), plant_args=(), ctrl_args=(), mode: str = "lockstep"):
+                 hub_args=(), plant_args=(), ctrl_args=(), mode: str = "lockstep", mp: Path | None = None):
         self.tmp = tmp
         self.moves = tmp / "prog.moves"
         self.moves.write_text(moves)
+        program = ["--mp", str(mp)] if mp else ["--moves", str(self.moves)]
         self.profile, self.cycle_us, self.mode = profile, cycle_us, mode
         clock = "realtime" if mode == "realtime" else "virtual"
         self.hub, self.hubdir = fx.start_hub(["--clock", clock, "--log", str(tmp / "bus.log"), *hub_args])
@@ -56,7 +57,7 @@ class Cell:
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
         self._wait_bootups()
         self.ctrl = subprocess.Popen(
-            [str(fx.binary("primo-ctrl")), "--can", self.hub.spec, "--moves", str(self.moves), "--profile", profile,
+            [str(fx.binary("primo-ctrl")), "--can", self.hub.spec, *program, "--profile", profile,
              "--cycle-us", str(cycle_us), "--mode", mode, "--log", str(tmp / "ctrl.log"),
              "--trace", str(tmp / "trace.csv"), *ctrl_args],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
@@ -331,7 +332,9 @@ def ctrl(*args, timeout=30):
 
 
 @pytest.mark.parametrize("args,msg", [
-    ([], "--moves FILE is required"),
+    ([], "--moves FILE or --mp FILE is required"),
+    (["--moves", "x", "--mp", "y", "--can", "loopback:0"], "--moves and --mp exclude each other"),
+    (["--mp", "x", "--can", "loopback:0", "--switching", "fast"], "--switching: expected continuous or naive"),
     (["--moves", "x"], "--can SPEC is required"),
     (["--moves", "x", "--can", "foo:1"], 'unknown CAN backend "foo"'),
     (["--moves", "x", "--can", "loopback:0", "--profile", "xl"], "--profile: expected classic or fd, got 'xl'"),
