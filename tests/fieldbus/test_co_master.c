@@ -22,6 +22,11 @@
 
 #include "fieldbus/co_master.h"
 
+#define GOLD_CLASSIC_N 1828u
+#define GOLD_CLASSIC_HASH 0xb0bd31eb4f50302eull
+#define GOLD_FD_N 1796u
+#define GOLD_FD_HASH 0x09183c2f1f18dd5cull
+
 #define FAKE_OBJS 96
 #define NNODES (PRIMO_MAX_AXES + 2)
 
@@ -72,6 +77,8 @@ typedef struct rig {
 	co_event_t ev[64];
 	int n_ev;
 	uint64_t now;
+	uint64_t hash;       /* FNV-1a of every frame the master sent */
+	uint32_t n_hashed;
 } rig_t;
 
 static rig_t R;
@@ -288,6 +295,22 @@ static void fake_heartbeats(void)
 	}
 }
 
+static void hash_byte(uint8_t b)
+{
+	R.hash = (R.hash ^ b) * 0x100000001B3ull;
+}
+
+static void hash_frame(const co_frame_t *f)
+{
+	for (int i = 0; i < 4; i++)
+		hash_byte((uint8_t)(f->id >> (8 * i)));
+	hash_byte(f->flags);
+	hash_byte(f->len);
+	for (unsigned i = 0; i < f->len; i++)
+		hash_byte(f->data[i]);
+	R.n_hashed++;
+}
+
 /* Every frame the master queued goes to the fakes. */
 static void fake_bus(void)
 {
@@ -296,6 +319,7 @@ static void fake_bus(void)
 		const co_frame_t *f = &R.tx.f[k];
 		assert_true(R.n_sent < 512);
 		R.sent[R.n_sent++] = *f;
+		hash_frame(f);
 		for (int i = 0; i < NNODES; i++) {
 			fake_node_t *n = &R.node[i];
 			if (n->absent)
@@ -371,6 +395,7 @@ static const co_event_t *find_ev(enum co_event_kind k)
 static void rig_setup(enum co_profile p, uint32_t cycle_us)
 {
 	memset(&R, 0, sizeof R);
+	R.hash = 0xCBF29CE484222325ull;
 	co_master_cfg_default(&R.cfg, p, cycle_us);
 	for (int a = 0; a < PRIMO_MAX_AXES; a++) {
 		R.cfg.q_min_rad[a] = -2.0;
@@ -1354,6 +1379,38 @@ static void test_402_decode(void **state)
 }
 
 
+/* The default cfg (no cell I/O nodes) sends, frame for frame, what it sent
+ * before the I/O node and the encoder joined the master: boot, enable, 200
+ * cycles with heartbeats, set-points moving. The hashes were taken from the
+ * master before that change (commit 603b1dd). */
+static void default_run(enum co_profile p, uint32_t cycle_us)
+{
+	rig_setup(p, cycle_us);
+	boot_ok();
+	co_inputs_t in;
+	co_outputs_t out;
+	cycle(&in, NULL, true);
+	enable_all(&in);
+	for (int k = 0; k < 200; k++) {
+		hold_outputs(&in, &out);
+		out.q_rad[k % PRIMO_MAX_AXES] += 1e-4;
+		cycle(&in, &out, k % 50 == 0);
+	}
+}
+
+static void test_default_cfg_frames_unchanged(void **state)
+{
+	(void)state;
+	default_run(CO_PROFILE_CLASSIC, 2000u);
+	printf("  classic: %u frames, hash 0x%016llx\n", R.n_hashed, (unsigned long long)R.hash);
+	assert_int_equal(R.n_hashed, GOLD_CLASSIC_N);
+	assert_true(R.hash == GOLD_CLASSIC_HASH);
+	default_run(CO_PROFILE_FD, 1000u);
+	printf("  fd: %u frames, hash 0x%016llx\n", R.n_hashed, (unsigned long long)R.hash);
+	assert_int_equal(R.n_hashed, GOLD_FD_N);
+	assert_true(R.hash == GOLD_FD_HASH);
+}
+
 /* ---- seeded random hunt ---- */
 
 static uint64_t env_u64(const char *name, uint64_t dflt)
@@ -1560,6 +1617,7 @@ int main(void)
 		cmocka_unit_test(test_master_heartbeat),
 		cmocka_unit_test(test_init_rejects_bad_config),
 		cmocka_unit_test(test_402_decode),
+		cmocka_unit_test(test_default_cfg_frames_unchanged),
 		cmocka_unit_test(test_random_hunt),
 	};
 	return cmocka_run_group_tests_name("co_master", tests, NULL, NULL);
