@@ -53,6 +53,7 @@ enum {
 #define CO_LATCH_SHORT 0x040u
 #define CO_LATCH_RANGE 0x080u
 #define CO_LATCH_DUP 0x100u
+#define CO_LATCH_MISS 0x200u /* cell I/O / encoder: no TPDO for its liveness period */
 
 #define CO_NMT_PREOP 0x7Fu
 #define CO_NMT_OPERATIONAL 0x05u
@@ -69,6 +70,11 @@ static const uint32_t map_ft_c[3][2] = {
 static const uint32_t map_ft_fd[] = {0x20000120u, 0x20000220u, 0x20000320u, 0x20000420u,
 				     0x20000520u, 0x20000620u, 0x20020008u};
 static const uint32_t map_dist[] = {0x21000020u, 0x21010008u};
+static const uint32_t map_io_rpdo[] = {0x62000108u};
+static const uint32_t map_io_tpdo[] = {0x60000108u};
+static const uint32_t map_enc[] = {0x60040020u, 0x60300110u};
+/* the encoder's measuring step 0x6005 the decoding assumes (nm) */
+#define CO_ENC_STEP_NM 1000u
 
 /* ---- small helpers ---- */
 
@@ -128,6 +134,14 @@ static void inc(uint32_t *c)
 		(*c)++;
 }
 
+/* Are the events of node i during operation fatal? The cell I/O node and
+ * the encoder only when their cfg says `required`. */
+static bool node_fatal(const co_master_t *m, int i)
+{
+	const co_node_cfg_t *n = &m->cfg.node[i];
+	return (n->kind != CO_NODE_IO && n->kind != CO_NODE_ENC) || n->required;
+}
+
 static co_frame_t *tx_slot(co_master_t *m, co_txq_t *tx)
 {
 	if (tx->n >= CO_TXQ_LEN)
@@ -176,9 +190,10 @@ void co_master_cfg_default(co_master_cfg_t *cfg, enum co_profile profile, uint32
 		n->device_type = 0x00020192u;
 		n->vendor_id = 0x000000A5u;
 		n->product_code = 0x402u;
+		n->required = true;
 	}
-	cfg->node[PRIMO_MAX_AXES] = (co_node_cfg_t){16u, CO_NODE_FT, 0u, 0x00000194u, 0x000000A5u, 0x404Fu};
-	cfg->node[PRIMO_MAX_AXES + 1] = (co_node_cfg_t){17u, CO_NODE_DIST, 0u, 0x00000194u, 0x000000A5u, 0x404Du};
+	cfg->node[PRIMO_MAX_AXES] = (co_node_cfg_t){16u, CO_NODE_FT, 0u, 0x00000194u, 0x000000A5u, 0x404Fu, true};
+	cfg->node[PRIMO_MAX_AXES + 1] = (co_node_cfg_t){17u, CO_NODE_DIST, 0u, 0x00000194u, 0x000000A5u, 0x404Du, true};
 	cfg->n_axes = PRIMO_MAX_AXES;
 	cfg->profile = profile;
 	cfg->cycle_us = cycle_us;
@@ -201,6 +216,16 @@ void co_master_cfg_default(co_master_cfg_t *cfg, enum co_profile profile, uint32
 	cfg->max_abs_velocity_rad_s = 10.0;
 }
 
+void co_master_cfg_add_cell_io(co_master_cfg_t *cfg)
+{
+	if (cfg->n_nodes > CO_MAX_NODES - 2u) {
+		cfg->n_nodes = 0u; /* refused by co_master_init */
+		return;
+	}
+	cfg->node[cfg->n_nodes++] = (co_node_cfg_t){18u, CO_NODE_IO, 0u, 0x00030191u, 0x000000A5u, 0x0401u, false};
+	cfg->node[cfg->n_nodes++] = (co_node_cfg_t){19u, CO_NODE_ENC, 0u, 0x00050196u, 0x000000A5u, 0x0406u, false};
+}
+
 static int check_cfg(const co_master_cfg_t *c)
 {
 	uint8_t v;
@@ -218,7 +243,7 @@ static int check_cfg(const co_master_cfg_t *c)
 	if (!is_finite(c->following_window_rad) || c->following_window_rad < 0.0 ||
 	    !is_finite(c->max_abs_velocity_rad_s) || c->max_abs_velocity_rad_s <= 0.0)
 		return PRIMO_EINVAL;
-	unsigned axes_seen = 0u, ft = 0u, dist = 0u;
+	unsigned axes_seen = 0u, ft = 0u, dist = 0u, io = 0u, enc = 0u;
 	for (int i = 0; i < c->n_nodes; i++) {
 		const co_node_cfg_t *n = &c->node[i];
 		if (n->id < 1u || n->id > 127u || (n->id == c->master_id && c->master_heartbeat_ms != 0u))
@@ -234,11 +259,15 @@ static int check_cfg(const co_master_cfg_t *c)
 			ft++;
 		} else if (n->kind == CO_NODE_DIST) {
 			dist++;
+		} else if (n->kind == CO_NODE_IO) {
+			io++;
+		} else if (n->kind == CO_NODE_ENC) {
+			enc++;
 		} else {
 			return PRIMO_EINVAL;
 		}
 	}
-	if (axes_seen != (1u << c->n_axes) - 1u || ft > 1u || dist > 1u)
+	if (axes_seen != (1u << c->n_axes) - 1u || ft > 1u || dist > 1u || io > 1u || enc > 1u)
 		return PRIMO_EINVAL;
 	for (int a = 0; a < c->n_axes; a++) {
 		const double u = c->units_per_rad[a], lo = c->q_min_rad[a], hi = c->q_max_rad[a];
@@ -268,14 +297,31 @@ static void add_step(co_node_state_t *ns, uint8_t op, uint16_t index, uint8_t su
 	s->flags = flags;
 }
 
-/* Verify PDO `num` (1..4) of the node, and the steps that remap it when it differs. */
-static void add_pdo(co_node_state_t *ns, bool tpdo, unsigned num, uint32_t cob, const uint32_t *map,
-		    unsigned n, uint8_t slot)
+/* The communication parameters of a PDO beyond its COB-ID: transmission
+ * type (0x1x00:2), and for an event-driven TPDO its inhibit time (:3, 100 us)
+ * and event timer (:5, ms) when `timers`. */
+typedef struct co_pdo_comm {
+	uint8_t type;
+	bool timers;
+	uint16_t inhibit_100us, event_ms;
+} co_pdo_comm_t;
+
+static const co_pdo_comm_t comm_sync1 = {1u, false, 0u, 0u};
+
+/* Verify PDO `num` (1..4) of the node, and the steps that remap it when it
+ * differs. The timers can be written only while the PDO is not valid: they
+ * come between its COB-ID with bit 31 and the valid one. */
+static void add_pdo_comm(co_node_state_t *ns, bool tpdo, unsigned num, uint32_t cob, const uint32_t *map,
+			 unsigned n, uint8_t slot, const co_pdo_comm_t *pc)
 {
 	const uint16_t comm = (uint16_t)((tpdo ? 0x1800u : 0x1400u) + num - 1u);
 	const uint16_t mapi = (uint16_t)(comm + 0x200u);
 	add_step(ns, CO_STEP_READ_CHECK, comm, 1u, 4u, cob, slot, CO_STEPF_VERIFY | CO_STEPF_COBID);
-	add_step(ns, CO_STEP_READ_CHECK, comm, 2u, 1u, 1u, slot, CO_STEPF_VERIFY);
+	add_step(ns, CO_STEP_READ_CHECK, comm, 2u, 1u, pc->type, slot, CO_STEPF_VERIFY);
+	if (pc->timers) {
+		add_step(ns, CO_STEP_READ_CHECK, comm, 3u, 2u, pc->inhibit_100us, slot, CO_STEPF_VERIFY);
+		add_step(ns, CO_STEP_READ_CHECK, comm, 5u, 2u, pc->event_ms, slot, CO_STEPF_VERIFY);
+	}
 	add_step(ns, CO_STEP_READ_CHECK, mapi, 0u, 1u, n, slot, CO_STEPF_VERIFY);
 	for (unsigned i = 0; i < n; i++)
 		add_step(ns, CO_STEP_READ_CHECK, mapi, (uint8_t)(i + 1u), 4u, map[i], slot, CO_STEPF_VERIFY);
@@ -284,8 +330,19 @@ static void add_pdo(co_node_state_t *ns, bool tpdo, unsigned num, uint32_t cob, 
 	for (unsigned i = 0; i < n; i++)
 		add_step(ns, CO_STEP_WRITE, mapi, (uint8_t)(i + 1u), 4u, map[i], slot, CO_STEPF_REMAP);
 	add_step(ns, CO_STEP_WRITE, mapi, 0u, 1u, n, slot, CO_STEPF_REMAP);
-	add_step(ns, CO_STEP_WRITE, comm, 2u, 1u, 1u, slot, CO_STEPF_REMAP);
+	add_step(ns, CO_STEP_WRITE, comm, 2u, 1u, pc->type, slot, CO_STEPF_REMAP);
+	if (pc->timers) {
+		add_step(ns, CO_STEP_WRITE, comm, 3u, 2u, pc->inhibit_100us, slot, CO_STEPF_REMAP);
+		add_step(ns, CO_STEP_WRITE, comm, 5u, 2u, pc->event_ms, slot, CO_STEPF_REMAP);
+	}
 	add_step(ns, CO_STEP_WRITE, comm, 1u, 4u, cob, slot, CO_STEPF_REMAP);
+}
+
+/* a PDO of the cycle: synchronous, every SYNC (type 1) */
+static void add_pdo(co_node_state_t *ns, bool tpdo, unsigned num, uint32_t cob, const uint32_t *map,
+		    unsigned n, uint8_t slot)
+{
+	add_pdo_comm(ns, tpdo, num, cob, map, n, slot, &comm_sync1);
 }
 
 /* Switch off TPDO `num` (1..4), which the profile does not use: its COB-ID
@@ -375,10 +432,26 @@ static void build_node(co_master_t *m, uint8_t i)
 			}
 			off_tpdo(ns, 4u, id);
 		}
-	} else {
+	} else if (n->kind == CO_NODE_DIST) {
 		add_pdo(ns, true, 1u, 0x180u + id, map_dist, 2u, 1u);
 		add_tpdo(m, i, (uint16_t)(0x180u + id), CO_TP_DIST, 5u);
 		/* (the distance sensor has one TPDO) */
+	} else if (n->kind == CO_NODE_IO) {
+		/* on a device failure (the master's heartbeat lost, NMT stop or
+		 * reset) every output takes its error value 0: tool off, belt stopped */
+		static const co_pdo_comm_t rp = {255u, false, 0u, 0u};
+		static const co_pdo_comm_t tp = {255u, true, CO_IO_INHIBIT_100US, CO_IO_EVENT_TIMER_MS};
+		add_step(ns, CO_STEP_WRITE, 0x6206u, 1u, 1u, 0xFFu, 0u, 0u);
+		add_step(ns, CO_STEP_WRITE, 0x6207u, 1u, 1u, 0x00u, 0u, 0u);
+		add_pdo_comm(ns, false, 1u, 0x200u + id, map_io_rpdo, 1u, 1u, &rp);
+		add_pdo_comm(ns, true, 1u, 0x180u + id, map_io_tpdo, 1u, 2u, &tp);
+		/* its TPDO is event-driven: not one of the cycle's (m->tpdo) */
+	} else {
+		/* the encoder: its position in 1 um steps, or the decoding is wrong */
+		static const co_pdo_comm_t tp = {(uint8_t)CO_ENC_SYNC_DIV, false, 0u, 0u};
+		add_step(ns, CO_STEP_READ_CHECK, 0x6005u, 0u, 4u, CO_ENC_STEP_NM, 0u, CO_STEPF_IDENTITY);
+		add_pdo_comm(ns, true, 1u, 0x180u + id, map_enc, 2u, 1u, &tp);
+		/* one TPDO in CO_ENC_SYNC_DIV cycles: not one of the cycle's */
 	}
 }
 
@@ -395,6 +468,8 @@ int co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
 	m->cmd = CO_DRIVE_CMD_DISABLE;
 	m->ft_node = -1;
 	m->dist_node = -1;
+	m->io_node = -1;
+	m->enc_node = -1;
 	m->hb_timeout_us = cfg->hb_timeout_us != 0u ? cfg->hb_timeout_us : 3000u * cfg->node_heartbeat_ms;
 	for (uint8_t i = 0; i < cfg->n_nodes; i++) {
 		const co_node_cfg_t *n = &cfg->node[i];
@@ -412,8 +487,12 @@ int co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
 				ax->lim_hi--;
 		} else if (n->kind == CO_NODE_FT) {
 			m->ft_node = (int8_t)i;
-		} else {
+		} else if (n->kind == CO_NODE_DIST) {
 			m->dist_node = (int8_t)i;
+		} else if (n->kind == CO_NODE_IO) {
+			m->io_node = (int8_t)i;
+		} else {
+			m->enc_node = (int8_t)i;
 		}
 	}
 	return 0;
@@ -728,7 +807,7 @@ static void heartbeat_check(co_master_t *m, uint64_t now_us)
 		co_node_state_t *ns = &m->node[i];
 		if ((ns->latched & CO_LATCH_HB) == 0u && now_us > ns->hb_last_us + m->hb_timeout_us) {
 			ns->latched |= CO_LATCH_HB;
-			event(m, CO_EV_HEARTBEAT_LOST, true, m->cfg.node[i].id, 0u, 0u,
+			event(m, CO_EV_HEARTBEAT_LOST, node_fatal(m, i), m->cfg.node[i].id, 0u, 0u,
 			      (uint32_t)((now_us - ns->hb_last_us) / 1000u), now_us);
 		}
 	}
@@ -741,6 +820,8 @@ static void enter_operational(co_master_t *m, uint64_t now_us)
 		m->node[i].hb_last_us = now_us; /* monitoring starts now */
 		m->node[i].nmt_state = CO_NMT_OPERATIONAL;
 	}
+	if (!m->din_have)
+		m->io_ref_us = now_us; /* the I/O node's liveness is watched from now */
 	event(m, CO_EV_BOOT_DONE, false, 0u, 0u, 0u, 0u, now_us);
 }
 
@@ -885,7 +966,7 @@ static void rx_heartbeat(co_master_t *m, int i, const co_frame_t *f, uint64_t no
 	case CO_PHASE_OPERATIONAL:
 		if (st == 0u || st != ns->nmt_state) {
 			if (st != CO_NMT_OPERATIONAL)
-				event(m, CO_EV_NODE_STATE, true, id, 0u, 0u, st, now_us);
+				event(m, CO_EV_NODE_STATE, node_fatal(m, i), id, 0u, 0u, st, now_us);
 			ns->nmt_state = st;
 		}
 		break;
@@ -905,7 +986,7 @@ static void rx_emcy(co_master_t *m, int i, const co_frame_t *f, uint64_t now_us)
 	const uint16_t code = get_u16(d);
 	inc(&m->stats.emcy);
 	m->node[i].last_emcy = code;
-	event(m, CO_EV_EMCY, code != 0u, m->cfg.node[i].id, code, 0u,
+	event(m, CO_EV_EMCY, code != 0u && node_fatal(m, i), m->cfg.node[i].id, code, 0u,
 	      (uint32_t)d[2] | ((uint32_t)d[3] << 8) | ((uint32_t)d[4] << 16) | ((uint32_t)d[5] << 24), now_us);
 }
 
@@ -940,6 +1021,60 @@ static void rx_tpdo(co_master_t *m, co_tpdo_t *t, const co_frame_t *f, uint64_t 
 	m->wc++;
 }
 
+/* A TPDO of the I/O node or the encoder with another length than its
+ * mapping: not decoded, reported (again after a good one). */
+static void rx_cell_bad(co_master_t *m, int i, const co_frame_t *f, uint64_t now_us)
+{
+	co_node_state_t *ns = &m->node[i];
+	inc(&m->stats.frames_ignored);
+	if ((ns->latched & CO_LATCH_SHORT) == 0u) {
+		ns->latched |= CO_LATCH_SHORT;
+		event(m, CO_EV_BAD_INPUT, node_fatal(m, i), m->cfg.node[i].id, (uint16_t)f->id, 0u, f->len, now_us);
+	}
+}
+
+/* The I/O node's TPDO1 (event-driven: any time from NMT start on). */
+static void rx_io(co_master_t *m, const co_frame_t *f, uint64_t now_us)
+{
+	const int i = m->io_node;
+	if (f->len != 1u) {
+		rx_cell_bad(m, i, f, now_us);
+		return;
+	}
+	m->node[i].latched &= ~(CO_LATCH_SHORT | CO_LATCH_MISS);
+	m->din_raw = f->data[0];
+	m->din_have = true;
+	m->io_ref_us = now_us;
+	inc(&m->stats.io_tpdos);
+}
+
+/* The encoder's TPDO1: sampled at the last SYNC sent (it may come after
+ * that cycle's end: then it is one cycle old at the next). */
+static void rx_enc(co_master_t *m, const co_frame_t *f, uint64_t now_us)
+{
+	const int i = m->enc_node;
+	co_node_state_t *ns = &m->node[i];
+	if (f->len != 6u) {
+		rx_cell_bad(m, i, f, now_us);
+		return;
+	}
+	if (m->enc_rx_any && m->enc_rx_sync == m->sync_count) {
+		/* a second sample of one SYNC: another sender with this COB-ID */
+		inc(&m->stats.frames_ignored);
+		if ((ns->latched & CO_LATCH_DUP) == 0u) {
+			ns->latched |= CO_LATCH_DUP;
+			event(m, CO_EV_DUPLICATE, node_fatal(m, i), m->cfg.node[i].id, (uint16_t)f->id, 0u, 0u, now_us);
+		}
+		return;
+	}
+	ns->latched &= ~CO_LATCH_SHORT;
+	m->enc_rx_any = true;
+	m->enc_rx_sync = m->sync_count;
+	m->enc_rx_pos_um = get_i32(&f->data[0]);
+	m->enc_rx_vel = (int16_t)get_u16(&f->data[4]);
+	m->enc_pending = true;
+}
+
 void co_master_rx(co_master_t *m, const co_frame_t *f, uint64_t now_us)
 {
 	inc(&m->stats.frames_rx);
@@ -966,6 +1101,16 @@ void co_master_rx(co_master_t *m, const co_frame_t *f, uint64_t now_us)
 		else
 			rx_emcy(m, i, f, now_us);
 		return;
+	}
+	if (fn == 0x180u && (m->phase == CO_PHASE_OPERATIONAL || m->phase == CO_PHASE_START)) {
+		if (m->io_node >= 0 && nid == m->cfg.node[m->io_node].id) {
+			rx_io(m, f, now_us);
+			return;
+		}
+		if (m->enc_node >= 0 && nid == m->cfg.node[m->enc_node].id) {
+			rx_enc(m, f, now_us);
+			return;
+		}
 	}
 	if (m->phase == CO_PHASE_OPERATIONAL)
 		for (int k = 0; k < m->n_tpdo; k++)
@@ -1002,6 +1147,7 @@ int co_master_cycle_begin(co_master_t *m, uint64_t now_us, co_txq_t *tx)
 		m->tpdo[k].got = false;
 	m->wc = 0u;
 	m->in_cycle = true;
+	m->sync_count++;
 	inc(&m->stats.cycles);
 	return master_heartbeat(m, now_us, tx);
 }
@@ -1058,6 +1204,57 @@ static void decode_tpdo(co_master_t *m, const co_tpdo_t *t)
 		m->dist_um = get_i32(&d[0]);
 		m->dist_status = d[4];
 		break;
+	}
+}
+
+/* the node is OPERATIONAL by its heartbeats (and they have not stopped) */
+static bool node_alive(const co_master_t *m, int i)
+{
+	const co_node_state_t *ns = &m->node[i];
+	return ns->nmt_state == CO_NMT_OPERATIONAL && (ns->latched & CO_LATCH_HB) == 0u;
+}
+
+static void io_end(co_master_t *m, uint64_t now_us, co_inputs_t *in)
+{
+	const int i = m->io_node;
+	co_node_state_t *ns = &m->node[i];
+	const uint64_t period = 1000u * (uint64_t)CO_IO_EVENT_TIMER_MS * CO_CELL_VALID_PERIODS;
+	const uint64_t since = now_us >= m->io_ref_us ? now_us - m->io_ref_us : 0u;
+	const bool recent = since < period;
+	in->din = m->din_raw;
+	in->din_valid = m->din_have && recent && node_alive(m, i);
+	if (!recent && (ns->latched & CO_LATCH_MISS) == 0u) {
+		ns->latched |= CO_LATCH_MISS;
+		event(m, CO_EV_TPDO_MISSING, node_fatal(m, i), m->cfg.node[i].id, (uint16_t)(0x180u + m->cfg.node[i].id),
+		      0u, (uint32_t)(since / 1000u), now_us);
+	}
+}
+
+static void enc_end(co_master_t *m, uint64_t now_us, co_inputs_t *in)
+{
+	const int i = m->enc_node;
+	co_node_state_t *ns = &m->node[i];
+	if (m->enc_pending) {
+		m->enc_pending = false;
+		m->enc_pos_um = m->enc_rx_pos_um;
+		m->enc_vel_raw = m->enc_rx_vel;
+		m->enc_sync = m->enc_rx_sync;
+		m->enc_have = true;
+		ns->latched &= ~CO_LATCH_MISS;
+		in->enc_fresh = true;
+		inc(&m->stats.enc_tpdos);
+	}
+	/* SYNCs since the sample's (or since NMT start before the first) */
+	const uint32_t age = m->sync_count - m->enc_sync;
+	const uint32_t missing = (m->cfg.max_missed_tpdo > 0u ? m->cfg.max_missed_tpdo : 1u) * CO_ENC_SYNC_DIV;
+	in->enc_pos_m = (double)m->enc_pos_um * 1e-6;
+	in->enc_vel_m_s = (double)m->enc_vel_raw * 1e-4;
+	in->enc_age_cycles = m->enc_have ? age : UINT32_MAX;
+	in->enc_valid = m->enc_have && age < CO_CELL_VALID_PERIODS * CO_ENC_SYNC_DIV && node_alive(m, i);
+	if (age >= missing && (ns->latched & CO_LATCH_MISS) == 0u) {
+		ns->latched |= CO_LATCH_MISS;
+		event(m, CO_EV_TPDO_MISSING, node_fatal(m, i), m->cfg.node[i].id, (uint16_t)(0x180u + m->cfg.node[i].id),
+		      0u, age, now_us);
 	}
 }
 
@@ -1148,6 +1345,12 @@ int co_master_cycle_end(co_master_t *m, uint64_t now_us, co_inputs_t *in)
 	in->wc_expected = m->n_tpdo;
 	in->all_enabled = all_enabled;
 	heartbeat_check(m, now_us);
+	m->cycle_now_us = now_us;
+	in->enc_age_cycles = UINT32_MAX;
+	if (m->io_node >= 0)
+		io_end(m, now_us, in);
+	if (m->enc_node >= 0)
+		enc_end(m, now_us, in);
 	return 0;
 }
 
@@ -1250,6 +1453,24 @@ int co_master_cycle_outputs(co_master_t *m, const co_outputs_t *out, co_txq_t *t
 			f->flags = CO_FRAME_FD | CO_FRAME_BRS;
 		} else {
 			f->len = 6u;
+		}
+	}
+	if (m->io_node >= 0) {
+		/* the cell's outputs: on a change, and refreshed every event-timer period */
+		const uint8_t want = out != NULL && rc == 0 ? out->dout : m->dout;
+		const uint64_t period = 1000u * (uint64_t)CO_IO_EVENT_TIMER_MS;
+		if (!m->dout_sent || want != m->dout ||
+		    (m->cycle_now_us >= m->dout_us && m->cycle_now_us - m->dout_us >= period)) {
+			co_frame_t *f = tx_slot(m, tx);
+			if (f == NULL)
+				return PRIMO_ENOSPC;
+			f->id = 0x200u + m->cfg.node[m->io_node].id;
+			f->len = 1u;
+			f->data[0] = want;
+			m->dout = want;
+			m->dout_sent = true;
+			m->dout_us = m->cycle_now_us;
+			inc(&m->stats.io_rpdos);
 		}
 	}
 	return rc;

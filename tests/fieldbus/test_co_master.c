@@ -28,7 +28,8 @@
 #define GOLD_FD_HASH 0x09183c2f1f18dd5cull
 
 #define FAKE_OBJS 96
-#define NNODES (PRIMO_MAX_AXES + 2)
+#define NNODES (PRIMO_MAX_AXES + 2) /* the default cfg */
+#define NMAX (NNODES + 2)           /* with the cell I/O node and the encoder */
 
 typedef struct fake_obj {
 	uint16_t idx;
@@ -63,13 +64,28 @@ typedef struct fake_node {
 	bool no_heartbeat;
 	int16_t torque;
 	uint8_t nmt;
+	enum co_node_kind kind;
+	/* the cell I/O node (CiA 401) */
+	uint8_t din;            /* its inputs: a change is sent at the next tick */
+	uint8_t din_sent;
+	uint64_t io_last_tx;    /* its event timer runs from here */
+	bool io_silent;         /* sends no TPDO */
+	uint8_t dout;           /* applied from the RPDO */
+	int n_rpdo;
+	uint64_t rpdo_at[64];   /* R.now of the RPDOs received */
+	/* the encoder (CiA 406) */
+	uint32_t syncs;         /* SYNCs since its NMT start */
+	int32_t enc_pos;        /* um */
+	int16_t enc_vel;        /* 0.1 mm/s */
+	uint8_t tpdo_len;       /* the length its TPDO is sent with (0: the mapping's) */
 } fake_node_t;
 
 typedef struct rig {
 	co_master_cfg_t cfg;
 	co_master_t m;
 	co_txq_t tx;
-	fake_node_t node[NNODES];
+	fake_node_t node[NMAX];
+	int nn;              /* fakes in use: R.cfg.n_nodes */
 	co_frame_t out[256]; /* from the nodes to the master */
 	int n_out;
 	co_frame_t sent[512]; /* everything the master sent, in order */
@@ -267,7 +283,26 @@ static void fake_tpdos(fake_node_t *n, bool fd)
 			f->data[4] = (uint8_t)n->torque;
 			f->data[5] = (uint8_t)((uint16_t)n->torque >> 8);
 		}
-	} else if (n->id == 16u) {
+	} else if (n->kind == CO_NODE_IO) {
+		/* event-driven: fake_io_tick() */
+	} else if (n->kind == CO_NODE_ENC) {
+		/* type 10: on every 10th SYNC since its NMT start, sampled at it */
+		n->syncs++;
+		if (n->syncs % 10u == 0u && !n->silent_tpdo[0]) {
+			co_frame_t *f = emit(0x180u + n->id, n->tpdo_len != 0u ? n->tpdo_len : 6u);
+			put32(&f->data[0], (uint32_t)n->enc_pos);
+			f->data[4] = (uint8_t)n->enc_vel;
+			f->data[5] = (uint8_t)((uint16_t)n->enc_vel >> 8);
+		}
+	} else if (n->kind == CO_NODE_FT && fd) {
+		/* fd: one TPDO of the six values (mN, mN m) and the status */
+		if (!n->silent_tpdo[0]) {
+			co_frame_t *f = emit(0x180u + n->id, 32u);
+			f->flags = CO_FRAME_FD | CO_FRAME_BRS;
+			for (unsigned k = 0; k < 6u; k++)
+				put32(&f->data[4 * k], (uint32_t)(int32_t)((k % 2u ? -1000 : 1000) * (int)(k + 1u)));
+		}
+	} else if (n->kind == CO_NODE_FT) {
 		for (unsigned k = 0; k < 3u; k++) {
 			if (n->silent_tpdo[k])
 				continue;
@@ -284,9 +319,29 @@ static void fake_tpdos(fake_node_t *n, bool fd)
 	}
 }
 
+/* the I/O node's TPDO: on a change of its inputs and at its event timer */
+static void io_tpdo(fake_node_t *n)
+{
+	co_frame_t *f = emit(0x180u + n->id, n->tpdo_len != 0u ? n->tpdo_len : 1u);
+	f->data[0] = n->din;
+	n->din_sent = n->din;
+	n->io_last_tx = R.now;
+}
+
+static void fake_io_tick(void)
+{
+	for (int i = 0; i < R.nn; i++) {
+		fake_node_t *n = &R.node[i];
+		if (n->kind != CO_NODE_IO || n->absent || n->nmt != 0x05u || n->io_silent)
+			continue;
+		if (n->din != n->din_sent || R.now - n->io_last_tx >= 100000u)
+			io_tpdo(n);
+	}
+}
+
 static void fake_heartbeats(void)
 {
-	for (int i = 0; i < NNODES; i++) {
+	for (int i = 0; i < R.nn; i++) {
 		fake_node_t *n = &R.node[i];
 		if (n->absent || n->no_heartbeat)
 			continue;
@@ -320,7 +375,7 @@ static void fake_bus(void)
 		assert_true(R.n_sent < 512);
 		R.sent[R.n_sent++] = *f;
 		hash_frame(f);
-		for (int i = 0; i < NNODES; i++) {
+		for (int i = 0; i < R.nn; i++) {
 			fake_node_t *n = &R.node[i];
 			if (n->absent)
 				continue;
@@ -334,6 +389,9 @@ static void fake_bus(void)
 					b->data[0] = 0u;
 				} else if (f->data[0] == 0x01u) {
 					n->nmt = 0x05u;
+					n->syncs = 0u;
+					if (n->kind == CO_NODE_IO && !n->io_silent)
+						io_tpdo(n); /* once when entering OPERATIONAL */
 				}
 			} else if (f->id == 0x600u + n->id) {
 				fake_sdo(n, f);
@@ -342,6 +400,14 @@ static void fake_bus(void)
 				fake_402(n, (uint16_t)(f->data[0] | (f->data[1] << 8)));
 				if ((n->sw & 0x6Fu) == 0x27u)
 					n->pos = (int32_t)get32(&f->data[2]);
+			} else if (f->id == 0x200u + n->id && n->kind == CO_NODE_IO) {
+				assert_int_equal(f->len, 1);
+				assert_int_equal(f->flags, 0);
+				if (n->nmt == 0x05u) {
+					n->dout = f->data[0];
+					assert_true(n->n_rpdo < 64);
+					n->rpdo_at[n->n_rpdo++] = R.now;
+				}
 			} else if (f->id == 0x080u) {
 				fake_tpdos(n, fd);
 			}
@@ -392,6 +458,30 @@ static const co_event_t *find_ev(enum co_event_kind k)
 	return &none;
 }
 
+static void fake_init(int i)
+{
+	fake_node_t *n = &R.node[i];
+	const co_node_cfg_t *c = &R.cfg.node[i];
+	n->id = c->id;
+	n->kind = c->kind;
+	n->drive = c->kind == CO_NODE_DRIVE;
+	obj_set(n, 0x1000u, 0u, c->device_type);
+	obj_set(n, 0x1018u, 1u, c->vendor_id);
+	obj_set(n, 0x1018u, 2u, c->product_code);
+	n->name = n->drive ? "primo servo drive" : "sensor";
+	n->sw = 0x0250u;
+	n->pos = 1000 * (i + 1);
+	n->nmt = 0x7Fu;
+	if (c->kind == CO_NODE_IO) {
+		n->name = "primo-io";
+		obj_set(n, 0x6206u, 1u, 0x00u); /* not the contract's defaults: the master writes them */
+		obj_set(n, 0x6207u, 1u, 0xFFu);
+	} else if (c->kind == CO_NODE_ENC) {
+		n->name = "primo-enc";
+		obj_set(n, 0x6005u, 0u, 1000u);
+	}
+}
+
 static void rig_setup(enum co_profile p, uint32_t cycle_us)
 {
 	memset(&R, 0, sizeof R);
@@ -401,19 +491,20 @@ static void rig_setup(enum co_profile p, uint32_t cycle_us)
 		R.cfg.q_min_rad[a] = -2.0;
 		R.cfg.q_max_rad[a] = 2.0;
 	}
-	for (int i = 0; i < NNODES; i++) {
-		fake_node_t *n = &R.node[i];
-		const co_node_cfg_t *c = &R.cfg.node[i];
-		n->id = c->id;
-		n->drive = c->kind == CO_NODE_DRIVE;
-		obj_set(n, 0x1000u, 0u, c->device_type);
-		obj_set(n, 0x1018u, 1u, c->vendor_id);
-		obj_set(n, 0x1018u, 2u, c->product_code);
-		n->name = n->drive ? "primo servo drive" : "sensor";
-		n->sw = 0x0250u;
-		n->pos = 1000 * (i + 1);
-		n->nmt = 0x7Fu;
-	}
+	R.nn = R.cfg.n_nodes;
+	for (int i = 0; i < R.nn; i++)
+		fake_init(i);
+}
+
+/* the default cfg and the cell's I/O node 18 and conveyor encoder 19 */
+static void rig_setup_cell(enum co_profile p, uint32_t cycle_us)
+{
+	rig_setup(p, cycle_us);
+	co_master_cfg_add_cell_io(&R.cfg);
+	assert_int_equal(R.cfg.n_nodes, NMAX);
+	R.nn = R.cfg.n_nodes;
+	for (int i = NNODES; i < R.nn; i++)
+		fake_init(i);
 }
 
 static int rig_init(void) { return co_master_init(&R.m, &R.cfg); }
@@ -445,6 +536,7 @@ static int cycle(co_inputs_t *in, const co_outputs_t *out, bool hb)
 {
 	assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
 	fake_bus();
+	fake_io_tick();
 	if (hb)
 		fake_heartbeats();
 	deliver();
@@ -1379,6 +1471,747 @@ static void test_402_decode(void **state)
 }
 
 
+/* ---- the cell's I/O node 18 and conveyor encoder 19 ---- */
+
+#define IO 8  /* their fakes (and cfg.node[] indices) */
+#define ENC 9
+
+static void cell_boot(enum co_profile p, uint32_t cycle_us)
+{
+	rig_setup_cell(p, cycle_us);
+	boot_ok();
+	assert_int_equal(count_ev(CO_EV_BOOT_DONE), 1);
+	assert_int_equal(R.n_ev, 1);
+	R.n_ev = 0;
+}
+
+/* one cycle with the nodes' heartbeats every 100 ms */
+static int cycle_hb(co_inputs_t *in, const co_outputs_t *out)
+{
+	return cycle(in, out, R.now % 100000u < R.cfg.cycle_us);
+}
+
+/* the SDO downloads the master sent to node id, in order */
+static int sdo_writes(uint8_t id, uint16_t *idx, uint8_t *sub, uint32_t *val, int max)
+{
+	int n = 0;
+	for (int k = 0; k < R.n_sent && n < max; k++) {
+		const co_frame_t *f = &R.sent[k];
+		if (f->id != 0x600u + id || (f->data[0] >> 5) != 1u)
+			continue;
+		idx[n] = (uint16_t)(f->data[1] | (f->data[2] << 8));
+		sub[n] = f->data[3];
+		val[n] = get32(&f->data[4]);
+		n++;
+	}
+	return n;
+}
+
+static int find_write(const uint16_t *idx, const uint8_t *sub, int n, uint16_t i, uint8_t s)
+{
+	for (int k = 0; k < n; k++)
+		if (idx[k] == i && sub[k] == s)
+			return k;
+	return -1;
+}
+
+static void test_cell_boot(void **state)
+{
+	(void)state;
+	rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+	assert_int_equal(R.cfg.node[IO].id, 18);
+	assert_int_equal(R.cfg.node[IO].kind, CO_NODE_IO);
+	assert_int_equal(R.cfg.node[IO].device_type, 0x00030191u);
+	assert_int_equal(R.cfg.node[IO].product_code, 0x0401u);
+	assert_false(R.cfg.node[IO].required);
+	assert_int_equal(R.cfg.node[ENC].id, 19);
+	assert_int_equal(R.cfg.node[ENC].kind, CO_NODE_ENC);
+	assert_int_equal(R.cfg.node[ENC].device_type, 0x00050196u);
+	assert_int_equal(R.cfg.node[ENC].product_code, 0x0406u);
+	assert_int_equal(R.cfg.node[ENC].vendor_id, 0xA5u);
+	boot_ok();
+	assert_int_equal(R.n_ev, 1);
+	fake_node_t *io = &R.node[IO], *enc = &R.node[ENC];
+	/* the I/O node: heartbeats, error mode / value, RPDO1 and TPDO1 (the fake had none) */
+	assert_int_equal(obj_get(io, 0x1017u, 0u), 100u);
+	assert_int_equal(obj_get(io, 0x1016u, 1u), 0x007F012Cu);
+	assert_int_equal(obj_get(io, 0x6206u, 1u), 0xFFu);
+	assert_int_equal(obj_get(io, 0x6207u, 1u), 0x00u);
+	assert_int_equal(obj_get(io, 0x1400u, 1u), 0x212u);
+	assert_int_equal(obj_get(io, 0x1400u, 2u), 255u);
+	assert_int_equal(obj_get(io, 0x1600u, 0u), 1u);
+	assert_int_equal(obj_get(io, 0x1600u, 1u), 0x62000108u);
+	assert_int_equal(obj_get(io, 0x1800u, 1u), 0x192u);
+	assert_int_equal(obj_get(io, 0x1800u, 2u), 255u);
+	assert_int_equal(obj_get(io, 0x1800u, 3u), 10u);
+	assert_int_equal(obj_get(io, 0x1800u, 5u), 100u);
+	assert_int_equal(obj_get(io, 0x1A00u, 0u), 1u);
+	assert_int_equal(obj_get(io, 0x1A00u, 1u), 0x60000108u);
+	assert_string_equal(R.m.node[IO].name, "primo-io");
+	/* the error outputs come before the PDOs; the timers while TPDO1 is not valid */
+	uint16_t idx[64];
+	uint8_t sub[64];
+	uint32_t val[64];
+	int n = sdo_writes(18u, idx, sub, val, 64);
+	const int em = find_write(idx, sub, n, 0x6206u, 1u), ev = find_write(idx, sub, n, 0x6207u, 1u);
+	const int rp = find_write(idx, sub, n, 0x1400u, 1u);
+	assert_true(em >= 0 && ev == em + 1 && rp > ev);
+	int first = -1, last = -1;
+	for (int k = 0; k < n; k++)
+		if (idx[k] == 0x1800u && sub[k] == 1u) {
+			if (first < 0)
+				first = k;
+			last = k;
+		}
+	assert_true(first >= 0 && last > first);
+	assert_int_equal(val[first], 0x80000192u);
+	assert_int_equal(val[last], 0x192u);
+	const int inh = find_write(idx, sub, n, 0x1800u, 3u), tmr = find_write(idx, sub, n, 0x1800u, 5u);
+	assert_true(inh > first && inh < last && tmr > first && tmr < last);
+	/* the encoder: its measuring step read (not written), TPDO1 every 10th SYNC */
+	assert_int_equal(obj_get(enc, 0x1017u, 0u), 100u);
+	assert_int_equal(obj_get(enc, 0x1800u, 1u), 0x193u);
+	assert_int_equal(obj_get(enc, 0x1800u, 2u), 10u);
+	assert_int_equal(obj_get(enc, 0x1A00u, 0u), 2u);
+	assert_int_equal(obj_get(enc, 0x1A00u, 1u), 0x60040020u);
+	assert_int_equal(obj_get(enc, 0x1A00u, 2u), 0x60300110u);
+	n = sdo_writes(19u, idx, sub, val, 64);
+	assert_int_equal(find_write(idx, sub, n, 0x6005u, 0u), -1);
+	assert_int_equal(find_write(idx, sub, n, 0x1400u, 1u), -1); /* no RPDO */
+	assert_int_equal(find_write(idx, sub, n, 0x6206u, 1u), -1);
+	bool read_step = false;
+	for (int k = 0; k < R.n_sent; k++)
+		read_step = read_step || (R.sent[k].id == 0x613u && R.sent[k].data[0] == 0x40u &&
+					  R.sent[k].data[1] == 0x05u && R.sent[k].data[2] == 0x60u);
+	assert_true(read_step);
+	/* the drives and sensors were configured as without the cell nodes */
+	assert_int_equal(obj_get(&R.node[0], 0x6060u, 0u), 8u);
+	assert_int_equal(obj_get(&R.node[7], 0x1A00u, 1u), 0x21000020u);
+	/* the I/O TPDO sent on entering OPERATIONAL (before the master's first
+	 * poll in OPERATIONAL) was taken: the inputs are valid at the first cycle */
+	co_inputs_t in;
+	cycle(&in, NULL, false);
+	assert_true(in.din_valid);
+	assert_int_equal(in.din, 0);
+	assert_int_equal(co_master_stats(&R.m)->io_tpdos, 1);
+	/* the working counter counts the cyclic TPDOs only */
+	assert_int_equal(in.wc, 16);
+	assert_int_equal(in.wc_expected, 16);
+	assert_false(in.enc_valid);
+	assert_int_equal(in.enc_age_cycles, UINT32_MAX);
+}
+
+static void test_cell_boot_verified_not_rewritten(void **state)
+{
+	(void)state;
+	rig_setup_cell(CO_PROFILE_FD, 1000u);
+	fake_node_t *io = &R.node[IO], *enc = &R.node[ENC];
+	/* both already carry the contract's PDOs: read, not written */
+	obj_set(io, 0x1400u, 1u, 0x212u);
+	obj_set(io, 0x1400u, 2u, 255u);
+	obj_set(io, 0x1600u, 0u, 1u);
+	obj_set(io, 0x1600u, 1u, 0x62000108u);
+	obj_set(io, 0x1800u, 1u, 0x40000192u);
+	obj_set(io, 0x1800u, 2u, 255u);
+	obj_set(io, 0x1800u, 3u, 10u);
+	obj_set(io, 0x1800u, 5u, 100u);
+	obj_set(io, 0x1A00u, 0u, 1u);
+	obj_set(io, 0x1A00u, 1u, 0x60000108u);
+	obj_set(enc, 0x1800u, 1u, 0x193u);
+	obj_set(enc, 0x1800u, 2u, 10u);
+	obj_set(enc, 0x1A00u, 0u, 2u);
+	obj_set(enc, 0x1A00u, 1u, 0x60040020u);
+	obj_set(enc, 0x1A00u, 2u, 0x60300110u);
+	boot_ok();
+	uint16_t idx[64];
+	uint8_t sub[64];
+	uint32_t val[64];
+	for (uint8_t id = 18u; id <= 19u; id++) {
+		const int n = sdo_writes(id, idx, sub, val, 64);
+		for (int k = 0; k < n; k++)
+			assert_true(idx[k] != 0x1400u && idx[k] != 0x1600u && idx[k] != 0x1800u && idx[k] != 0x1A00u);
+	}
+	/* the error outputs are written every boot */
+	assert_int_equal(obj_get(io, 0x6206u, 1u), 0xFFu);
+	assert_int_equal(obj_get(io, 0x6207u, 1u), 0x00u);
+
+	/* only the I/O TPDO's event timer differs (0: no timer): TPDO1 is rewritten, RPDO1 not */
+	rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+	io = &R.node[IO];
+	obj_set(io, 0x1400u, 1u, 0x212u);
+	obj_set(io, 0x1400u, 2u, 255u);
+	obj_set(io, 0x1600u, 0u, 1u);
+	obj_set(io, 0x1600u, 1u, 0x62000108u);
+	obj_set(io, 0x1800u, 1u, 0x192u);
+	obj_set(io, 0x1800u, 2u, 255u);
+	obj_set(io, 0x1800u, 3u, 10u);
+	obj_set(io, 0x1800u, 5u, 0u);
+	obj_set(io, 0x1A00u, 0u, 1u);
+	obj_set(io, 0x1A00u, 1u, 0x60000108u);
+	/* and the encoder's type is 1 (every SYNC): rewritten to 10 */
+	obj_set(&R.node[ENC], 0x1800u, 2u, 1u);
+	boot_ok();
+	const int n = sdo_writes(18u, idx, sub, val, 64);
+	assert_int_equal(find_write(idx, sub, n, 0x1400u, 1u), -1);
+	assert_true(find_write(idx, sub, n, 0x1800u, 5u) >= 0);
+	assert_int_equal(obj_get(io, 0x1800u, 5u), 100u);
+	assert_int_equal(obj_get(io, 0x1800u, 1u), 0x192u);
+	assert_int_equal(obj_get(&R.node[ENC], 0x1800u, 2u), 10u);
+}
+
+static void test_cell_boot_identity_mismatch(void **state)
+{
+	(void)state;
+	static const struct {
+		int node;
+		uint16_t idx;
+		uint8_t sub;
+		uint32_t val;
+		uint8_t id;
+	} bad[] = {
+		{IO, 0x1000u, 0u, 0x00020191u, 18u},  /* CiA 401 with outputs only */
+		{IO, 0x1018u, 2u, 0x0406u, 18u},      /* the encoder's product at the I/O node's ID */
+		{ENC, 0x1000u, 0u, 0x00010196u, 19u}, /* a rotary encoder */
+		{ENC, 0x1018u, 1u, 0x000000A6u, 19u},
+		{ENC, 0x6005u, 0u, 10000u, 19u},      /* steps of 10 um: every position would be wrong */
+	};
+	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+		rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+		obj_set(&R.node[bad[i].node], bad[i].idx, bad[i].sub, bad[i].val);
+		assert_int_equal(rig_init(), 0);
+		assert_int_equal(boot(3000), CO_PHASE_FAILED);
+		assert_int_equal(count_ev(CO_EV_IDENTITY), 1);
+		const co_event_t *e = find_ev(CO_EV_IDENTITY);
+		assert_int_equal(e->node, bad[i].id);
+		assert_int_equal(e->code, bad[i].idx);
+		assert_int_equal(e->sub, bad[i].sub);
+		assert_int_equal(e->detail, bad[i].val);
+		assert_true(e->fatal);
+		assert_int_equal(count_ev(CO_EV_BOOT_DONE), 0);
+	}
+	/* an encoder without 0x6005: the abort is named */
+	rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+	R.node[ENC].abort_idx = 0x6005u;
+	R.node[ENC].abort_sub = 0u;
+	R.node[ENC].abort_code = 0x06020000u;
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(3000), CO_PHASE_FAILED);
+	const co_event_t *e = find_ev(CO_EV_SDO_ABORT);
+	assert_int_equal(e->node, 19);
+	assert_int_equal(e->code, 0x6005);
+}
+
+static void test_cell_boot_node_missing(void **state)
+{
+	(void)state;
+	rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+	R.node[IO].absent = true;
+	R.cfg.boot_timeout_us = 500000u;
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(1000), CO_PHASE_FAILED);
+	assert_int_equal(count_ev(CO_EV_BOOT_TIMEOUT), 1);
+	const co_event_t *e = find_ev(CO_EV_BOOT_TIMEOUT);
+	assert_int_equal(e->node, 18);
+	assert_true(e->fatal);
+	assert_int_equal(e->detail, 500000u);
+	/* both missing: both named, in cfg order */
+	rig_setup_cell(CO_PROFILE_FD, 1000u);
+	R.node[IO].absent = true;
+	R.node[ENC].absent = true;
+	assert_int_equal(rig_init(), 0);
+	assert_int_equal(boot(3000), CO_PHASE_FAILED);
+	assert_int_equal(count_ev(CO_EV_BOOT_TIMEOUT), 2);
+	assert_int_equal(R.ev[0].node, 18);
+	assert_int_equal(R.ev[1].node, 19);
+}
+
+static void test_cell_din_decode_and_validity(void **state)
+{
+	(void)state;
+	cell_boot(CO_PROFILE_CLASSIC, 2000u);
+	fake_node_t *io = &R.node[IO];
+	co_inputs_t in;
+	cycle_hb(&in, NULL);
+	assert_true(in.din_valid);
+	/* a change is sent at once and decoded at that cycle's end */
+	io->din = 0x05u; /* gripper closed, conveyor light barrier */
+	cycle_hb(&in, NULL);
+	assert_int_equal(in.din, 0x05);
+	assert_true(in.din_valid);
+	io->din = 0xA2u;
+	cycle_hb(&in, NULL);
+	assert_int_equal(in.din, 0xA2);
+	/* without changes, the event timer keeps it valid */
+	for (int k = 0; k < 500; k++) {
+		cycle_hb(&in, NULL);
+		assert_true(in.din_valid);
+		assert_int_equal(in.din, 0xA2);
+	}
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 0);
+	const uint32_t n_io = co_master_stats(&R.m)->io_tpdos;
+	assert_true(n_io >= 2u + 500u * 2u / 100u && n_io <= 4u + 500u * 2u / 100u);
+	/* silent: valid until 3 x 100 ms after its last TPDO, then a non-fatal event, once */
+	io->io_silent = true;
+	const uint64_t t_last = io->io_last_tx;
+	uint64_t t_invalid = 0;
+	for (int k = 0; k < 400; k++) {
+		const uint64_t t = R.now;
+		cycle_hb(&in, NULL);
+		if (!in.din_valid && t_invalid == 0u)
+			t_invalid = t;
+		if (t_invalid == 0u)
+			assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 0);
+	}
+	assert_true(t_invalid >= t_last + 300000u && t_invalid < t_last + 300000u + 2000u);
+	assert_int_equal(in.din, 0xA2); /* the last value stays, not valid */
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 1);
+	const co_event_t *e = find_ev(CO_EV_TPDO_MISSING);
+	assert_int_equal(e->node, 18);
+	assert_int_equal(e->code, 0x192);
+	assert_false(e->fatal);
+	assert_int_equal(e->detail, 300u);
+	assert_int_equal(e->time_us, t_invalid);
+	/* the other nodes are not concerned */
+	assert_int_equal(count_ev(CO_EV_HEARTBEAT_LOST), 0);
+	/* back: valid at its first TPDO; a second silence is reported again */
+	io->io_silent = false;
+	cycle_hb(&in, NULL);
+	assert_true(in.din_valid);
+	io->io_silent = true;
+	for (int k = 0; k < 200; k++)
+		cycle_hb(&in, NULL);
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 2);
+	assert_false(R.ev[R.n_ev - 1].fatal);
+	io->io_silent = false;
+	cycle_hb(&in, NULL);
+	assert_true(in.din_valid);
+	/* a TPDO between two cycles (event-driven) is taken, not counted late */
+	const uint32_t late = co_master_stats(&R.m)->tpdo_late;
+	co_frame_t between = {0x192u, 0u, 1u, {0x11}};
+	co_master_rx(&R.m, &between, R.now - 1000u);
+	cycle_hb(&in, NULL);
+	assert_int_equal(in.din, 0x11);
+	assert_int_equal(co_master_stats(&R.m)->tpdo_late, late);
+	/* not OPERATIONAL (its heartbeat says pre-operational): not valid, reported, not fatal */
+	R.n_ev = 0;
+	io->nmt = 0x7Fu;
+	for (int k = 0; k < 60; k++)
+		cycle_hb(&in, NULL);
+	assert_false(in.din_valid);
+	assert_int_equal(count_ev(CO_EV_NODE_STATE), 1);
+	assert_int_equal(find_ev(CO_EV_NODE_STATE)->node, 18);
+	assert_false(find_ev(CO_EV_NODE_STATE)->fatal);
+	io->nmt = 0x05u;
+	for (int k = 0; k < 60; k++)
+		cycle_hb(&in, NULL);
+	assert_true(in.din_valid);
+	/* its heartbeat lost: not valid, reported, not fatal */
+	R.n_ev = 0;
+	io->no_heartbeat = true;
+	for (int k = 0; k < 250; k++)
+		cycle_hb(&in, NULL);
+	assert_false(in.din_valid);
+	assert_int_equal(count_ev(CO_EV_HEARTBEAT_LOST), 1);
+	assert_int_equal(find_ev(CO_EV_HEARTBEAT_LOST)->node, 18);
+	assert_false(find_ev(CO_EV_HEARTBEAT_LOST)->fatal);
+	/* an EMCY of the node: reported, not fatal */
+	co_frame_t emcy = {0x092u, 0u, 8u, {0x00, 0x50, 0x01, 0, 0, 0, 0, 0}};
+	co_master_rx(&R.m, &emcy, R.now);
+	pop_events();
+	assert_false(find_ev(CO_EV_EMCY)->fatal);
+
+	/* required: the same conditions are fatal */
+	rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+	R.cfg.node[IO].required = true;
+	boot_ok();
+	R.n_ev = 0;
+	R.node[IO].io_silent = true;
+	for (int k = 0; k < 200; k++)
+		cycle_hb(&in, NULL);
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 1);
+	assert_true(find_ev(CO_EV_TPDO_MISSING)->fatal);
+	co_master_rx(&R.m, &emcy, R.now);
+	pop_events();
+	assert_true(find_ev(CO_EV_EMCY)->fatal);
+}
+
+static int io_rpdos_sent(uint8_t *val)
+{
+	int n = 0;
+	for (int k = 0; k < R.n_sent; k++)
+		if (R.sent[k].id == 0x212u) {
+			assert_int_equal(R.sent[k].len, 1);
+			assert_int_equal(R.sent[k].flags, 0);
+			assert_int_equal(k, R.n_sent - 1); /* after the drives' RPDOs */
+			*val = R.sent[k].data[0];
+			n++;
+		}
+	return n;
+}
+
+static void test_cell_rpdo_on_change_and_refresh(void **state)
+{
+	(void)state;
+	for (int pr = 0; pr < 2; pr++) {
+		const bool fd = pr == 1;
+		const uint32_t cyc = fd ? 1000u : 2000u;
+		cell_boot(fd ? CO_PROFILE_FD : CO_PROFILE_CLASSIC, cyc);
+		fake_node_t *io = &R.node[IO];
+		co_inputs_t in;
+		co_outputs_t out;
+		uint8_t v = 0xEEu;
+		/* the first call sends the value before any (0) */
+		cycle_hb(&in, NULL);
+		assert_int_equal(io_rpdos_sent(&v), 1);
+		assert_int_equal(v, 0);
+		assert_int_equal(io->n_rpdo, 1);
+		/* unchanged: again only after 100 ms */
+		const int per = (int)(100000u / cyc);
+		hold_outputs(&in, &out);
+		for (int k = 1; k < 3 * per; k++) {
+			hold_outputs(&in, &out);
+			cycle_hb(&in, &out);
+			assert_int_equal(io_rpdos_sent(&v), k % per == 0 ? 1 : 0);
+		}
+		assert_int_equal(io->n_rpdo, 3);
+		assert_int_equal(io->rpdo_at[1] - io->rpdo_at[0], 100000u);
+		assert_int_equal(io->rpdo_at[2] - io->rpdo_at[1], 100000u);
+		/* a change: at once, and the refresh counts from it */
+		hold_outputs(&in, &out);
+		out.dout = 0x03u; /* close the gripper, run the conveyor */
+		cycle_hb(&in, &out);
+		assert_int_equal(io_rpdos_sent(&v), 1);
+		assert_int_equal(v, 0x03);
+		assert_int_equal(io->dout, 0x03);
+		const uint64_t t_change = io->rpdo_at[io->n_rpdo - 1];
+		for (int k = 1; k < per; k++) {
+			hold_outputs(&in, &out);
+			out.dout = 0x03u;
+			cycle_hb(&in, &out);
+			assert_int_equal(io_rpdos_sent(&v), 0);
+		}
+		hold_outputs(&in, &out);
+		out.dout = 0x03u;
+		cycle_hb(&in, &out);
+		assert_int_equal(io_rpdos_sent(&v), 1);
+		assert_int_equal(io->rpdo_at[io->n_rpdo - 1] - t_change, 100000u);
+		/* changes in consecutive cycles (from 3): each one sent */
+		for (uint8_t d = 0; d < 4u; d++) {
+			hold_outputs(&in, &out);
+			out.dout = d;
+			cycle_hb(&in, &out);
+			assert_int_equal(io_rpdos_sent(&v), 1);
+			assert_int_equal(io->dout, d);
+		}
+		/* a refused set (NaN) and a hold (NULL) keep the last value */
+		hold_outputs(&in, &out);
+		out.q_rad[2] = 0.0 / 0.0;
+		out.dout = 0x00u;
+		assert_int_equal(cycle_hb(&in, &out), PRIMO_ENONFINITE);
+		assert_int_equal(io_rpdos_sent(&v), 0);
+		cycle_hb(&in, NULL);
+		assert_int_equal(io_rpdos_sent(&v), 0);
+		assert_int_equal(io->dout, 0x03);
+		assert_int_equal(co_master_stats(&R.m)->io_rpdos, (uint32_t)io->n_rpdo);
+	}
+	/* a tx queue too small for it: ENOSPC, and it goes out at the next call */
+	cell_boot(CO_PROFILE_CLASSIC, 2000u);
+	co_inputs_t in;
+	co_outputs_t out;
+	cycle_hb(&in, NULL);
+	assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
+	fake_bus();
+	deliver();
+	assert_int_equal(co_master_cycle_end(&R.m, R.now, &in), 0);
+	hold_outputs(&in, &out);
+	out.dout = 0x01u;
+	R.tx.n = CO_TXQ_LEN - PRIMO_MAX_AXES;
+	assert_int_equal(co_master_cycle_outputs(&R.m, &out, &R.tx), PRIMO_ENOSPC);
+	co_txq_clear(&R.tx);
+	assert_int_equal(co_master_cycle_outputs(&R.m, &out, &R.tx), 0);
+	assert_int_equal(R.tx.f[R.tx.n - 1].id, 0x212u);
+	assert_int_equal(R.tx.f[R.tx.n - 1].data[0], 0x01u);
+	co_txq_clear(&R.tx);
+}
+
+static void test_cell_encoder_decode(void **state)
+{
+	(void)state;
+	cell_boot(CO_PROFILE_FD, 1000u);
+	fake_node_t *enc = &R.node[ENC];
+	enc->enc_pos = -123456;  /* -0.123456 m: behind the start */
+	enc->enc_vel = -200;     /* -20 mm/s */
+	co_inputs_t in;
+	/* 1 in 10: the fake counts SYNCs from its NMT start */
+	int fresh = 0;
+	for (int k = 1; k <= 100; k++) {
+		cycle_hb(&in, NULL);
+		assert_int_equal(in.wc, 8);
+		assert_int_equal(in.wc_expected, 8);
+		if (k < 10) {
+			assert_false(in.enc_valid);
+			assert_false(in.enc_fresh);
+			assert_int_equal(in.enc_age_cycles, UINT32_MAX);
+			continue;
+		}
+		assert_true(in.enc_valid);
+		assert_int_equal(in.enc_fresh, k % 10 == 0);
+		assert_int_equal(in.enc_age_cycles, (uint32_t)(k % 10));
+		fresh += in.enc_fresh;
+		assert_double_equal(in.enc_pos_m, -0.123456, 1e-15);
+		assert_double_equal(in.enc_vel_m_s, -0.02, 1e-15);
+	}
+	assert_int_equal(fresh, 10);
+	assert_int_equal(co_master_stats(&R.m)->enc_tpdos, 10u);
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 0);
+	/* the whole int32 range, no wrap; the int16 speed to its ends */
+	static const struct {
+		int32_t pos;
+		int16_t vel;
+	} v[] = {{INT32_MAX, INT16_MAX}, {INT32_MIN, INT16_MIN}, {-1, -1}, {250000, 200}, {0, 0}};
+	for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
+		enc->enc_pos = v[i].pos;
+		enc->enc_vel = v[i].vel;
+		for (int k = 0; k < 10; k++)
+			cycle_hb(&in, NULL);
+		assert_true(in.enc_fresh);
+		assert_double_equal(in.enc_pos_m, (double)v[i].pos * 1e-6, 1e-12);
+		assert_double_equal(in.enc_vel_m_s, (double)v[i].vel * 1e-4, 1e-15);
+	}
+	/* it sends in the classic profile as in fd: 6 bytes, no FD flags */
+	cell_boot(CO_PROFILE_CLASSIC, 2000u);
+	R.node[ENC].enc_pos = 42;
+	for (int k = 0; k < 10; k++)
+		cycle_hb(&in, NULL);
+	assert_true(in.enc_fresh && in.enc_valid);
+	assert_double_equal(in.enc_pos_m, 42e-6, 1e-18);
+	assert_int_equal(in.wc, 16);
+}
+
+static void test_cell_encoder_missing(void **state)
+{
+	(void)state;
+	for (int req = 0; req < 2; req++) {
+		rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+		R.cfg.node[ENC].required = req == 1;
+		boot_ok();
+		R.n_ev = 0;
+		fake_node_t *enc = &R.node[ENC];
+		co_inputs_t in;
+		for (int k = 0; k < 10; k++)
+			cycle_hb(&in, NULL);
+		assert_true(in.enc_fresh);
+		/* one missing sample: still valid (age 19 at most), no event */
+		enc->silent_tpdo[0] = true;
+		for (int k = 0; k < 10; k++)
+			cycle_hb(&in, NULL);
+		enc->silent_tpdo[0] = false;
+		for (int k = 0; k < 10; k++) {
+			cycle_hb(&in, NULL);
+			assert_true(in.enc_valid);
+		}
+		assert_true(in.enc_fresh);
+		assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 0);
+		/* three in a row: valid up to age 29, then the event, once */
+		enc->silent_tpdo[0] = true;
+		for (int k = 1; k <= 60; k++) {
+			cycle_hb(&in, NULL);
+			assert_int_equal(in.enc_age_cycles, (uint32_t)k);
+			assert_int_equal(in.enc_valid, k < 30);
+			assert_int_equal(count_ev(CO_EV_TPDO_MISSING), k < 30 ? 0 : 1);
+		}
+		const co_event_t *e = find_ev(CO_EV_TPDO_MISSING);
+		assert_int_equal(e->node, 19);
+		assert_int_equal(e->code, 0x193);
+		assert_int_equal(e->detail, 30u);
+		assert_int_equal(e->fatal, req == 1);
+		/* back, then silent again: reported again */
+		enc->silent_tpdo[0] = false;
+		for (int k = 0; k < 10; k++)
+			cycle_hb(&in, NULL);
+		assert_true(in.enc_valid);
+		enc->silent_tpdo[0] = true;
+		for (int k = 0; k < 40; k++)
+			cycle_hb(&in, NULL);
+		assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 2);
+		/* the cyclic TPDOs were all there throughout */
+		assert_int_equal(co_master_stats(&R.m)->tpdo_missing, 0u);
+	}
+	/* max_missed_tpdo 5: the event after 50 cycles; valid stays 3 x 10 */
+	rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+	R.cfg.max_missed_tpdo = 5u;
+	boot_ok();
+	R.n_ev = 0;
+	co_inputs_t in;
+	for (int k = 0; k < 10; k++)
+		cycle_hb(&in, NULL);
+	R.node[ENC].silent_tpdo[0] = true;
+	for (int k = 1; k <= 50; k++) {
+		cycle_hb(&in, NULL);
+		assert_int_equal(in.enc_valid, k < 30);
+		assert_int_equal(count_ev(CO_EV_TPDO_MISSING), k < 50 ? 0 : 1);
+	}
+	/* never any sample: the event 30 cycles after the start */
+	rig_setup_cell(CO_PROFILE_CLASSIC, 2000u);
+	R.node[ENC].silent_tpdo[0] = true;
+	boot_ok();
+	R.n_ev = 0;
+	for (int k = 1; k <= 30; k++) {
+		cycle_hb(&in, NULL);
+		assert_false(in.enc_valid);
+		assert_int_equal(count_ev(CO_EV_TPDO_MISSING), k < 30 ? 0 : 1);
+	}
+}
+
+static void test_cell_encoder_late_and_duplicate(void **state)
+{
+	(void)state;
+	cell_boot(CO_PROFILE_CLASSIC, 2000u);
+	co_inputs_t in;
+	for (int k = 0; k < 10; k++)
+		cycle_hb(&in, NULL);
+	assert_true(in.enc_fresh);
+	R.node[ENC].silent_tpdo[0] = true;
+	for (int k = 0; k < 5; k++)
+		cycle_hb(&in, NULL);
+	assert_int_equal(in.enc_age_cycles, 5u);
+	/* a sample after its cycle's end (the board's wait ended first): taken
+	 * at the next cycle's end, one cycle old */
+	co_frame_t s = {0x193u, 0u, 6u, {0x10, 0x27, 0, 0, 0x64, 0}}; /* 10000 um, 100 x 0.1 mm/s */
+	co_master_rx(&R.m, &s, R.now);
+	cycle_hb(&in, NULL);
+	assert_true(in.enc_fresh);
+	assert_int_equal(in.enc_age_cycles, 1u);
+	assert_double_equal(in.enc_pos_m, 0.01, 1e-15);
+	assert_double_equal(in.enc_vel_m_s, 0.01, 1e-15);
+	cycle_hb(&in, NULL);
+	assert_false(in.enc_fresh);
+	assert_int_equal(in.enc_age_cycles, 2u);
+	/* two samples of one SYNC: two senders of 0x193; the second ignored */
+	R.n_ev = 0;
+	assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
+	fake_bus();
+	deliver();
+	co_frame_t a = {0x193u, 0u, 6u, {1, 0, 0, 0, 0, 0}}, b = {0x193u, 0u, 6u, {2, 0, 0, 0, 0, 0}};
+	co_master_rx(&R.m, &a, R.now);
+	co_master_rx(&R.m, &b, R.now);
+	assert_int_equal(co_master_cycle_end(&R.m, R.now, &in), 0);
+	pop_events();
+	assert_int_equal(count_ev(CO_EV_DUPLICATE), 1);
+	assert_int_equal(find_ev(CO_EV_DUPLICATE)->node, 19);
+	assert_int_equal(find_ev(CO_EV_DUPLICATE)->code, 0x193);
+	assert_false(find_ev(CO_EV_DUPLICATE)->fatal);
+	assert_true(in.enc_fresh);
+	assert_double_equal(in.enc_pos_m, 1e-6, 1e-18);
+	assert_int_equal(in.enc_age_cycles, 0u);
+}
+
+static void test_cell_bad_frame_reported(void **state)
+{
+	(void)state;
+	cell_boot(CO_PROFILE_CLASSIC, 2000u);
+	co_inputs_t in;
+	for (int k = 0; k < 10; k++)
+		cycle_hb(&in, NULL);
+	assert_true(in.enc_fresh && in.din_valid);
+	const double pos = in.enc_pos_m;
+	/* the I/O node with 2 bytes, the encoder with 8: not decoded, reported */
+	R.node[IO].tpdo_len = 2u;
+	R.node[IO].din = 0x0Fu;
+	R.node[ENC].tpdo_len = 8u;
+	R.node[ENC].enc_pos = 777777;
+	const uint32_t ign = co_master_stats(&R.m)->frames_ignored;
+	for (int k = 0; k < 10; k++)
+		cycle_hb(&in, NULL);
+	assert_false(in.enc_fresh);
+	assert_double_equal(in.enc_pos_m, pos, 0.0);
+	assert_int_equal(in.din, 0x00);
+	assert_int_equal(count_ev(CO_EV_BAD_INPUT), 2);
+	for (int i = 0; i < R.n_ev; i++)
+		if (R.ev[i].kind == CO_EV_BAD_INPUT) {
+			assert_false(R.ev[i].fatal);
+			if (R.ev[i].node == 18) {
+				assert_int_equal(R.ev[i].code, 0x192);
+				assert_int_equal(R.ev[i].detail, 2u);
+			} else {
+				assert_int_equal(R.ev[i].node, 19);
+				assert_int_equal(R.ev[i].code, 0x193);
+				assert_int_equal(R.ev[i].detail, 8u);
+			}
+		}
+	assert_int_equal(co_master_stats(&R.m)->frames_ignored - ign, 2u);
+	/* again and again: reported once */
+	R.node[IO].din = 0x1Fu;
+	for (int k = 0; k < 10; k++)
+		cycle_hb(&in, NULL);
+	assert_int_equal(count_ev(CO_EV_BAD_INPUT), 2);
+	/* good frames again: decoded; a later bad one reported again */
+	R.node[IO].tpdo_len = 0u;
+	R.node[ENC].tpdo_len = 0u;
+	R.node[IO].din = 0x0Eu;
+	for (int k = 0; k < 10; k++)
+		cycle_hb(&in, NULL);
+	assert_true(in.enc_fresh);
+	assert_double_equal(in.enc_pos_m, 0.777777, 1e-15);
+	assert_int_equal(in.din, 0x0E);
+	co_frame_t shortf = {0x193u, 0u, 4u, {0}};
+	co_master_rx(&R.m, &shortf, R.now);
+	pop_events();
+	assert_int_equal(count_ev(CO_EV_BAD_INPUT), 3);
+	/* silent too long with only bad frames: not valid */
+	R.node[IO].tpdo_len = 3u;
+	for (int k = 0; k < 200; k++)
+		cycle_hb(&in, NULL);
+	assert_false(in.din_valid);
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 1);
+}
+
+static void test_cell_cfg(void **state)
+{
+	(void)state;
+	co_master_cfg_t c;
+	co_master_t m;
+	co_master_cfg_default(&c, CO_PROFILE_CLASSIC, 1000u);
+	co_master_cfg_add_cell_io(&c);
+	assert_int_equal(c.n_nodes, PRIMO_MAX_AXES + 4);
+	assert_int_equal(co_master_init(&m, &c), 0);
+	/* twice: the second has no room (12 nodes) or duplicates the IDs */
+	co_master_cfg_add_cell_io(&c);
+	assert_int_equal(co_master_init(&m, &c), PRIMO_EINVAL);
+	co_master_cfg_default(&c, CO_PROFILE_CLASSIC, 1000u);
+	c.n_nodes = CO_MAX_NODES - 1u;
+	co_master_cfg_add_cell_io(&c);
+	assert_int_equal(c.n_nodes, 0);
+	assert_int_equal(co_master_init(&m, &c), PRIMO_EINVAL);
+	/* two I/O nodes, two encoders */
+	co_master_cfg_default(&c, CO_PROFILE_CLASSIC, 1000u);
+	co_master_cfg_add_cell_io(&c);
+	c.node[c.n_nodes - 1].kind = CO_NODE_IO;
+	assert_int_equal(co_master_init(&m, &c), PRIMO_EINVAL);
+	c.node[c.n_nodes - 2].kind = CO_NODE_ENC;
+	c.node[c.n_nodes - 1].kind = CO_NODE_ENC;
+	assert_int_equal(co_master_init(&m, &c), PRIMO_EINVAL);
+	c.node[c.n_nodes - 1].kind = (enum co_node_kind)9;
+	assert_int_equal(co_master_init(&m, &c), PRIMO_EINVAL);
+	/* without the cell nodes the new inputs say "none" and no RPDO goes to 0x212 */
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	boot_ok();
+	co_inputs_t in;
+	for (int k = 0; k < 20; k++)
+		cycle(&in, NULL, false);
+	assert_false(in.din_valid);
+	assert_false(in.enc_valid);
+	assert_false(in.enc_fresh);
+	assert_int_equal(in.enc_age_cycles, UINT32_MAX);
+	assert_int_equal(co_master_stats(&R.m)->io_rpdos, 0u);
+	/* frames of 18 / 19 are not ours */
+	const uint32_t ign = co_master_stats(&R.m)->frames_ignored;
+	co_frame_t f = {0x193u, 0u, 6u, {0}};
+	co_master_rx(&R.m, &f, R.now);
+	assert_int_equal(co_master_stats(&R.m)->frames_ignored - ign, 1u);
+	assert_string_equal(co_event_kind_name(CO_EV_TPDO_MISSING), "TPDO missing");
+}
+
 /* The default cfg (no cell I/O nodes) sends, frame for frame, what it sent
  * before the I/O node and the encoder joined the master: boot, enable, 200
  * cycles with heartbeats, set-points moving. The hashes were taken from the
@@ -1457,7 +2290,7 @@ static void test_random_hunt(void **state)
 		R.cfg.sdo_timeout_us = 20000u;
 		const double noise_p = uni(&r, 0.0, 0.3);
 		if (rng_next(&r) % 4u == 0u) {
-			fake_node_t *n = &R.node[rng_next(&r) % NNODES];
+			fake_node_t *n = &R.node[rng_next(&r) % (uint64_t)R.nn];
 			n->drop_idx = (uint16_t)(rng_next(&r) % 2u == 0u ? 0x6065u : 0x1000u);
 			n->drop_n = (int)(rng_next(&r) % 4u);
 		}
@@ -1498,7 +2331,7 @@ static void test_random_hunt(void **state)
 			assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
 			if (rng_next(&r) % 50u == 0u)
 				R.node[rng_next(&r) % PRIMO_MAX_AXES].fault = true;
-			for (int i = 0; i < NNODES; i++)
+			for (int i = 0; i < R.nn; i++)
 				for (int t = 0; t < 3; t++)
 					R.node[i].silent_tpdo[t] = uni(&r, 0.0, 1.0) < 0.02;
 			fake_bus();
@@ -1617,6 +2450,17 @@ int main(void)
 		cmocka_unit_test(test_master_heartbeat),
 		cmocka_unit_test(test_init_rejects_bad_config),
 		cmocka_unit_test(test_402_decode),
+		cmocka_unit_test(test_cell_boot),
+		cmocka_unit_test(test_cell_boot_verified_not_rewritten),
+		cmocka_unit_test(test_cell_boot_identity_mismatch),
+		cmocka_unit_test(test_cell_boot_node_missing),
+		cmocka_unit_test(test_cell_din_decode_and_validity),
+		cmocka_unit_test(test_cell_rpdo_on_change_and_refresh),
+		cmocka_unit_test(test_cell_encoder_decode),
+		cmocka_unit_test(test_cell_encoder_missing),
+		cmocka_unit_test(test_cell_encoder_late_and_duplicate),
+		cmocka_unit_test(test_cell_bad_frame_reported),
+		cmocka_unit_test(test_cell_cfg),
 		cmocka_unit_test(test_default_cfg_frames_unchanged),
 		cmocka_unit_test(test_random_hunt),
 	};

@@ -50,8 +50,22 @@ enum co_profile {
 enum co_node_kind {
 	CO_NODE_DRIVE = 0, /* CiA 402 servo drive of one joint */
 	CO_NODE_FT = 1,    /* F/T sensor: 0x2000:1..6 mN / mN m, 0x2002 status */
-	CO_NODE_DIST = 2   /* distance sensor: 0x2100 um, 0x2101 status */
+	CO_NODE_DIST = 2,  /* distance sensor: 0x2100 um, 0x2101 status */
+	CO_NODE_IO = 3,    /* CiA 401 digital I/O of the cell: TPDO1 0x6000:1 (event-driven,
+	                      event timer 100 ms), RPDO1 0x6200:1 */
+	CO_NODE_ENC = 4    /* CiA 406 linear absolute encoder of the conveyor: TPDO1 0x6004
+	                      (1 um) + 0x6030:1 (0.1 mm/s), every 10th SYNC */
 };
+
+/* The cell I/O node's TPDO: event timer 0x1800:5 (ms) and inhibit time
+ * 0x1800:3 (100 us); the master's output RPDO is refreshed at the same
+ * period. The encoder sends on every CO_ENC_SYNC_DIV-th SYNC (type 10).
+ * Valid: an I/O TPDO within CO_CELL_VALID_PERIODS event-timer periods, an
+ * encoder sample within CO_CELL_VALID_PERIODS x CO_ENC_SYNC_DIV cycles. */
+#define CO_IO_EVENT_TIMER_MS 100u
+#define CO_IO_INHIBIT_100US 10u
+#define CO_ENC_SYNC_DIV 10u
+#define CO_CELL_VALID_PERIODS 3u
 
 typedef struct co_node_cfg {
 	uint8_t id;               /* node-ID 1..127 */
@@ -60,6 +74,10 @@ typedef struct co_node_cfg {
 	uint32_t device_type;     /* expected 0x1000 */
 	uint32_t vendor_id;       /* expected 0x1018:1, 0 = not checked */
 	uint32_t product_code;    /* expected 0x1018:2, 0 = not checked */
+	bool required;            /* CO_NODE_IO / CO_NODE_ENC: its events during operation (TPDO
+	                             missing, bad frame, heartbeat lost, NMT state, EMCY) are fatal;
+	                             false: reported, not fatal, its inputs marked not valid.
+	                             (The other kinds are always required.) */
 } co_node_cfg_t;
 
 typedef struct co_master_cfg {
@@ -94,6 +112,13 @@ typedef struct co_master_cfg {
  * given cycle, units 2^20 * 100 / (2 pi) per rad, heartbeats 100 ms, and
  * the other fields as documented above. The caller then sets the limits. */
 void co_master_cfg_default(co_master_cfg_t *cfg, enum co_profile profile, uint32_t cycle_us);
+
+/* Appends the cell's I/O node 18 (CO_NODE_IO, device type 0x00030191,
+ * product 0x0401) and the conveyor encoder 19 (CO_NODE_ENC, 0x00050196,
+ * product 0x0406), vendor 0xA5, both not required. Without room for both
+ * (CO_MAX_NODES) it appends nothing and sets cfg->n_nodes = 0, so that
+ * co_master_init() refuses the cfg. */
+void co_master_cfg_add_cell_io(co_master_cfg_t *cfg);
 
 enum co_phase {
 	CO_PHASE_INIT = 0,    /* nothing sent yet */
@@ -171,6 +196,15 @@ typedef struct co_inputs {
 	double dist_m;         /* distance sensor */
 	uint8_t dist_status;   /* 0x2101: bit 0 fault, bit 1 no target in range */
 	bool dist_fresh;
+	/* the cell's I/O node (its event-driven TPDO is not in the working counter) */
+	uint8_t din;           /* 0x6000:1: bit 0 din1 .. bit 7 din8 (the last received; 0 before) */
+	bool din_valid;        /* a TPDO within the last 3 x 100 ms and the node OPERATIONAL */
+	/* the conveyor encoder (1 TPDO in 10 cycles, not in the working counter) */
+	double enc_pos_m;      /* 0x6004, the last sample */
+	double enc_vel_m_s;    /* 0x6030:1 */
+	bool enc_fresh;        /* a new sample this cycle */
+	bool enc_valid;        /* a sample within the last 3 x 10 cycles and the node OPERATIONAL */
+	uint32_t enc_age_cycles; /* SYNCs since the sample was taken (UINT32_MAX: none yet) */
 	uint16_t wc;           /* working counter: expected TPDOs received this cycle */
 	uint16_t wc_expected;
 	bool all_enabled;      /* every drive OPERATION ENABLED */
@@ -179,6 +213,7 @@ typedef struct co_inputs {
 typedef struct co_outputs {
 	double q_rad[PRIMO_MAX_AXES];       /* target position 0x607A */
 	double dq_ff_rad_s[PRIMO_MAX_AXES]; /* fd: velocity offset 0x60B1 (0 = none) */
+	uint8_t dout;                       /* cell I/O 0x6200:1: bit 0 do1 .. bit 7 do8 */
 } co_outputs_t;
 
 /* Counters, saturating. (The tag differs from co_master_stats(): C++ -Wshadow.) */
@@ -192,6 +227,8 @@ typedef struct co_master_counters {
 	uint32_t events_dropped;   /* event queue full */
 	uint32_t bus_errors;       /* error frames received */
 	uint32_t setpoints_refused;/* cycle_outputs() calls refused (non-finite / out of limit) */
+	uint32_t io_tpdos, enc_tpdos; /* cell I/O and encoder TPDOs decoded */
+	uint32_t io_rpdos;         /* output RPDOs sent to the cell I/O node */
 } co_master_stats_t;
 
 /* The master's state; its members are private (include the implementation's
@@ -210,13 +247,18 @@ void co_master_rx(co_master_t *m, const co_frame_t *f, uint64_t now_us);
  * within boot_timeout_us (else one BOOT_TIMEOUT event per missing node);
  * IDENTIFY: 0x1000, 0x1018:1/2 (when given), 0x1008 (segmented upload,
  * optional; kept in co_master_t); CONFIGURE: 0x1017, 0x1016:1, and for the
- * drives 0x6007, 0x60C2:1/2, 0x6060 = 8, 0x6065, 0x6066, 0x607D:1/2; then
- * each PDO of the profile is read back (COB-ID, type 1, mapping) and
- * rewritten only when it differs. The nodes are served in parallel (one SDO
+ * drives 0x6007, 0x60C2:1/2, 0x6060 = 8, 0x6065, 0x6066, 0x607D:1/2, for
+ * the cell I/O node 0x6206:1 = 0xFF and 0x6207:1 = 0 (a dead master leaves
+ * every output off), for the encoder a check of 0x6005 = 1000 nm; then
+ * each PDO of the profile is read back (COB-ID, transmission type — 1 for
+ * the cyclic PDOs, 255 for the I/O node's, 10 for the encoder's — the I/O
+ * TPDO's inhibit time and event timer, mapping) and rewritten only when it
+ * differs. The nodes are served in parallel (one SDO
  * each at a time); a boot-up during the configuration restarts that node's
  * sequence (CO_BOOT_RESTARTS times). Then NMT start (phase START), and at
  * the next call OPERATIONAL with a BOOT_DONE event. Heartbeats are
- * monitored from then on. Conditions (heartbeat lost, drive fault,
+ * monitored from then on (the cell I/O node's and the encoder's TPDOs are
+ * taken from NMT start on, in and between cycles). Conditions (heartbeat lost, drive fault,
  * following error, bad input, TPDO missing) are reported once when they
  * begin and again only after they have cleared.
  * @retval 0, PRIMO_ENOSPC (tx full: the rest follows at the next call) */
@@ -231,7 +273,15 @@ int co_master_cycle_begin(co_master_t *m, uint64_t now_us, co_txq_t *tx);
 bool co_master_cycle_complete(const co_master_t *m);
 /* Closes the cycle: counts missing TPDOs (events after max_missed_tpdo in a
  * row), checks the statuswords (FAULT, following error), decodes the inputs
- * (stale values are kept with fresh = false). @retval 0, PRIMO_ESTATE */
+ * (stale values are kept with fresh = false). The cell I/O node: din from
+ * its last TPDO; none for 3 x 100 ms: a TPDO_MISSING event (code 0x180 +
+ * id, detail ms) and din_valid = false. The encoder: a sample received
+ * since the last cycle_end is decoded (enc_fresh); none for max_missed_tpdo
+ * x 10 cycles: a TPDO_MISSING event (detail cycles); enc_valid as in
+ * co_inputs_t. A frame of either with another length than its mapping (1,
+ * 6 bytes) is not decoded: a BAD_INPUT event (detail = length). Their
+ * events are fatal only when the node's cfg says `required`.
+ * @retval 0, PRIMO_ESTATE */
 int co_master_cycle_end(co_master_t *m, uint64_t now_us, co_inputs_t *in);
 /* Queues one RPDO of set-points per drive with the controlword of its
  * sequencing. While a drive is not OPERATION ENABLED its target is its
@@ -244,7 +294,11 @@ int co_master_cycle_end(co_master_t *m, uint64_t now_us, co_inputs_t *in);
  * coordinated; stats.setpoints_refused counts it). Every target sent is
  * clamped into the limits, also the actual position of a drive standing
  * outside them. out == NULL: hold (the last targets). Drives of which no
- * TPDO has come yet get no RPDO. */
+ * TPDO has come yet get no RPDO. With a cell I/O node: its RPDO1 (0x200 +
+ * id, 1 byte, a classic frame in both profiles) after the drives' when
+ * out->dout differs from the value last sent, at the first call, and 100 ms
+ * (by cycle_end's time) after the last one; a refused set or out == NULL
+ * keeps the last dout. */
 int co_master_cycle_outputs(co_master_t *m, const co_outputs_t *out, co_txq_t *tx);
 
 /* What the drives are driven toward (all drives). */

@@ -116,6 +116,25 @@ typedef struct co_master {
 	uint8_t dist_status;
 	bool dist_fresh;
 	int8_t ft_node, dist_node;  /* index into cfg.node[], -1 = none */
+	/* the cell I/O node and the conveyor encoder (index into cfg.node[], -1 = none) */
+	int8_t io_node, enc_node;
+	uint32_t sync_count;     /* SYNCs sent in OPERATIONAL (wraps) */
+	uint64_t cycle_now_us;   /* the time of the last cycle_end */
+	uint64_t io_ref_us;      /* the last I/O TPDO (or NMT start before the first) */
+	uint8_t din_raw;
+	bool din_have;
+	uint8_t dout;            /* the output byte last sent */
+	bool dout_sent;          /* an output RPDO went out */
+	uint64_t dout_us;        /* when (cycle_end's time) */
+	int32_t enc_pos_um;
+	int16_t enc_vel_raw;     /* 0.1 mm/s */
+	bool enc_have;           /* a sample was ever decoded */
+	bool enc_pending;        /* received, not yet decoded */
+	int32_t enc_rx_pos_um;   /* the pending sample */
+	int16_t enc_rx_vel;
+	uint32_t enc_rx_sync;    /* sync_count at the last reception */
+	bool enc_rx_any;         /* a sample was ever received */
+	uint32_t enc_sync;       /* sync_count of the decoded sample (or NMT start) */
 	co_event_t ev[CO_EVQ_LEN];
 	uint8_t ev_head, ev_n;
 	co_master_stats_t stats;
