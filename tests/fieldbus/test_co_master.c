@@ -2417,6 +2417,167 @@ static void test_random_hunt(void **state)
 	assert_true(booted > cases / 4u);
 }
 
+/* The cell nodes under noise: random inputs, silences, wrong lengths, noise
+ * frames (also at 0x192 / 0x193), random outputs. The output RPDO goes out
+ * at the first call, on every change of an accepted dout and at the latest
+ * 100 ms after the one before, never otherwise, always 1 byte of the last
+ * accepted value; din_valid only with a well-formed I/O TPDO within 300 ms,
+ * din its value; enc_fresh only with a well-formed encoder TPDO since the
+ * last cycle, its value; enc_valid only with an age below 30 cycles; the
+ * working counter never counts them; events of 18 / 19 fatal only when
+ * required. */
+/* what the hunt delivered: the last well-formed I/O TPDO, the encoder's since the last cycle */
+static struct {
+	bool io_any;
+	uint64_t io_at;
+	uint8_t io_val;
+	int32_t enc[64];
+	int n_enc;
+} H;
+
+static void hunt_track(void)
+{
+	for (int i = 0; i < R.n_out; i++) {
+		const co_frame_t *f = &R.out[i];
+		if ((f->flags & (CO_FRAME_ERR | CO_FRAME_EFF | CO_FRAME_RTR)) != 0u)
+			continue;
+		if (f->id == 0x192u && f->len == 1u) {
+			H.io_any = true;
+			H.io_at = R.now;
+			H.io_val = f->data[0];
+		} else if (f->id == 0x193u && f->len == 6u && H.n_enc < 64) {
+			H.enc[H.n_enc++] = (int32_t)get32(f->data);
+		}
+	}
+}
+
+static void test_random_hunt_cell(void **state)
+{
+	(void)state;
+	const uint64_t seed = env_u64("CO_RANDOM_SEED", 1u);
+	const uint64_t cases = env_u64("CO_RANDOM_CASES", 300u) / 3u + 1u;
+	uint64_t rs = seed ^ 0xCE11u;
+	unsigned booted = 0, rpdos = 0, invalid = 0, fresh = 0;
+	for (uint64_t c = 0; c < cases; c++) {
+		const uint64_t case_seed = rng_next(&rs);
+		uint64_t r = case_seed;
+		const bool fd = rng_next(&r) % 2u == 0u;
+		const uint32_t cyc = fd ? 1000u : 2000u;
+		rig_setup_cell(fd ? CO_PROFILE_FD : CO_PROFILE_CLASSIC, cyc);
+		R.cfg.node[IO].required = rng_next(&r) % 2u == 0u;
+		R.cfg.node[ENC].required = rng_next(&r) % 2u == 0u;
+		R.cfg.boot_timeout_us = 200000u;
+		R.cfg.sdo_timeout_us = 20000u;
+		const double noise_p = uni(&r, 0.0, 0.3);
+		assert_int_equal(rig_init(), 0);
+		memset(&H, 0, sizeof H);
+		for (int i = 0; i < 2000; i++) {
+			co_master_poll(&R.m, R.now, &R.tx);
+			fake_bus();
+			if (uni(&r, 0.0, 1.0) < noise_p)
+				noise_frame(&r, &R.out[R.n_out++]);
+			hunt_track();
+			deliver();
+			pop_events();
+			R.n_ev = 0;
+			R.n_sent = 0;
+			const enum co_phase ph = co_master_phase(&R.m);
+			if (ph == CO_PHASE_OPERATIONAL || ph == CO_PHASE_FAILED)
+				break;
+			R.now += 1000u;
+		}
+		if (co_master_phase(&R.m) != CO_PHASE_OPERATIONAL)
+			continue;
+		booted++;
+		fake_node_t *io = &R.node[IO], *enc = &R.node[ENC];
+		H.n_enc = 0; /* (in START, before any SYNC: none) */
+		bool rp_any = false;
+		uint64_t rp_at = 0;
+		uint8_t rp_val = 0, accepted = 0;
+		co_inputs_t in;
+		for (int k = 0; k < 400; k++) {
+			if (rng_next(&r) % 20u == 0u)
+				io->din = (uint8_t)rng_next(&r);
+			if (rng_next(&r) % 100u == 0u)
+				io->io_silent = !io->io_silent;
+			if (rng_next(&r) % 100u == 0u)
+				enc->silent_tpdo[0] = !enc->silent_tpdo[0];
+			if (rng_next(&r) % 150u == 0u)
+				io->tpdo_len = (uint8_t)(rng_next(&r) % 3u);
+			if (rng_next(&r) % 150u == 0u)
+				enc->tpdo_len = (uint8_t)(rng_next(&r) % 2u == 0u ? 0u : 1u + rng_next(&r) % 8u);
+			enc->enc_pos = (int32_t)(uint32_t)rng_next(&r);
+			enc->enc_vel = (int16_t)(uint16_t)rng_next(&r);
+			assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
+			fake_bus();
+			fake_io_tick();
+			if (R.now % 100000u < cyc)
+				fake_heartbeats();
+			while (uni(&r, 0.0, 1.0) < noise_p && R.n_out < 256)
+				noise_frame(&r, &R.out[R.n_out++]);
+			hunt_track();
+			deliver();
+			assert_int_equal(co_master_cycle_end(&R.m, R.now, &in), 0);
+			assert_int_equal(in.wc_expected, fd ? 8 : 16);
+			assert_true(in.wc <= in.wc_expected);
+			if (in.din_valid) {
+				assert_true(H.io_any && R.now - H.io_at < 300000u);
+				assert_int_equal(in.din, H.io_val);
+			} else {
+				invalid++;
+			}
+			if (in.enc_fresh) {
+				bool found = false;
+				for (int i = 0; i < H.n_enc; i++)
+					found = found || fabs((double)H.enc[i] * 1e-6 - in.enc_pos_m) < 1e-9;
+				assert_true(found);
+				assert_true(in.enc_age_cycles <= 1u);
+				fresh++;
+			}
+			H.n_enc = 0;
+			if (in.enc_valid)
+				assert_true(in.enc_age_cycles < 30u);
+			co_outputs_t out;
+			hold_outputs(&in, &out);
+			out.dout = rng_next(&r) % 10u == 0u ? (uint8_t)rng_next(&r) : accepted;
+			if (rng_next(&r) % 30u == 0u)
+				out.q_rad[rng_next(&r) % PRIMO_MAX_AXES] = 0.0 / 0.0;
+			const bool null_out = rng_next(&r) % 20u == 0u;
+			R.n_sent = 0;
+			const int rc = co_master_cycle_outputs(&R.m, null_out ? NULL : &out, &R.tx);
+			if (!null_out && rc == 0)
+				accepted = out.dout;
+			for (uint16_t i = 0; i < R.tx.n; i++) {
+				const co_frame_t *f = &R.tx.f[i];
+				if (f->id != 0x212u)
+					continue;
+				assert_int_equal(f->len, 1);
+				assert_int_equal(f->flags, 0);
+				assert_int_equal(f->data[0], accepted);
+				assert_true(!rp_any || f->data[0] != rp_val || R.now - rp_at >= 100000u);
+				rp_any = true;
+				rp_at = R.now;
+				rp_val = f->data[0];
+				rpdos++;
+			}
+			assert_true(rp_any && R.now - rp_at < 100000u && rp_val == accepted);
+			fake_bus();
+			hunt_track();
+			deliver();
+			pop_events();
+			for (int e = 0; e < R.n_ev; e++)
+				if (R.ev[e].node == 18u || R.ev[e].node == 19u)
+					assert_true(!R.ev[e].fatal || R.cfg.node[R.ev[e].node == 18u ? IO : ENC].required);
+			R.n_ev = 0;
+			R.now += cyc;
+		}
+	}
+	printf("  seed %llu: %llu cases, %u booted, %u output RPDOs, %u cycles din not valid, %u encoder samples\n",
+	       (unsigned long long)seed, (unsigned long long)cases, booted, rpdos, invalid, fresh);
+	assert_true(booted > cases / 4u);
+	assert_true(fresh > 0u && invalid > 0u);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -2463,6 +2624,7 @@ int main(void)
 		cmocka_unit_test(test_cell_cfg),
 		cmocka_unit_test(test_default_cfg_frames_unchanged),
 		cmocka_unit_test(test_random_hunt),
+		cmocka_unit_test(test_random_hunt_cell),
 	};
 	return cmocka_run_group_tests_name("co_master", tests, NULL, NULL);
 }
