@@ -491,8 +491,10 @@ int co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
 			m->dist_node = (int8_t)i;
 		} else if (n->kind == CO_NODE_IO) {
 			m->io_node = (int8_t)i;
+			m->has_cell = true;
 		} else {
 			m->enc_node = (int8_t)i;
+			m->has_cell = true;
 		}
 	}
 	return 0;
@@ -1102,7 +1104,7 @@ void co_master_rx(co_master_t *m, const co_frame_t *f, uint64_t now_us)
 			rx_emcy(m, i, f, now_us);
 		return;
 	}
-	if (fn == 0x180u && (m->phase == CO_PHASE_OPERATIONAL || m->phase == CO_PHASE_START)) {
+	if (m->has_cell && fn == 0x180u && (m->phase == CO_PHASE_OPERATIONAL || m->phase == CO_PHASE_START)) {
 		if (m->io_node >= 0 && nid == m->cfg.node[m->io_node].id) {
 			rx_io(m, f, now_us);
 			return;

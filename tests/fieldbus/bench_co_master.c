@@ -5,12 +5,16 @@
  * (cycle_outputs), for the cell's 6 drives + F/T + distance sensor in the
  * classic (16 TPDOs) and the fd profile (8 TPDOs). The master is booted
  * first against a minimal scripted responder (boot-ups, SDO answers).
+ * --cell adds the cell's I/O node 18 and conveyor encoder 19: the encoder's
+ * TPDO in every 10th cycle, the I/O node's every 100 ms (its event timer),
+ * the output RPDO as the master sends it (every 100 ms, the value constant).
  *
- *   co_master_bench [--profile classic|fd] [--cycles N]
- *       prints: profile=... tpdos=... ns_per_cycle=... (median of 21 runs)
- *   co_master_bench --profile P --count N --quiet
+ *   co_master_bench [--profile classic|fd] [--cell] [--cycles N]
+ *       prints: profile=... cell=0|1 tpdos=... ns_per_cycle=... (median of 21 runs)
+ *   co_master_bench --profile P [--cell] --count N --quiet
  *       N cycles of bench_cycle() only (for callgrind --toggle-collect=bench_cycle)
  */
+#include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,6 +28,10 @@ static co_master_cfg_t C;
 static co_txq_t TX;
 static co_frame_t TP[CO_MAX_TPDO];
 static int NTP;
+static bool CELL;
+static co_frame_t F_ENC, F_IO;
+static uint32_t IO_EVERY; /* cycles per 100 ms */
+static uint32_t K;        /* cycles run */
 
 static uint32_t rd32(const uint8_t *d)
 {
@@ -77,6 +85,8 @@ static void respond(uint64_t now)
 					v = nc->vendor_id;
 				else if (idx == 0x1018u && sub == 2u)
 					v = nc->product_code;
+				else if (idx == 0x6005u && nc->kind == CO_NODE_ENC)
+					v = 1000u; /* the encoder's measuring step, nm */
 				r->data[0] = 0x43u;
 				wr32(&r->data[4], v);
 			}
@@ -90,6 +100,8 @@ static void respond(uint64_t now)
 static int boot(enum co_profile p)
 {
 	co_master_cfg_default(&C, p, p == CO_PROFILE_FD ? 1000u : 2000u);
+	if (CELL)
+		co_master_cfg_add_cell_io(&C);
 	C.node_heartbeat_ms = 0u; /* the responder sends no heartbeats: no monitoring */
 	if (co_master_init(&M, &C) != 0)
 		return -1;
@@ -109,6 +121,8 @@ static int boot(enum co_profile p)
 	NTP = 0;
 	for (int i = 0; i < C.n_nodes; i++) {
 		const co_node_cfg_t *nc = &C.node[i];
+		if (nc->kind == CO_NODE_IO || nc->kind == CO_NODE_ENC)
+			continue; /* not every cycle: bench_cycle() */
 		const int count = nc->kind == CO_NODE_DRIVE ? (fd ? 1 : 2) : nc->kind == CO_NODE_FT ? (fd ? 1 : 3) : 1;
 		for (int k = 0; k < count; k++) {
 			co_frame_t *f = &TP[NTP++];
@@ -129,6 +143,16 @@ static int boot(enum co_profile p)
 				f->flags = CO_FRAME_FD | CO_FRAME_BRS;
 		}
 	}
+	memset(&F_ENC, 0, sizeof F_ENC);
+	F_ENC.id = 0x193u;
+	F_ENC.len = 6u;
+	wr32(&F_ENC.data[0], 123456u);
+	F_ENC.data[4] = 200u;
+	memset(&F_IO, 0, sizeof F_IO);
+	F_IO.id = 0x192u;
+	F_IO.len = 1u;
+	F_IO.data[0] = 0x05u;
+	IO_EVERY = 100000u / C.cycle_us;
 	return 0;
 }
 
@@ -143,11 +167,20 @@ __attribute__((noinline)) void bench_cycle(uint64_t now)
 	co_master_cycle_begin(&M, now, &TX);
 	for (int k = 0; k < NTP; k++)
 		co_master_rx(&M, &TP[k], now);
+	if (CELL) {
+		if (K % 10u == 0u)
+			co_master_rx(&M, &F_ENC, now);
+		if (K % IO_EVERY == 0u)
+			co_master_rx(&M, &F_IO, now);
+	}
+	K++;
 	co_master_cycle_end(&M, now, &in);
 	for (int a = 0; a < PRIMO_MAX_AXES; a++) {
 		out.q_rad[a] = in.drive[a].q_rad;
 		out.dq_ff_rad_s[a] = 0.0;
 	}
+	out.dout = 0x03u;
+	sink += in.din + (uint32_t)in.enc_valid;
 	co_master_cycle_outputs(&M, &out, &TX);
 	sink += rd32(&TX.f[TX.n - 1].data[2]);
 	co_txq_clear(&TX);
@@ -185,9 +218,12 @@ int main(int argc, char **argv)
 			cycles = strtol(argv[++i], NULL, 10);
 		} else if (strcmp(argv[i], "--count") == 0 && i + 1 < argc) {
 			count = strtol(argv[++i], NULL, 10);
+		} else if (strcmp(argv[i], "--cell") == 0) {
+			CELL = true;
 		} else if (strcmp(argv[i], "--quiet") == 0) {
 		} else {
-			fprintf(stderr, "usage: co_master_bench [--profile classic|fd] [--cycles N] [--count N --quiet]\n");
+			fprintf(stderr,
+				"usage: co_master_bench [--profile classic|fd] [--cell] [--cycles N] [--count N --quiet]\n");
 			return 2;
 		}
 	}
@@ -218,7 +254,14 @@ int main(int argc, char **argv)
 			st->setpoints_refused);
 		return 1;
 	}
-	printf("profile=%s tpdos=%d ns_per_cycle=%.0f min_ns=%.0f\n", p == CO_PROFILE_FD ? "fd" : "classic", NTP,
-	       runs[10] * 1e9, runs[0] * 1e9);
+	co_event_t e;
+	if (CELL && (st->enc_tpdos == 0u || st->io_tpdos == 0u || st->io_rpdos == 0u ||
+		     co_master_event_pop(&M, &e) == 0)) {
+		fprintf(stderr, "co_master_bench: the cell nodes were not served (%u encoder, %u I/O TPDOs, %u RPDOs)\n",
+			st->enc_tpdos, st->io_tpdos, st->io_rpdos);
+		return 1;
+	}
+	printf("profile=%s cell=%d tpdos=%d ns_per_cycle=%.0f min_ns=%.0f\n", p == CO_PROFILE_FD ? "fd" : "classic",
+	       CELL ? 1 : 0, NTP, runs[10] * 1e9, runs[0] * 1e9);
 	return 0;
 }

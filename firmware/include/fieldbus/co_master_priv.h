@@ -118,6 +118,7 @@ typedef struct co_master {
 	int8_t ft_node, dist_node;  /* index into cfg.node[], -1 = none */
 	/* the cell I/O node and the conveyor encoder (index into cfg.node[], -1 = none) */
 	int8_t io_node, enc_node;
+	bool has_cell;           /* either of them */
 	uint32_t sync_count;     /* SYNCs sent in OPERATIONAL (wraps) */
 	uint64_t cycle_now_us;   /* the time of the last cycle_end */
 	uint64_t io_ref_us;      /* the last I/O TPDO (or NMT start before the first) */
