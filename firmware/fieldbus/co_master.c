@@ -3,7 +3,9 @@
  * boot-ups, identity check, SDO configuration, PDO verification/remapping,
  * NMT start), the SDO client (expedited both ways, segmented upload), the
  * cycle (SYNC, working counter, TPDO decoding, RPDOs of set-points), CiA 402
- * sequencing, and the fault monitors (EMCY, heartbeat, drive state,
+ * sequencing, the cell's CiA 401 I/O node and CiA 406 conveyor encoder
+ * (event-driven and 1-in-10 TPDOs outside the working counter, the output
+ * RPDO), and the fault monitors (EMCY, heartbeat, drive state,
  * following error, bus state, absurd inputs). No heap, no clock: time and
  * frames come in through the calls.
  */
@@ -1252,7 +1254,7 @@ static void enc_end(co_master_t *m, uint64_t now_us, co_inputs_t *in)
 	in->enc_pos_m = (double)m->enc_pos_um * 1e-6;
 	in->enc_vel_m_s = (double)m->enc_vel_raw * 1e-4;
 	in->enc_age_cycles = m->enc_have ? age : UINT32_MAX;
-	in->enc_valid = m->enc_have && age < CO_CELL_VALID_PERIODS * CO_ENC_SYNC_DIV && node_alive(m, i);
+	in->enc_valid = m->enc_have && age < CO_CELL_VALID_PERIODS * CO_ENC_SYNC_DIV;
 	if (age >= missing && (ns->latched & CO_LATCH_MISS) == 0u) {
 		ns->latched |= CO_LATCH_MISS;
 		event(m, CO_EV_TPDO_MISSING, node_fatal(m, i), m->cfg.node[i].id, (uint16_t)(0x180u + m->cfg.node[i].id),

@@ -1,7 +1,8 @@
 /*
  * fieldbus/co_master.h — the CANopen master of primo (CiA 301 NMT master,
  * SDO client, SYNC producer, heartbeat and EMCY consumer; CiA 402 drive
- * handling in cyclic synchronous position mode). C99, no heap, no clock:
+ * handling in cyclic synchronous position mode; the cell's CiA 401 digital
+ * I/O node and CiA 406 linear encoder). C99, no heap, no clock:
  * the caller passes every received frame and the time in, and gets the
  * frames to send out. Caller-owned state (co_master_t), const config.
  *
@@ -203,7 +204,7 @@ typedef struct co_inputs {
 	double enc_pos_m;      /* 0x6004, the last sample */
 	double enc_vel_m_s;    /* 0x6030:1 */
 	bool enc_fresh;        /* a new sample this cycle */
-	bool enc_valid;        /* a sample within the last 3 x 10 cycles and the node OPERATIONAL */
+	bool enc_valid;        /* a sample within the last 3 x 10 cycles */
 	uint32_t enc_age_cycles; /* SYNCs since the sample was taken (UINT32_MAX: none yet) */
 	uint16_t wc;           /* working counter: expected TPDOs received this cycle */
 	uint16_t wc_expected;

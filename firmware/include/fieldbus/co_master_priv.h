@@ -121,7 +121,7 @@ typedef struct co_master {
 	bool has_cell;           /* either of them */
 	uint32_t sync_count;     /* SYNCs sent in OPERATIONAL (wraps) */
 	uint64_t cycle_now_us;   /* the time of the last cycle_end */
-	uint64_t io_ref_us;      /* the last I/O TPDO (or NMT start before the first) */
+	uint64_t io_ref_us;      /* the last I/O TPDO (before the first: OPERATIONAL's start) */
 	uint8_t din_raw;
 	bool din_have;
 	uint8_t dout;            /* the output byte last sent */
@@ -135,7 +135,7 @@ typedef struct co_master {
 	int16_t enc_rx_vel;
 	uint32_t enc_rx_sync;    /* sync_count at the last reception */
 	bool enc_rx_any;         /* a sample was ever received */
-	uint32_t enc_sync;       /* sync_count of the decoded sample (or NMT start) */
+	uint32_t enc_sync;       /* sync_count of the decoded sample (0 before the first) */
 	co_event_t ev[CO_EVQ_LEN];
 	uint8_t ev_head, ev_n;
 	co_master_stats_t stats;
