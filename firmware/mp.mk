@@ -43,7 +43,7 @@ fuzz: $(TBIN)/test_mp_fuzz
 	$(Q)if printf 'int LLVMFuzzerTestOneInput(const char *d, unsigned long n) { (void)d; (void)n; return 0; }\n' \
 		| clang -fsanitize=fuzzer -x c - -o /dev/null 2>/dev/null; then \
 		$(MAKE) --no-print-directory $(BUILD)/fuzz/mp_libfuzzer && \
-		mkdir -p $(BUILD)/fuzz/corpus && cp tests/mp/corpus/* tests/mp/examples/* $(BUILD)/fuzz/corpus/ && \
+		mkdir -p $(BUILD)/fuzz/corpus && cp tests/mp/corpus/* tests/mp/examples/* tools/mp/*.mp $(BUILD)/fuzz/corpus/ && \
 		cd $(BUILD)/fuzz && ./mp_libfuzzer -max_total_time=$(FUZZ_SECONDS) -max_len=4096 \
 			-dict=$(CURDIR)/tests/mp/mp.dict corpus; \
 	else \

@@ -743,11 +743,12 @@ static void mp_inputs(const app_t *a, mpc_in_t *in)
 	in->dist_m = a->inb.dist_m;
 	in->dist_ok = a->inb.dist_fresh && !(a->inb.dist_status & 1u);
 	in->dist_in_range = !(a->inb.dist_status & 2u);
-	in->din = 0;
-	in->din_ok = false;
-	in->enc_pos_m = in->enc_vel_m_s = 0.0;
-	in->enc_age_cycles = 0;
-	in->enc_ok = false;
+	in->din = a->inb.din;
+	in->din_ok = a->inb.din_valid;
+	in->enc_pos_m = a->inb.enc_pos_m;
+	in->enc_vel_m_s = a->inb.enc_vel_m_s;
+	in->enc_age_cycles = a->inb.enc_age_cycles;
+	in->enc_ok = a->inb.enc_valid;
 }
 
 static void mp_begin(app_t *a, uint64_t now_us)
@@ -965,6 +966,7 @@ int app_step(app_t *a, uint64_t now_us, const co_frame_t *rx, size_t n_rx, co_tx
 			out.q_rad[i] = a->q[i];
 			out.dq_ff_rad_s[i] = 0.0;
 		}
+		out.dout = a->dout;
 		if (co_master_cycle_outputs(&a->m, &out, tx) == PRIMO_ENOSPC)
 			rc = PRIMO_ENOSPC;
 	}

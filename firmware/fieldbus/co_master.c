@@ -136,12 +136,14 @@ static void inc(uint32_t *c)
 		(*c)++;
 }
 
-/* Are the events of node i during operation fatal? The cell I/O node and
- * the encoder only when their cfg says `required`. */
+/* Are the events of node i during operation fatal? A drive's always; a
+ * sensor's, the cell I/O node's and the encoder's only when their cfg says
+ * `required` (else the inputs are marked not valid and the application
+ * decides: an MP net's controller of that sensor becomes unavailable). */
 static bool node_fatal(const co_master_t *m, int i)
 {
 	const co_node_cfg_t *n = &m->cfg.node[i];
-	return (n->kind != CO_NODE_IO && n->kind != CO_NODE_ENC) || n->required;
+	return n->kind == CO_NODE_DRIVE || n->required;
 }
 
 static co_frame_t *tx_slot(co_master_t *m, co_txq_t *tx)
@@ -1005,7 +1007,8 @@ static void rx_tpdo(co_master_t *m, co_tpdo_t *t, const co_frame_t *f, uint64_t 
 		inc(&m->stats.frames_ignored);
 		if ((ns->latched & CO_LATCH_SHORT) == 0u) {
 			ns->latched |= CO_LATCH_SHORT;
-			event(m, CO_EV_BAD_INPUT, true, m->cfg.node[t->node].id, t->cob_id, 0u, f->len, now_us);
+			event(m, CO_EV_BAD_INPUT, node_fatal(m, t->node), m->cfg.node[t->node].id, t->cob_id, 0u, f->len,
+			      now_us);
 		}
 		return;
 	}
@@ -1147,8 +1150,15 @@ int co_master_cycle_begin(co_master_t *m, uint64_t now_us, co_txq_t *tx)
 		return PRIMO_ENOSPC;
 	f->id = 0x080u;
 	f->len = 0u;
-	for (int k = 0; k < m->n_tpdo; k++)
+	/* a node that is not required and has been silent for max_missed_tpdo
+	 * cycles is not waited for (its TPDO still counts when it comes back) */
+	const uint8_t max_missed = m->cfg.max_missed_tpdo > 0u ? m->cfg.max_missed_tpdo : 1u;
+	m->wc_silent = 0u;
+	for (int k = 0; k < m->n_tpdo; k++) {
 		m->tpdo[k].got = false;
+		if (m->tpdo[k].missed >= max_missed && !node_fatal(m, m->tpdo[k].node))
+			m->wc_silent++;
+	}
 	m->wc = 0u;
 	m->in_cycle = true;
 	m->sync_count++;
@@ -1156,7 +1166,10 @@ int co_master_cycle_begin(co_master_t *m, uint64_t now_us, co_txq_t *tx)
 	return master_heartbeat(m, now_us, tx);
 }
 
-bool co_master_cycle_complete(const co_master_t *m) { return m->in_cycle && m->wc >= m->n_tpdo; }
+bool co_master_cycle_complete(const co_master_t *m)
+{
+	return m->in_cycle && (uint32_t)m->wc + m->wc_silent >= m->n_tpdo;
+}
 
 static void latch(co_master_t *m, uint8_t node, uint32_t bit, bool on, enum co_event_kind kind,
 		  uint16_t code, uint32_t detail, uint64_t now_us)
@@ -1169,7 +1182,7 @@ static void latch(co_master_t *m, uint8_t node, uint32_t bit, bool on, enum co_e
 	if ((ns->latched & bit) != 0u)
 		return;
 	ns->latched |= bit;
-	event(m, kind, true, m->cfg.node[node].id, code, 0u, detail, now_us);
+	event(m, kind, node_fatal(m, node), m->cfg.node[node].id, code, 0u, detail, now_us);
 }
 
 static void decode_tpdo(co_master_t *m, const co_tpdo_t *t)
@@ -1289,7 +1302,8 @@ int co_master_cycle_end(co_master_t *m, uint64_t now_us, co_inputs_t *in)
 			node_missed[t->node] = t->missed;
 		if (!t->reported && t->missed >= (m->cfg.max_missed_tpdo > 0u ? m->cfg.max_missed_tpdo : 1u)) {
 			t->reported = true;
-			event(m, CO_EV_TPDO_MISSING, true, m->cfg.node[t->node].id, t->cob_id, 0u, t->missed, now_us);
+			event(m, CO_EV_TPDO_MISSING, node_fatal(m, t->node), m->cfg.node[t->node].id, t->cob_id, 0u, t->missed,
+			      now_us);
 		}
 	}
 	memset(in, 0, sizeof *in);

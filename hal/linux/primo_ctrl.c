@@ -39,6 +39,7 @@ static void on_signal(int s)
 typedef struct opts {
 	const char *can, *moves, *mp, *log, *trace, *replay;
 	bool naive; /* --switching naive */
+	bool no_io; /* --no-io: the cell has no I/O node and encoder */
 	enum co_profile profile;
 	uint32_t cycle_us;
 	bool realtime, quiet, stats;
@@ -58,6 +59,7 @@ static void usage(FILE *f)
 		"  --can SPEC          simbus:PATH, socketcan:IFNAME, loopback:N\n"
 		"  --moves FILE        the moves program (joint / cart lines; see README)\n"
 		"  --mp FILE           an MP net (Manipulation Primitives; firmware/mp/README.md)\n"
+		"  --no-io             with --mp: the cell has no I/O node (18) and conveyor encoder (19)\n"
 		"  --switching S       continuous (default: every new controller starts from the commanded\n"
 		"                      state of motion) or naive (from the measured state, acceleration 0:\n"
 		"                      for comparison)\n"
@@ -129,6 +131,8 @@ static int parse_args(int argc, char **argv, opts_t *o)
 		} else if (!strcmp(a, "--mp")) {
 			NEED_ARG();
 			o->mp = v;
+		} else if (!strcmp(a, "--no-io")) {
+			o->no_io = true;
 		} else if (!strcmp(a, "--switching")) {
 			NEED_ARG();
 			if (!strcmp(v, "continuous"))
@@ -912,6 +916,16 @@ int main(int argc, char **argv)
 	if (o.max_missed)
 		cfg.bus.max_missed_tpdo = (uint8_t)o.max_missed;
 	cfg.bus.sync_first = !o.realtime;
+	if (o.mp) {
+		/* an MP net: a silent or faulty sensor makes its controller
+		 * unavailable (the next level takes over), it does not stop the arm */
+		for (int i = 0; i < cfg.bus.n_nodes; i++)
+			if (cfg.bus.node[i].kind != CO_NODE_DRIVE)
+				cfg.bus.node[i].required = false;
+		/* the tool's I/O and the conveyor's encoder (not required either) */
+		if (!o.no_io)
+			co_master_cfg_add_cell_io(&cfg.bus);
+	}
 	for (uint16_t k = 0; k < g_prog.n; k++) {
 		const app_move_t *mv = &g_prog.move[k];
 		if (mv->kind != APP_MOVE_JOINT)

@@ -1243,6 +1243,65 @@ static void test_tpdo_missing(void **state)
 	assert_int_equal(co_master_stats(&R.m)->tpdo_missing, 9);
 }
 
+/* a sensor that is not required (an MP net's): its silence is reported,
+ * not fatal, and once declared silent its TPDO is not waited for */
+static bool cycle_complete_after_bus(co_inputs_t *in)
+{
+	assert_int_equal(co_master_cycle_begin(&R.m, R.now, &R.tx), 0);
+	fake_bus();
+	fake_io_tick();
+	deliver();
+	const bool complete = co_master_cycle_complete(&R.m);
+	assert_int_equal(co_master_cycle_end(&R.m, R.now, in), 0);
+	(void)co_master_cycle_outputs(&R.m, NULL, &R.tx);
+	R.n_sent = 0;
+	fake_bus();
+	deliver();
+	pop_events();
+	R.now += R.cfg.cycle_us;
+	return complete;
+}
+
+static void test_sensor_not_required_silent(void **state)
+{
+	(void)state;
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.cfg.max_missed_tpdo = 3u;
+	R.cfg.node[6].required = false; /* the F/T sensor, node 16 */
+	boot_ok();
+	R.n_ev = 0;
+	co_inputs_t in;
+	assert_true(cycle_complete_after_bus(&in));
+	R.node[6].silent_tpdo[2] = true;
+	assert_false(cycle_complete_after_bus(&in)); /* waited for: missed 1 */
+	assert_false(cycle_complete_after_bus(&in));
+	assert_false(cycle_complete_after_bus(&in)); /* the third: the event */
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 1);
+	const co_event_t *e = find_ev(CO_EV_TPDO_MISSING);
+	assert_int_equal(e->node, 16);
+	assert_false(e->fatal);
+	assert_false(in.ft_fresh);
+	assert_true(cycle_complete_after_bus(&in)); /* silent: not waited for */
+	assert_true(cycle_complete_after_bus(&in));
+	/* back: fresh again, and waited for again */
+	R.node[6].silent_tpdo[2] = false;
+	assert_true(cycle_complete_after_bus(&in));
+	assert_true(in.ft_fresh);
+	assert_true(cycle_complete_after_bus(&in));
+	/* a drive is always required, whatever its flag says */
+	rig_setup(CO_PROFILE_CLASSIC, 2000u);
+	R.cfg.max_missed_tpdo = 3u;
+	R.cfg.node[0].required = false;
+	boot_ok();
+	R.n_ev = 0;
+	R.node[0].silent_tpdo[1] = true;
+	for (int k = 0; k < 3; k++)
+		assert_false(cycle_complete_after_bus(&in));
+	assert_int_equal(count_ev(CO_EV_TPDO_MISSING), 1);
+	assert_true(find_ev(CO_EV_TPDO_MISSING)->fatal);
+	assert_false(cycle_complete_after_bus(&in)); /* still waited for */
+}
+
 static void test_following_error(void **state)
 {
 	(void)state;
@@ -2603,6 +2662,7 @@ int main(void)
 		cmocka_unit_test(test_emcy_decode),
 		cmocka_unit_test(test_heartbeat_loss),
 		cmocka_unit_test(test_tpdo_missing),
+		cmocka_unit_test(test_sensor_not_required_silent),
 		cmocka_unit_test(test_following_error),
 		cmocka_unit_test(test_bus_off_and_errors),
 		cmocka_unit_test(test_absurd_inputs),

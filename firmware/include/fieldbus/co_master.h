@@ -75,10 +75,12 @@ typedef struct co_node_cfg {
 	uint32_t device_type;     /* expected 0x1000 */
 	uint32_t vendor_id;       /* expected 0x1018:1, 0 = not checked */
 	uint32_t product_code;    /* expected 0x1018:2, 0 = not checked */
-	bool required;            /* CO_NODE_IO / CO_NODE_ENC: its events during operation (TPDO
-	                             missing, bad frame, heartbeat lost, NMT state, EMCY) are fatal;
-	                             false: reported, not fatal, its inputs marked not valid.
-	                             (The other kinds are always required.) */
+	bool required;            /* sensors, CO_NODE_IO, CO_NODE_ENC: its events during operation
+	                             (TPDO missing, bad frame, heartbeat lost, NMT state, EMCY) are
+	                             fatal; false: reported, not fatal, its inputs marked not valid,
+	                             and once silent for max_missed_tpdo cycles its TPDOs are not
+	                             waited for (co_master_cycle_complete). Drives are always
+	                             required. co_master_cfg_default sets true. */
 } co_node_cfg_t;
 
 typedef struct co_master_cfg {

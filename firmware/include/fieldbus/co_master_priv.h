@@ -105,6 +105,7 @@ typedef struct co_master {
 	bool boot_done_sent;
 	uint8_t n_tpdo;
 	uint16_t wc;
+	uint16_t wc_silent;   /* TPDOs of silent nodes that are not required: not waited for */
 	co_tpdo_t tpdo[CO_MAX_TPDO];
 	co_node_state_t node[CO_MAX_NODES];
 	co_axis_state_t axis[PRIMO_MAX_AXES];
