@@ -13,7 +13,7 @@ $(eval $(call fw_test,test_mp,tests/mp/test_mp.c $(MP_SRC) $(MP_TEXT_SRC) $(FW_C
 # the plain driver built with the system gcc and ASan + UBSan: `make test`
 # replays tests/mp/corpus and the examples and runs 3000 seeded mutations.
 # `make fuzz` runs libFuzzer for FUZZ_SECONDS when clang is installed
-# (Debian 12: clang and libfuzzer-14-dev), else the driver for FUZZ_CASES.
+# (Debian 12: clang and libclang-rt-14-dev), else the driver for FUZZ_CASES.
 MP_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 MP_FUZZ_SRC := tests/mp/fuzz_mp.c $(MP_SRC) $(MP_TEXT_SRC) $(FW_COMMON_SRC)
 OBJ_SAN := $(BUILD)/obj-san
@@ -43,11 +43,12 @@ fuzz: $(TBIN)/test_mp_fuzz
 	$(Q)if printf 'int LLVMFuzzerTestOneInput(const char *d, unsigned long n) { (void)d; (void)n; return 0; }\n' \
 		| clang -fsanitize=fuzzer -x c - -o /dev/null 2>/dev/null; then \
 		$(MAKE) --no-print-directory $(BUILD)/fuzz/mp_libfuzzer && \
-		mkdir -p $(BUILD)/fuzz/corpus && cp tests/mp/corpus/* tests/mp/examples/* tools/mp/*.mp $(BUILD)/fuzz/corpus/ && \
+		mkdir -p $(BUILD)/fuzz/corpus && cp tests/mp/corpus/* tests/mp/examples/* $(BUILD)/fuzz/corpus/ && \
+		for f in tools/mp/*.mp; do cp -f $$f $(BUILD)/fuzz/corpus/tools-$${f##*/}; done && \
 		cd $(BUILD)/fuzz && ./mp_libfuzzer -max_total_time=$(FUZZ_SECONDS) -max_len=4096 \
 			-dict=$(CURDIR)/tests/mp/mp.dict corpus; \
 	else \
-		echo "fuzz: no clang with libFuzzer (Debian 12: apt-get install clang libfuzzer-14-dev): the replay driver, $(FUZZ_CASES) mutations"; \
+		echo "fuzz: no clang with libFuzzer (Debian 12: apt-get install clang libclang-rt-14-dev): the replay driver, $(FUZZ_CASES) mutations"; \
 		MP_FUZZ_CASES=$(FUZZ_CASES) MP_FUZZ_SEED=$${MP_FUZZ_SEED:-$$(date +%s)} $(TBIN)/test_mp_fuzz; \
 	fi
 

@@ -15,7 +15,10 @@ APT_PKGS=(
 	gcc-12-multilib
 	gcc-arm-none-eabi libnewlib-arm-none-eabi gcc-aarch64-linux-gnu libc6-dev-arm64-cross
 	qemu-system-arm qemu-user-static
+	clang libclang-rt-14-dev
 )
+# clang with libFuzzer: the MP file parser's fuzzing (make fuzz; a short run
+# in make test, tests/suites/12-fuzz.sh).
 # -m32 builds: gcc-12-multilib with linux-libc-dev:i386 for <asm/*.h>, not
 # the gcc-multilib package, which conflicts with every Debian cross gcc
 # (gcc-aarch64-linux-gnu): installing it would remove the cross compiler.
