@@ -129,3 +129,29 @@ def test_bad_mp_file(tmp, text, msg):
     assert r.returncode == 1, r.stderr
     assert msg in r.stderr, r.stderr
     assert str(p) in r.stderr
+
+
+def test_conveyor_tracked(tmp):
+    """tools/mp/conveyor.mp: the task frame rides on the conveyor's encoder
+    frame; the tool touches the moving block with 5 N and follows it"""
+    cell, rc, out = tc.run_cell(tmp, mp=ROOT / "tools" / "mp" / "conveyor.mp", timeout=300)
+    assert rc == 0, out
+    rows = tc.read_trace(tmp / "trace.csv")
+    follow = [r for r in rows if r["mp_name"] == "follow"]
+    assert len(follow) > 2500, f"followed for {len(follow)} cycles"
+    err, ferr = [], []
+    for r in follow:
+        assert f(r, "ef_v") > 0.015, "the conveyor was not running"
+        # TF = EF rotated 180 deg about x: TF x = base x, TF y = -base y
+        ex = f(r, "xa") - f(r, "ef_x") - f(r, "c1")
+        ey = f(r, "ya") - f(r, "ef_y") + f(r, "c2")
+        err.append(math.hypot(ex, ey))
+        assert r["sel"][2] == "F", "contact lost while following"
+        ferr.append(abs(f(r, "F3") - f(r, "sp3")))
+    # the measured tool against the block: the drives' CSP lag (2 cycles at
+    # 20 mm/s: 0.05 mm) and the encoder's 100 Hz samples; within 0.5 mm
+    assert max(err) < 0.5e-3, max(err)
+    assert sum(ferr) / len(ferr) < 1.0 and max(ferr) < 3.0, (sum(ferr) / len(ferr), max(ferr))
+    # the belt's end was not reached and the conveyor was stopped at the end
+    assert rows[-1]["mp"] == "-2"
+    assert int(rows[-1]["dout"]) & 2 == 0

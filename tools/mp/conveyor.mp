@@ -17,26 +17,26 @@ mp home joint
   when reached and din4 -> approach      # ... and wait until it runs at speed
   when t > 10 -> error
 
-# 30 mm above the block's centre, riding along with it (z points down)
+# 2 mm above the block's centre, riding along with it (z points down)
 mp approach
   frame rf=EF anc=EF ffc=EF at 0 0 0 180 0 0
-  x pose 0 v=150 a=500 j=4000
-  y pose 0 v=150 a=500 j=4000
-  z pose -30 v=150 a=500 j=4000
+  x pose 0 v=200 a=800 j=6000
+  y pose 0 v=200 a=800 j=6000
+  z pose -2 v=200 a=800 j=6000
   when reached and t > 0.2 -> touch
   when din3 or t > 8 -> error            # the block reached the belt's end
 
 # down onto it slowly; force control once in contact
 mp touch
   frame rf=EF anc=EF ffc=EF at 0 0 0 180 0 0
-  z force 5 gain=0.5 else pose 10 v=5 a=100 j=1000
+  z force 5 gain=0.2 else pose 10 v=1 a=50 j=500
   when debounce(Fz > 4, 0.2) -> follow
   when din3 or t > 10 -> error
 
 # follow the block, pressing with 5 N
 mp follow
   frame rf=EF anc=EF ffc=EF at 0 0 0 180 0 0
-  z force 5 gain=0.5 else pose 10 v=5 a=100 j=1000
+  z force 5 gain=0.2 else pose 10 v=1 a=50 j=500
   when t > 3 -> leave
   when din3 -> leave
   when F > 30 -> error
