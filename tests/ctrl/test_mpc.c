@@ -40,6 +40,7 @@ typedef struct sim {
 	bool wall;
 	double wall_z, k;
 	bool ft_nan;        /* the F/T sensor reports NaN */
+	bool dist_silent;   /* the distance sensor's TPDO does not come */
 	/* the conveyor: travel s at speed v, a sample every enc_every cycles */
 	double enc_s, enc_v;
 	uint32_t enc_every, cycle;
@@ -96,6 +97,7 @@ static void sim_inputs(sim_t *s, mpc_in_t *in)
 	kin_frame_t t, ft;
 	in->din_ok = true;
 	in->din = s->dout; /* outputs looped back to the inputs */
+	in->dist_m = 0.5;
 	if (kin_fk(&s->km, s->q_act, &t) != 0 || kin_fk_ft(&s->km, s->q_act, &ft) != 0)
 		return; /* a non-finite joint: no sensor readings either */
 	double fenv[3] = {0, 0, 0};
@@ -121,8 +123,7 @@ static void sim_inputs(sim_t *s, mpc_in_t *in)
 		in->wrench[2] = (double)NAN;
 	}
 	/* the distance ray along the tool's z */
-	in->dist_ok = true;
-	in->dist_m = 0.5;
+	in->dist_ok = !s->dist_silent;
 	in->dist_in_range = false;
 	const double rz = t.r[8];
 	if (s->wall && rz < -1e-6) {
@@ -405,6 +406,43 @@ static void test_ft_nan_next_level(void **state)
 	assert_true(s->worst_switch_da <= 1.0 + 1e-6);
 }
 
+/* distance control down to 20 mm above the table; the sensor goes silent:
+ * the pose level takes over in that cycle and holds; the condition on
+ * dist is unknown and does not fire; the sensor back: distance again */
+static void test_dist_silent_next_level(void **state)
+{
+	(void)state;
+	sim_t *s = &g_sim;
+	sim_init(s,
+		 "mp keep\n"
+		 "  frame rf=BF at 455 49 300 180 0 0\n"
+		 "  z distance 20 gain=5 else pose hold\n"
+		 "  when dist > 450 -> error\n"
+		 "  when t > 5 -> success\n",
+		 Q_HOME);
+	s->wall = true;
+	s->wall_z = 0.30;
+	sim_start(s);
+	/* (from 117 mm at the 200 mm/s limit: braking with 0.5 m/s^2 takes it
+	 * down to 7.7 mm, then back) */
+	assert_int_equal(sim_run(s, 2.5), MPC_RUNNING);
+	assert_int_equal(s->tr.sel[2], 'D');
+	print_message("distance held: %.4f mm (set 20 mm)\n", s->tr.dist_m * 1e3);
+	assert_true(fabs(s->tr.dist_m - 0.020) < 0.5e-3);
+	s->dist_silent = true;
+	assert_int_equal(sim_step(s), MPC_RUNNING);
+	assert_int_equal(s->tr.sel[2], 'P');
+	assert_true(isnan(s->tr.dist_m));
+	assert_true(s->tr.fired_unavail & (1ull << MP_SIG_DIST));
+	assert_int_equal(sim_run(s, 0.5), MPC_RUNNING);
+	s->dist_silent = false;
+	assert_int_equal(sim_step(s), MPC_RUNNING);
+	assert_int_equal(s->tr.sel[2], 'D');
+	assert_int_equal(sim_run(s, 3.0), MPC_SUCCESS);
+	assert_true(s->worst_switch_dv <= 1.0 + 1e-6);
+	assert_true(s->worst_switch_da <= 1.0 + 1e-6);
+}
+
 /* the distance signal out of range is the sensor's maximum, not unknown;
  * the tool commands tau reach the outputs */
 static void test_dist_out_of_range_and_tau(void **state)
@@ -569,6 +607,7 @@ int main(void)
 		cmocka_unit_test(test_switches_continuous),
 		cmocka_unit_test(test_naive_jumps),
 		cmocka_unit_test(test_ft_nan_next_level),
+		cmocka_unit_test(test_dist_silent_next_level),
 		cmocka_unit_test(test_dist_out_of_range_and_tau),
 		cmocka_unit_test(test_ef_tracked),
 		cmocka_unit_test(test_end_brakes),
