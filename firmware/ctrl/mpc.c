@@ -302,19 +302,12 @@ static void measure(mpc_t *c, const mpc_in_t *in)
 		    kin_fk_ft(c->km, in->q_act, &ftf) == 0;
 	for (int i = 0; i < NJ; i++)
 		s->q_rad[i] = q_ok ? in->q_act[i] : nan;
-	/* the frame the signals are given in: TF, or the base in joint space */
-	kin_frame_t tf;
-	double r0[9];
-	if (c->joint) {
-		kin_frame_identity(&tf);
-		memcpy(r0, c->r0, sizeof r0);
-	} else {
-		tf = c->tf;
-		memcpy(r0, c->r0, sizeof r0);
-	}
+	/* the frame the signals are given in: TF (the base in joint space, where
+	 * c->tf is the identity) */
+	const kin_frame_t tf = c->tf;
 	if (q_ok) {
 		double x[6];
-		pose_task(r0, &tf, &tool, x);
+		pose_task(c->r0, &tf, &tool, x);
 		for (int i = 0; i < 6; i++)
 			s->pose[i] = x[i];
 		for (int i = 0; i < 3; i++)
