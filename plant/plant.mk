@@ -3,7 +3,7 @@
 # distance sensor node (plant/main/plant.hpp), on any HAL CAN channel.
 # Included after arm.mk, canopen.mk, drive.mk: their source lists are known.
 
-PLANT_MAIN_SRC := plant/main/plant.cpp
+PLANT_MAIN_SRC := plant/main/plant.cpp plant/main/cell.cpp
 PLANT_ALL_SRC := $(PLANT_MAIN_SRC) $(PLANT_CO_SRC) $(PLANT_DRIVE_SRC) $(PLANT_ARM_SRC) $(HAL_SRC) $(FW_COMMON_SRC)
 PLANT_ALL_LIBS := -lode -ltinyxml2 -lm
 PLANT_MAIN_CPPFLAGS := $(HOST_CPPFLAGS) -Iplant -I/usr/include/eigen3
@@ -30,3 +30,6 @@ CTESTS += $(TBIN)/soak_master
 
 # random frames into the plant (also run under the sanitizers: make check-asan)
 $(eval $(call cxx_test,test_plant_fuzz,tests/plant/main/test_plant_fuzz.cpp $(PLANT_ALL_SRC),$(PLANT_ALL_LIBS)))
+
+# the cell of issue 9: I/O node 18 (gripper, conveyor), encoder node 19
+$(eval $(call cxx_test,test_plant_cell,tests/plant/main/test_cell.cpp $(PLANT_ALL_SRC),$(PLANT_ALL_LIBS)))

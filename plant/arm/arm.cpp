@@ -116,9 +116,11 @@ struct Arm::Impl {
 	struct BoxRec {
 		dGeomID g;
 		dBodyID b; ///< 0 for a table
-		int body = -1;
+		int body = -1;   ///< index into bodies (free workpieces; -1: table, kinematic)
+		bool kinematic = false;
 		ContactParams c;
 		Eigen::Vector3d force = Eigen::Vector3d::Zero();
+		bool touched = false; ///< the arm touched it in the last step
 	};
 	struct Contact {
 		const Tag *a, *b;
@@ -250,7 +252,7 @@ struct Arm::Impl {
 		if (!(sc.max_contacts >= 1 && sc.max_contacts <= kSceneMaxContacts))
 			fail("scene: max_contacts must be 1.." + std::to_string(kSceneMaxContacts));
 		for (const SceneBox &b : sc.boxes) {
-			bool ok = b.size[0] > 0 && b.size[1] > 0 && b.size[2] > 0 && (b.is_static || b.mass_kg > 0) &&
+			bool ok = b.size[0] > 0 && b.size[1] > 0 && b.size[2] > 0 && (b.is_static || b.kinematic || b.mass_kg > 0) &&
 				  b.contact.mu >= 0 && b.contact.stiffness_n_m > 0 && b.contact.damping_n_s_m >= 0 &&
 				  std::isfinite(b.contact.mu + b.contact.stiffness_n_m + b.contact.damping_n_s_m);
 			for (size_t i = 0; i < 3; i++)
@@ -525,6 +527,15 @@ struct Arm::Impl {
 				to_ode(t.linear(), r);
 				dGeomSetRotation(br.g, r);
 				dGeomSetPosition(br.g, t.translation().x(), t.translation().y(), t.translation().z());
+			} else if (sb.kinematic) {
+				// moved by set_kinematic_motion(); infinite mass for the
+				// solver, so contacts push the arm, never the box
+				br.b = dBodyCreate(world);
+				dBodySetKinematic(br.b);
+				dBodySetAutoDisableFlag(br.b, 0);
+				set_body_pose(br.b, t);
+				dGeomSetBody(br.g, br.b);
+				br.kinematic = true;
 			} else {
 				BodyRec b;
 				b.b = dBodyCreate(world);
@@ -680,15 +691,17 @@ struct Arm::Impl {
 		if (ta->kind == kArm && tb->kind == kArm)
 			return;
 		dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
-		if (!ba && !bb)
-			return;
-		if (!ba) {
+		const bool da = ba && !dBodyIsKinematic(ba), db = bb && !dBodyIsKinematic(bb);
+		if (!da && !db)
+			return; // static or kinematic on static or kinematic: nothing to solve
+		if (!da) {
 			std::swap(a, b);
 			std::swap(ta, tb);
 			std::swap(ba, bb);
 		}
-		if (!dBodyIsEnabled(ba) && (!bb || !dBodyIsEnabled(bb)))
-			return; // asleep on something asleep or static: nothing to solve
+		const bool dyn_b = bb && !dBodyIsKinematic(bb);
+		if (!dBodyIsEnabled(ba) && (!dyn_b || !dBodyIsEnabled(bb)))
+			return; // asleep on something asleep, static or kinematic: nothing to solve
 		const int room = std::min(kMaxStepContacts - ncontacts, sc.max_contacts);
 		if (room <= 0)
 			return;
@@ -704,6 +717,8 @@ struct Arm::Impl {
 		ct.surface.mu = std::min(ca.mu, cb.mu);
 		ct.surface.soft_erp = h * k / (h * k + c);
 		ct.surface.soft_cfm = 1.0 / (h * k + c);
+		// a kinematic body (bb) enters the contact rows with its velocity:
+		// the belt carries what it touches; its infinite mass is never pushed
 		for (int i = 0; i < n; i++) {
 			ct.geom = cg[i];
 			dJointID j = dJointCreateContact(world, contacts, &ct);
@@ -711,6 +726,8 @@ struct Arm::Impl {
 			dJointSetFeedback(j, &cfb[ncontacts]);
 			crec[ncontacts] = Contact{ta, tb};
 			ncontacts++;
+			if (ta->kind != tb->kind)
+				boxes[static_cast<size_t>(ta->kind == kBox ? ta->index : tb->index)].touched = true;
 		}
 		cnt.contacts += static_cast<uint64_t>(n);
 	}
@@ -735,6 +752,8 @@ struct Arm::Impl {
 			set_friction(r, axis_w, cb);
 		}
 		ncontacts = 0;
+		for (BoxRec &b : boxes)
+			b.touched = false;
 		dSpaceCollide(space, this, &Impl::near_cb);
 		if (ft_motion) {
 			const dBodyID fb = body_of(ft_body);
@@ -1006,6 +1025,26 @@ Eigen::Vector3d Arm::contact_force_on(int box) const
 	if (box < 0 || static_cast<size_t>(box) >= p_->boxes.size())
 		return Eigen::Vector3d::Zero();
 	return p_->boxes[static_cast<size_t>(box)].force;
+}
+
+bool Arm::touched(int box) const
+{
+	if (box < 0 || static_cast<size_t>(box) >= p_->boxes.size())
+		return false;
+	return p_->boxes[static_cast<size_t>(box)].touched;
+}
+
+int Arm::set_kinematic_motion(int box, const Eigen::Vector3d &pos, const Eigen::Vector3d &vel)
+{
+	if (box < 0 || static_cast<size_t>(box) >= p_->boxes.size() || !p_->boxes[static_cast<size_t>(box)].kinematic)
+		return PRIMO_EINVAL;
+	if (!pos.allFinite() || !vel.allFinite())
+		return PRIMO_ENONFINITE;
+	const dBodyID b = p_->boxes[static_cast<size_t>(box)].b;
+	dBodySetPosition(b, pos.x(), pos.y(), pos.z());
+	dBodySetLinearVel(b, vel.x(), vel.y(), vel.z());
+	dBodySetAngularVel(b, 0, 0, 0);
+	return PRIMO_OK;
 }
 
 Eigen::Isometry3d Arm::box_pose(int box) const

@@ -142,6 +142,13 @@ public:
 	/// Total contact force (N, world frame) the arm's geometry exerted on
 	/// scene box k during the last step (0 if untouched).
 	Eigen::Vector3d contact_force_on(int box) const;
+	/// True when the arm's geometry touched scene box k in the last step.
+	bool touched(int box) const;
+	/// A kinematic workpiece k (scene `workpiece .. kinematic`) is at pos
+	/// (world, m) at the start of the next step and moves at vel (m/s) during
+	/// it (ODE moves it, contacts do not). PRIMO_EINVAL for another box,
+	/// PRIMO_ENONFINITE for non-finite input (nothing changes).
+	int set_kinematic_motion(int box, const Eigen::Vector3d &pos, const Eigen::Vector3d &vel);
 	/// Pose of scene box k in the world.
 	Eigen::Isometry3d box_pose(int box) const;
 	/// World pose of a link by model index (from the simulation, not FK);

@@ -154,9 +154,12 @@ Scene parse_scene_string(const std::string &text, const std::string &src)
 					r.fail("unknown key '" + key + "' (mu, stiffness, damping, max)");
 				}
 			}
-		} else if (kw == "table" || kw == "workpiece") {
+		} else if (kw == "table" || kw == "workpiece" || kw == "conveyor") {
 			SceneBox b;
-			b.is_static = kw == "table";
+			const bool is_conv = kw == "conveyor";
+			SceneConveyor cv;
+			bool has_carries = false, has_dir = false, has_travel = false;
+			b.is_static = kw != "workpiece";
 			b.line = lineno;
 			b.contact = sc.contact;
 			r.what = kw;
@@ -169,7 +172,8 @@ Scene parse_scene_string(const std::string &text, const std::string &src)
 				r.fail("duplicate name (first on line " +
 				       std::to_string(sc.boxes[static_cast<size_t>(sc.box_index(b.name))].line) + ")");
 			if ((b.is_static ? ++n_static : ++n_free) > kSceneMaxBoxesPerKind)
-				r.fail("more than " + std::to_string(kSceneMaxBoxesPerKind) + " " + kw + "s");
+				r.fail("more than " + std::to_string(kSceneMaxBoxesPerKind) + " " +
+				       (b.is_static ? "tables and conveyors" : "workpieces"));
 			bool has_size = false, has_pos = false, has_mass = false;
 			while (r.more()) {
 				const std::string key = r.tok[r.at++];
@@ -189,20 +193,74 @@ Scene parse_scene_string(const std::string &text, const std::string &src)
 					if (!(b.mass_kg > 0))
 						r.fail("mass must be > 0");
 					has_mass = true;
+				} else if (key == "kinematic" && !b.is_static) {
+					b.kinematic = true;
+				} else if (key == "carries" && is_conv) {
+					if (!r.more())
+						r.fail("key 'carries' needs the name of a kinematic workpiece");
+					const std::string pn = r.tok[r.at++];
+					cv.piece = sc.box_index(pn);
+					if (cv.piece < 0)
+						r.fail("carries '" + pn + "': no such workpiece before this line");
+					if (!sc.boxes[static_cast<size_t>(cv.piece)].kinematic)
+						r.fail("carries '" + pn + "': not a kinematic workpiece");
+					has_carries = true;
+				} else if (key == "dir" && is_conv) {
+					r.numbers(key, cv.dir.data(), 3);
+					const double n = std::sqrt(cv.dir[0] * cv.dir[0] + cv.dir[1] * cv.dir[1] +
+								   cv.dir[2] * cv.dir[2]);
+					if (!(n > 1e-9))
+						r.fail("dir must not be zero");
+					for (double &v : cv.dir)
+						v /= n;
+					has_dir = true;
+				} else if (key == "travel" && is_conv) {
+					cv.travel_m = r.number(key);
+					if (!(cv.travel_m > 0 && cv.travel_m <= 100))
+						r.fail("travel must be > 0 and at most 100 m");
+					has_travel = true;
+				} else if (key == "speed" && is_conv) {
+					cv.speed_m_s = r.number(key);
+					if (!(cv.speed_m_s > 0 && cv.speed_m_s <= 3.2767))
+						r.fail("speed must be > 0 and at most 3.2767 m/s (the encoder's 0.1 mm/s range)");
+				} else if (key == "ramp" && is_conv) {
+					cv.ramp_s = r.number(key);
+					if (!(cv.ramp_s >= 0 && cv.ramp_s <= 60))
+						r.fail("ramp must be 0..60 s");
 				} else if (!r.contact_key(key, b.contact)) {
 					r.fail("unknown key '" + key + "' (size, pos, rpy, " +
-					       (b.is_static ? "" : "mass, ") + "mu, stiffness, damping)");
+					       (is_conv ? "carries, dir, travel, speed, ramp, "
+							: b.is_static ? "" : "mass, kinematic, ") +
+					       "mu, stiffness, damping)");
 				}
 			}
 			if (!has_size)
 				r.fail("missing required key 'size'");
 			if (!has_pos)
 				r.fail("missing required key 'pos'");
-			if (!b.is_static && !has_mass)
-				r.fail("missing required key 'mass'");
+			if (!b.is_static && !has_mass && !b.kinematic)
+				r.fail("missing required key 'mass' (or 'kinematic')");
+			if (b.kinematic && has_mass)
+				r.fail("a kinematic workpiece has no mass");
+			if (is_conv) {
+				if (sc.conveyor.present)
+					r.fail("a second conveyor (first on line " + std::to_string(sc.conveyor.line) +
+					       "): at most one");
+				if (!has_carries)
+					r.fail("missing required key 'carries'");
+				if (!has_dir)
+					r.fail("missing required key 'dir'");
+				if (!has_travel)
+					r.fail("missing required key 'travel'");
+				cv.present = true;
+				cv.name = b.name;
+				cv.line = lineno;
+				cv.belt = static_cast<int>(sc.boxes.size());
+				sc.conveyor = cv;
+			}
 			sc.boxes.push_back(b);
 		} else {
-			r.fail("unknown statement '" + kw + "' (gravity, robot, contact, table, workpiece)");
+			r.fail("unknown statement '" + kw + "' (gravity, robot, contact, table, workpiece, conveyor)");
 		}
 	}
 	return sc;

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
@@ -124,12 +126,21 @@ std::string check_config(const PlantConfig &c)
 	if (c.node_base < 1 || c.node_base + kJoints - 1 > 127)
 		return "drive node-IDs " + std::to_string(c.node_base) + ".." + std::to_string(c.node_base + kJoints - 1) +
 		       " outside 1..127";
-	for (uint8_t id : {c.ft_id, c.dist_id})
+	for (uint8_t id : {c.ft_id, c.dist_id, c.io_id, c.enc_id})
 		if (id < 1 || id > 127)
 			return "sensor node-ID " + std::to_string(id) + " outside 1..127";
 	if (c.ft_id == c.dist_id)
 		return "F/T and distance sensor share node-ID " + std::to_string(c.ft_id);
-	for (uint8_t id : {c.ft_id, c.dist_id})
+	{
+		const uint8_t ids[4] = {c.ft_id, c.dist_id, c.io_id, c.enc_id};
+		const char *const what[4] = {"F/T sensor", "distance sensor", "I/O node", "encoder node"};
+		for (int a = 0; a < 4; a++)
+			for (int b = a + 1; b < 4; b++)
+				if (ids[a] == ids[b])
+					return std::string(what[a]) + " and " + what[b] + " share node-ID " +
+					       std::to_string(ids[a]);
+	}
+	for (uint8_t id : {c.ft_id, c.dist_id, c.io_id, c.enc_id})
 		if (id >= c.node_base && id < c.node_base + kJoints)
 			return "sensor node-ID " + std::to_string(id) + " clashes with the drives " +
 			       std::to_string(c.node_base) + ".." + std::to_string(c.node_base + kJoints - 1);
@@ -179,6 +190,16 @@ Plant::Plant(const PlantConfig &cfg, SendFn send) : cfg_(cfg), send_(std::move(s
 		build_drive(j);
 	build_ft();
 	build_dist();
+	build_io();
+	build_enc();
+	gripper_ = Gripper(static_cast<unsigned>(std::lround(io_obj::kGripperActuationS * cfg_.physics_hz)));
+	if (scene_->conveyor.present) {
+		const arm::SceneConveyor &cv = scene_->conveyor;
+		conveyor_ = Conveyor(cv.travel_m, cv.speed_m_s, cv.ramp_s);
+		piece_ = cv.piece;
+		piece_p0_ = arm_->box_pose(piece_).translation();
+		belt_dir_ = Eigen::Vector3d(cv.dir[0], cv.dir[1], cv.dir[2]);
+	}
 	for (int j = 0; j < kJoints; j++) {
 		jr_[static_cast<size_t>(j)] = drives_[static_cast<size_t>(j)]->reflected_rotor_inertia_kg_m2();
 		rot_q_[static_cast<size_t>(j)] = q_[static_cast<size_t>(j)];
@@ -404,6 +425,171 @@ void Plant::build_dist()
 	dist_node_->set_tpdo_default(0, t1);
 }
 
+void Plant::build_io()
+{
+	io_od_ = std::make_unique<co::ObjectDictionary>();
+	co::ObjectDictionary &od = *io_od_;
+	od.add_u8(io_obj::READ_INPUT_8, 0, 1, co::Access::const_, "Number of input 8-bit");
+	od.bind_u8(io_obj::READ_INPUT_8, 1, &io_in_, co::Access::ro, "Read input 8-bit din1..din8").pdo();
+	od.name_object(io_obj::READ_INPUT_8, "Read input 8-bit", co::ObjectType::ARRAY);
+	od.add_u8(io_obj::WRITE_OUTPUT_8, 0, 1, co::Access::const_, "Number of output 8-bit");
+	od.bind_u8(io_obj::WRITE_OUTPUT_8, 1, &io_out_, co::Access::rw, "Write output 8-bit do1..do8").pdo();
+	od.name_object(io_obj::WRITE_OUTPUT_8, "Write output 8-bit", co::ObjectType::ARRAY);
+	od.add_u8(io_obj::ERROR_MODE_8, 0, 1, co::Access::const_, "Number of error mode output 8-bit");
+	od.bind_u8(io_obj::ERROR_MODE_8, 1, &io_err_mode_, co::Access::rw, "Error mode output 8-bit do1..do8");
+	od.name_object(io_obj::ERROR_MODE_8, "Error mode output 8-bit", co::ObjectType::ARRAY);
+	od.add_u8(io_obj::ERROR_VALUE_8, 0, 1, co::Access::const_, "Number of error value output 8-bit");
+	od.bind_u8(io_obj::ERROR_VALUE_8, 1, &io_err_value_, co::Access::rw, "Error value output 8-bit do1..do8");
+	od.name_object(io_obj::ERROR_VALUE_8, "Error value output 8-bit", co::ObjectType::ARRAY);
+
+	co::NodeConfig nc;
+	nc.node_id = cfg_.io_id;
+	nc.fd = cfg_.fd;
+	nc.device_type = io_obj::kDeviceType;
+	nc.device_name = "primo-io";
+	nc.n_rpdo = 1;
+	nc.n_tpdo = 1;
+	nc.sw_version = "1.0";
+	nc.vendor_id = kVendorId;
+	nc.product_code = io_obj::kProductCode;
+	nc.revision = kRevision;
+	nc.heartbeat_ms = cfg_.heartbeat_ms;
+	io_node_ = std::make_unique<co::Node>(od, nc, [this](const hal_can_frame_t &f) { send(f); });
+	co::PdoDefault t1, r1;
+	t1.trans_type = 255;  // event: on a change of the inputs, the event timer, entering OPERATIONAL
+	t1.inhibit_100us = io_obj::kInhibit100us;
+	t1.event_ms = io_obj::kEventTimerMs;
+	t1.map = {0x60000108};
+	r1.trans_type = 255;  // applied on reception
+	r1.map = {0x62000108};
+	io_node_->set_tpdo_default(0, t1);
+	io_node_->set_rpdo_default(0, r1);
+	io_node_->on_event([this](const co::NodeEvent &ev) {
+		if (ev.kind == co::NodeEvent::HEARTBEAT_LOST)
+			io_error_outputs("heartbeat of the master lost");
+		else if (ev.kind == co::NodeEvent::NMT_STATE && ev.state == co::NmtState::STOPPED)
+			io_error_outputs("NMT stop");
+		else if (ev.kind == co::NodeEvent::NMT_STATE && ev.state == co::NmtState::INITIALISATION)
+			io_error_outputs("NMT reset");
+	});
+}
+
+void Plant::io_error_outputs(const char *why)
+{
+	const uint8_t before = io_out_;
+	io_out_ = static_cast<uint8_t>((io_out_ & ~io_err_mode_) | (io_err_value_ & io_err_mode_));
+	if (io_out_ != before)
+		trace("outputs 0x%02X -> 0x%02X (error values: %s)", before, io_out_, why);
+}
+
+void Plant::build_enc()
+{
+	enc_od_ = std::make_unique<co::ObjectDictionary>();
+	co::ObjectDictionary &od = *enc_od_;
+	od.bind_i32(enc_obj::POSITION, 0, &enc_pos_, co::Access::ro, "Position value").pdo();
+	od.bind_u32(enc_obj::MEASURING_STEP, 0, &enc_step_nm_, co::Access::ro, "Linear encoder measuring step");
+	od.add_u8(enc_obj::SPEED, 0, 1, co::Access::const_, "Highest sub-index supported");
+	od.bind_i16(enc_obj::SPEED, 1, &enc_speed_, co::Access::ro, "Speed value channel 1").pdo();
+	od.name_object(enc_obj::SPEED, "Speed value", co::ObjectType::ARRAY);
+
+	co::NodeConfig nc;
+	nc.node_id = cfg_.enc_id;
+	nc.fd = cfg_.fd;
+	nc.device_type = enc_obj::kDeviceType;
+	nc.device_name = "primo-enc";
+	nc.n_rpdo = 0;
+	nc.n_tpdo = 1;
+	nc.sw_version = "1.0";
+	nc.vendor_id = kVendorId;
+	nc.product_code = enc_obj::kProductCode;
+	nc.revision = kRevision;
+	nc.heartbeat_ms = cfg_.heartbeat_ms;
+	enc_node_ = std::make_unique<co::Node>(od, nc, [this](const hal_can_frame_t &f) { send(f); });
+	co::PdoDefault t1;
+	t1.trans_type = enc_obj::kEverySyncs;  // every 10th SYNC from NMT start, sampled at it
+	t1.map = {0x60040020, 0x60300110};
+	enc_node_->set_tpdo_default(0, t1);
+}
+
+void Plant::trace(const char *fmt, ...)
+{
+	if (!trace_)
+		return;
+	char line[160];
+	va_list ap;
+	va_start(ap, fmt);
+	std::vsnprintf(line, sizeof line, fmt, ap);
+	va_end(ap);
+	trace_(now_ns_, line);
+}
+
+double Plant::piece_travel_m() const
+{
+	if (piece_ < 0)
+		return 0.0;
+	return (arm_->box_pose(piece_).translation() - piece_p0_).dot(belt_dir_);
+}
+
+/// The actuators at the start of a physics step: the outputs as they stand,
+/// the conveyor's workpiece placed for the step.
+void Plant::cell_step()
+{
+	const double t = static_cast<double>(step_count_) * dt_;
+	const uint8_t out = io_out_;
+	if ((out ^ applied_out_) & io_obj::DO_CONVEYOR) {
+		const bool on = out & io_obj::DO_CONVEYOR;
+		if (piece_ >= 0 && !conveyor_.at_end())
+			trace("conveyor %s (do2 = %d)", on ? "starting" : "stopping", on ? 1 : 0);
+	}
+	applied_out_ = out;
+	gripper_.step(out & io_obj::DO_GRIPPER);
+	if (piece_ < 0)
+		return;
+	conveyor_.run(out & io_obj::DO_CONVEYOR, t);
+	const double s0 = conveyor_.travel_m();
+	conveyor_.advance(t + dt_);
+	const double s1 = conveyor_.travel_m();
+	(void)arm_->set_kinematic_motion(piece_, piece_p0_ + s0 * belt_dir_, ((s1 - s0) / dt_) * belt_dir_);
+}
+
+/// The inputs and the encoder at the end of a cycle (the SYNC's instant);
+/// a change of the inputs triggers the I/O node's event TPDO.
+void Plant::sample_cell()
+{
+	uint8_t in = 0;
+	if (gripper_.closed()) {
+		in |= io_obj::DIN_GRIPPER_CLOSED;
+		for (size_t b = 0; b < scene_->boxes.size(); b++)
+			if (!scene_->boxes[b].is_static && arm_->touched(static_cast<int>(b)))
+				in |= io_obj::DIN_PART_PRESENT;
+	}
+	if (piece_ >= 0) {
+		if (conveyor_.at_end())
+			in |= io_obj::DIN_CONVEYOR_END;
+		if (conveyor_.running())
+			in |= io_obj::DIN_CONVEYOR_RUNNING;
+		enc_pos_ = static_cast<int32_t>(std::lround(conveyor_.travel_m() * 1e6));
+		enc_speed_ = static_cast<int16_t>(std::clamp<long>(std::lround(conveyor_.speed_m_s() * 1e4), -32768, 32767));
+	}
+	if (in == io_in_)
+		return;
+	const uint8_t ch = static_cast<uint8_t>(in ^ io_in_);
+	if (ch & io_obj::DIN_GRIPPER_CLOSED)
+		trace("gripper %s (din1 = %d)", (in & io_obj::DIN_GRIPPER_CLOSED) ? "closed" : "open",
+		      (in & io_obj::DIN_GRIPPER_CLOSED) ? 1 : 0);
+	if (ch & io_obj::DIN_PART_PRESENT)
+		trace("part %s (din2 = %d)", (in & io_obj::DIN_PART_PRESENT) ? "present" : "gone",
+		      (in & io_obj::DIN_PART_PRESENT) ? 1 : 0);
+	if (ch & io_obj::DIN_CONVEYOR_END)
+		trace("conveyor: workpiece at the end, travel %.6f m (din3 = 1)", conveyor_.travel_m());
+	if (ch & io_obj::DIN_CONVEYOR_RUNNING)
+		trace("conveyor %s (din4 = %d)", (in & io_obj::DIN_CONVEYOR_RUNNING) ? "running at its set speed" : "not at its set speed",
+		      (in & io_obj::DIN_CONVEYOR_RUNNING) ? 1 : 0);
+	io_in_ = in;
+	stats_.io_tpdos++;
+	io_node_->trigger_tpdo(0, synced_ ? now_ns_ : node_ns_);
+}
+
 void Plant::choose_gear_stiffness()
 {
 	// Probe the smallest effective inertia 1 / (M^-1)_jj of every joint: a
@@ -465,6 +651,8 @@ void Plant::start()
 		n->start(now_ns_);
 	ft_node_->start(now_ns_);
 	dist_node_->start(now_ns_);
+	io_node_->start(now_ns_);
+	enc_node_->start(now_ns_);
 	sample_sensors();
 	flush_emcy();
 }
@@ -478,6 +666,8 @@ void Plant::physics_step()
 		inject_nan_ = -1;
 	}
 	const double h = dt_;
+	cell_step();
+	step_count_++;
 	for (size_t j = 0; j < kJoints; j++) {
 		const drive::JointState js{rot_q_[j], rot_qd_[j]};
 		const drive::JointOutput out = drives_[j]->step(h, js);
@@ -597,6 +787,7 @@ void Plant::run_cycle()
 	now_ns_ += cycle_ns_;
 	stats_.cycles++;
 	sample_sensors();
+	sample_cell();
 	flush_emcy();
 }
 
@@ -607,6 +798,8 @@ void Plant::deliver(const hal_can_frame_t &f, uint64_t now_ns)
 		n->on_frame(f, now_ns);
 	ft_node_->on_frame(f, now_ns);
 	dist_node_->on_frame(f, now_ns);
+	io_node_->on_frame(f, now_ns);
+	enc_node_->on_frame(f, now_ns);
 	tick(now_ns);
 	if (profile_)
 		stats_.canopen_s += since(t0);
@@ -625,6 +818,8 @@ void Plant::on_frame(const hal_can_frame_t &f)
 				n->rebase_time(now_ns_);
 			ft_node_->rebase_time(now_ns_);
 			dist_node_->rebase_time(now_ns_);
+			io_node_->rebase_time(now_ns_);
+			enc_node_->rebase_time(now_ns_);
 		}
 		stats_.syncs++;
 		run_cycle();
@@ -654,6 +849,9 @@ void Plant::tick(uint64_t now_ns)
 		n->tick(now_ns);
 	ft_node_->tick(now_ns);
 	dist_node_->tick(now_ns);
+	io_node_->tick(now_ns);
+	enc_node_->tick(now_ns);
+	node_ns_ = now_ns;
 }
 
 const PlantStats &Plant::stats() const
@@ -668,6 +866,8 @@ const PlantStats &Plant::stats() const
 		add(*n);
 	add(*ft_node_);
 	add(*dist_node_);
+	add(*io_node_);
+	add(*enc_node_);
 	stats_.rpdo_length = len;
 	stats_.ignored = ign;
 	stats_.sdo_aborts = ab;
@@ -688,12 +888,16 @@ void Plant::write_eds_files(const std::string &dir) const
 		const char *product;
 		uint32_t code;
 	};
-	const Item items[3] = {
+	const Item items[5] = {
 		{"primo-drive.eds", drive_ods_[0].get(), "primo emulated CiA 402 servo drive (CSP, CSV, CST)",
 		 "primo servo drive", 0x402},
 		{"primo-ft.eds", ft_od_.get(), "primo emulated 6-axis force/torque sensor", "primo F/T sensor", 0x404F},
 		{"primo-dist.eds", dist_od_.get(), "primo emulated distance sensor (ray along the tool axis)",
 		 "primo distance sensor", 0x404D},
+		{"primo-io.eds", io_od_.get(), "primo emulated CiA 401 digital I/O module (gripper/tool, conveyor)",
+		 "primo-io", io_obj::kProductCode},
+		{"primo-enc.eds", enc_od_.get(), "primo emulated CiA 406 linear absolute encoder (the conveyor)",
+		 "primo-enc", enc_obj::kProductCode},
 	};
 	for (const Item &it : items) {
 		co::EdsInfo info;

@@ -44,6 +44,7 @@
 #include "canopen/node.hpp"
 #include "drive/drive.hpp"
 #include "hal/can.h"
+#include "main/cell.hpp"
 
 namespace primo::plant {
 
@@ -58,6 +59,8 @@ struct PlantConfig {
 	uint8_t node_base = 1;             ///< drives node_base .. node_base + 5
 	uint8_t ft_id = 0x10;
 	uint8_t dist_id = 0x11;
+	uint8_t io_id = 18;                ///< CiA 401 I/O node (gripper, conveyor)
+	uint8_t enc_id = 19;               ///< CiA 406 linear encoder of the conveyor
 	uint16_t heartbeat_ms = 100;       ///< 0x1017 default of every node
 	arm::FtConfig ft;                  ///< bias, noise, seed
 	arm::DistanceConfig distance;
@@ -87,6 +90,31 @@ constexpr uint16_t DISTANCE_REAL = 0x2102; ///< REAL32 m; ro, PDO
 constexpr uint16_t RANGE = 0x2103;         ///< subs 1, 2 UNSIGNED32: min, max (um); ro
 constexpr uint8_t ST_FAULT = 0x01, ST_NO_TARGET = 0x02;
 }
+/// Objects of the CiA 401 I/O node (the cell's digital I/O).
+namespace io_obj {
+constexpr uint16_t READ_INPUT_8 = 0x6000;   ///< sub 1 UNSIGNED8 ro, PDO: din1..din8 = bits 0..7
+constexpr uint16_t WRITE_OUTPUT_8 = 0x6200; ///< sub 1 UNSIGNED8 rw, PDO: do1..do8 = bits 0..7
+constexpr uint16_t ERROR_MODE_8 = 0x6206;   ///< sub 1 UNSIGNED8 rw: outputs that take their error value (0xFF)
+constexpr uint16_t ERROR_VALUE_8 = 0x6207;  ///< sub 1 UNSIGNED8 rw: the error values (0x00)
+constexpr uint8_t DIN_GRIPPER_CLOSED = 0x01, DIN_PART_PRESENT = 0x02, DIN_CONVEYOR_END = 0x04,
+		  DIN_CONVEYOR_RUNNING = 0x08;
+constexpr uint8_t DO_GRIPPER = 0x01, DO_CONVEYOR = 0x02;
+constexpr uint32_t kDeviceType = 0x00030191;  ///< CiA 401, digital inputs and outputs
+constexpr uint32_t kProductCode = 0x0401;
+constexpr uint16_t kInhibit100us = 10;         ///< TPDO1 inhibit time: 1 ms
+constexpr uint16_t kEventTimerMs = 100;        ///< TPDO1 event timer (the master's liveness check)
+constexpr double kGripperActuationS = 0.050;   ///< close and open each take 50 ms
+}
+/// Objects of the CiA 406 linear encoder node (the conveyor's travel).
+namespace enc_obj {
+constexpr uint16_t POSITION = 0x6004;       ///< INTEGER32 ro, PDO: travel in measuring steps (um)
+constexpr uint16_t MEASURING_STEP = 0x6005; ///< UNSIGNED32 ro: 1000 nm
+constexpr uint16_t SPEED = 0x6030;          ///< sub 1 INTEGER16 ro, PDO: speed in 0.1 mm/s
+constexpr uint32_t kDeviceType = 0x00050196;  ///< CiA 406 encoder, linear absolute
+constexpr uint32_t kProductCode = 0x0406;
+constexpr uint8_t kEverySyncs = 10;            ///< TPDO1 transmission type: every 10th SYNC
+}
+
 /// Transmission type of the drives' TPDO of 0x6061 (mode display), 0x603F
 /// (error code), 0x60F4 (following error): classic TPDO3, fd TPDO2. Enabled
 /// so that masters find 0x6061 in a PDO (canopen's BaseNode402 warns when it
@@ -108,6 +136,7 @@ struct PlantStats {
 	uint64_t rpdo_length = 0;          ///< wrong-length RPDOs (EMCY 0x8210), all nodes
 	uint64_t ignored = 0;              ///< frames ignored by the nodes (malformed / not for them)
 	uint64_t sdo_aborts = 0;
+	uint64_t io_tpdos = 0;             ///< input changes of the I/O node (event TPDO triggers)
 	// time split of the last runs (filled only when profiling is on)
 	double physics_s = 0, drives_s = 0, canopen_s = 0;
 };
@@ -166,6 +195,26 @@ public:
 	co::Node &dist_node() { return *dist_node_; }
 	co::ObjectDictionary &ft_od() { return *ft_od_; }
 	co::ObjectDictionary &dist_od() { return *dist_od_; }
+	co::Node &io_node() { return *io_node_; }
+	co::Node &enc_node() { return *enc_node_; }
+	co::ObjectDictionary &io_od() { return *io_od_; }
+	co::ObjectDictionary &enc_od() { return *enc_od_; }
+	/// The cell: digital inputs/outputs of node 18 as they stand, the gripper
+	/// and the conveyor (its travel is the encoder's, in m).
+	uint8_t io_inputs() const { return io_in_; }
+	uint8_t io_outputs() const { return io_out_; }
+	const Gripper &gripper() const { return gripper_; }
+	const Conveyor &conveyor() const { return conveyor_; }
+	/// Scene box index of the conveyor's workpiece (-1: the scene has no conveyor).
+	int conveyor_piece() const { return piece_; }
+	/// Where the conveyor's workpiece is in the simulation (its travel along
+	/// the belt from the start, m, from its ODE pose; 0 without a conveyor).
+	double piece_travel_m() const;
+	/// One line per cell event (gripper closed/open, part present, conveyor
+	/// started/running/stopping/stopped/at the end, outputs set to their error
+	/// values), with the plant's time; primo-plant --trace-cell prints them.
+	using TraceFn = std::function<void(uint64_t t_ns, const char *line)>;
+	void on_cell_trace(TraceFn f) { trace_ = std::move(f); }
 	arm::Arm &arm() { return *arm_; }
 	const arm::Model &model() const { return *model_; }
 	const arm::Scene &scene() const { return *scene_; }
@@ -194,6 +243,12 @@ private:
 	void build_drive(int j);
 	void build_ft();
 	void build_dist();
+	void build_io();
+	void build_enc();
+	void cell_step();
+	void sample_cell();
+	void io_error_outputs(const char *why);
+	void trace(const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 	void choose_gear_stiffness();
 	void physics_step();
 	void sample_sensors();
@@ -219,6 +274,8 @@ private:
 	std::vector<std::unique_ptr<co::Node>> drive_nodes_;
 	std::unique_ptr<co::ObjectDictionary> ft_od_, dist_od_;
 	std::unique_ptr<co::Node> ft_node_, dist_node_;
+	std::unique_ptr<co::ObjectDictionary> io_od_, enc_od_;
+	std::unique_ptr<co::Node> io_node_, enc_node_;
 
 	// rotor (joint side) and gear
 	std::array<double, kJoints> rot_q_{}, rot_qd_{}, jr_{}, k_{}, c_{}, effort_{};
@@ -239,6 +296,23 @@ private:
 	uint32_t dist_range_[2] = {};
 	bool sensor_fault_[2] = {false, false};
 	bool sensor_fault_reported_[2] = {false, false};
+
+	// the cell (node 18's and 19's objects are bound to these)
+	uint8_t io_in_ = 0, io_out_ = 0;
+	uint8_t io_err_mode_ = 0xFF, io_err_value_ = 0x00;
+	uint8_t io_one_ = 1;               ///< sub 0 of the 8-bit I/O arrays
+	int32_t enc_pos_ = 0;
+	uint32_t enc_step_nm_ = 1000;
+	int16_t enc_speed_ = 0;
+	Gripper gripper_;
+	Conveyor conveyor_;
+	int piece_ = -1;
+	Eigen::Vector3d piece_p0_{0, 0, 0}, belt_dir_{1, 0, 0};
+	uint64_t step_count_ = 0;          ///< physics steps since construction (the cell's clock)
+	uint64_t node_ns_ = 0;             ///< the nodes' time at the last frame/tick
+	uint8_t applied_out_ = 0;          ///< outputs the actuators saw at the last step
+	bool conveyor_traced_running_ = false;
+	TraceFn trace_;
 };
 
 }  // namespace primo::plant

@@ -47,6 +47,10 @@ const char kUsage[] =
 	"  --node-base N       first drive node-ID, 1..122 (default 1)\n"
 	"  --ft-id N           F/T sensor node-ID (default 16)\n"
 	"  --dist-id N         distance sensor node-ID (default 17)\n"
+	"  --io-id N           CiA 401 I/O node-ID: gripper do1/din1-2, conveyor do2/din3-4 (default 18)\n"
+	"  --enc-id N          CiA 406 linear encoder node-ID of the conveyor (default 19)\n"
+	"  --trace-cell        print the cell's events (gripper, part present, conveyor,\n"
+	"                      error outputs) with the simulated time on stderr\n"
 	"  --ft-noise F[,T]    F/T noise standard deviation, N (and N m; default 0)\n"
 	"  --ft-bias B1,..,B6  F/T bias Fx Fy Fz (N) Tx Ty Tz (N m)\n"
 	"  --seed N            seed of the sensor noise (default 1)\n"
@@ -59,7 +63,8 @@ const char kUsage[] =
 	"                      stamped with the time of the frame it answers (lockstep)\n"
 	"  --stats             print counters at exit\n"
 	"  --quiet             no start-up line\n"
-	"  --write-eds DIR     write primo-drive.eds, primo-ft.eds, primo-dist.eds to DIR and exit\n"
+	"  --write-eds DIR     write primo-drive.eds, primo-ft.eds, primo-dist.eds,\n"
+	"                      primo-io.eds, primo-enc.eds to DIR and exit\n"
 	"  --help              this text\n"
 	"\n"
 	"Lockstep and heartbeats: until the first SYNC the nodes' timers (heartbeat,\n"
@@ -221,6 +226,13 @@ void print_stats(const Plant &plant, const Io &io, uint64_t late, uint64_t cycle
 		     "primo-plant: EMCY %" PRIu64 ", wrong-length RPDOs %" PRIu64 ", ignored frames %" PRIu64
 		     ", SDO aborts %" PRIu64 ", non-finite physics %" PRIu64 ", torque clamps %" PRIu64 "\n",
 		     s.emcy_sent, s.rpdo_length, s.ignored, s.sdo_aborts, s.physics_nonfinite, s.torque_clamps);
+	std::fprintf(stderr,
+		     "primo-plant: cell: outputs 0x%02X, inputs 0x%02X (%" PRIu64 " changes), gripper %s, conveyor travel %.6f m"
+		     " at %.4f m/s%s\n",
+		     plant.io_outputs(), plant.io_inputs(), s.io_tpdos,
+		     plant.gripper().closed() ? "closed" : "open",
+		     plant.conveyor().travel_m(), plant.conveyor().speed_m_s(),
+		     plant.conveyor().at_end() ? " (at the end)" : "");
 	if (cycles_rt)
 		std::fprintf(stderr, "primo-plant: realtime: %" PRIu64 " cycles, %" PRIu64 " late (> half a cycle), worst lateness %.1f us\n",
 			     cycles_rt, late, worst_late_us);
@@ -233,6 +245,7 @@ int main(int argc, char **argv)
 	PlantConfig cfg;
 	const char *spec = nullptr, *log_path = nullptr, *eds_dir = nullptr;
 	bool realtime = false, stats = false, quiet = false, urdf_given = false, scene_given = false;
+	bool trace_cell = false;
 	long seed = 1;
 	for (int i = 1; i < argc; i++) {
 		const std::string a = argv[i];
@@ -278,6 +291,12 @@ int main(int argc, char **argv)
 			cfg.ft_id = static_cast<uint8_t>(parse_int("--ft-id", val(), 1, 127));
 		} else if (a == "--dist-id") {
 			cfg.dist_id = static_cast<uint8_t>(parse_int("--dist-id", val(), 1, 127));
+		} else if (a == "--io-id") {
+			cfg.io_id = static_cast<uint8_t>(parse_int("--io-id", val(), 1, 127));
+		} else if (a == "--enc-id") {
+			cfg.enc_id = static_cast<uint8_t>(parse_int("--enc-id", val(), 1, 127));
+		} else if (a == "--trace-cell") {
+			trace_cell = true;
 		} else if (a == "--ft-noise") {
 			const auto v = parse_list("--ft-noise", val(), 1, 2);
 			for (double x : v)
@@ -332,6 +351,10 @@ int main(int argc, char **argv)
 		std::fprintf(stderr, "primo-plant: %s\n", e.what());
 		return 1;
 	}
+	if (trace_cell)
+		plant->on_cell_trace([](uint64_t t_ns, const char *line) {
+			std::fprintf(stderr, "primo-plant: t = %.3f s: %s\n", static_cast<double>(t_ns) * 1e-9, line);
+		});
 	if (eds_dir) {
 		try {
 			plant->write_eds_files(eds_dir);
@@ -340,7 +363,8 @@ int main(int argc, char **argv)
 			return 1;
 		}
 		if (!quiet)
-			std::printf("primo-plant: wrote %s/primo-drive.eds, primo-ft.eds, primo-dist.eds\n", eds_dir);
+			std::printf("primo-plant: wrote %s/primo-drive.eds, primo-ft.eds, primo-dist.eds, primo-io.eds, "
+				    "primo-enc.eds\n", eds_dir);
 		if (!spec)
 			return 0;
 	}
@@ -376,9 +400,11 @@ int main(int argc, char **argv)
 
 	if (!quiet)
 		std::fprintf(stderr,
-			     "primo-plant: %s, %s profile, drives %u..%u, F/T %u, distance %u, cycle %u us, physics %u Hz, on %s\n",
+			     "primo-plant: %s, %s profile, drives %u..%u, F/T %u, distance %u, I/O %u, encoder %u, cycle %u us, "
+			     "physics %u Hz, on %s\n",
 			     realtime ? "realtime" : "lockstep", cfg.fd ? "fd" : "classic", cfg.node_base,
-			     cfg.node_base + 5u, cfg.ft_id, cfg.dist_id, cfg.cycle_us, cfg.physics_hz, spec);
+			     cfg.node_base + 5u, cfg.ft_id, cfg.dist_id, cfg.io_id, cfg.enc_id, cfg.cycle_us, cfg.physics_hz,
+			     spec);
 
 	int rc = 0;
 	uint64_t late = 0, cycles_rt = 0;

@@ -193,7 +193,7 @@ void test_scene_default(void **)
 {
 	const Scene s = parse_scene_file(src_path(kScene));
 	assert_true(s.gravity[2] == -9.81);
-	assert_int_equal(s.boxes.size(), 2);
+	assert_int_equal(s.boxes.size(), 4);
 	assert_int_equal(s.max_contacts, 4);
 	const SceneBox &t = s.boxes[static_cast<size_t>(s.box_index("top"))];
 	assert_true(t.is_static);
@@ -204,6 +204,53 @@ void test_scene_default(void **)
 	assert_true(b.mass_kg == 0.4 && b.contact.mu == 0.5);
 	assert_true(b.contact.stiffness_n_m == 2e5); // from the contact defaults
 	assert_int_equal(s.box_index("nothing"), -1);
+	// the conveyor of the session-4 contract: belt top z = 0.13 along -x at
+	// y = -0.30, the 50 x 50 x 30 mm piece from (0.50, -0.30, 0.145), 0.25 m
+	const SceneConveyor &cv = s.conveyor;
+	assert_true(cv.present);
+	assert_int_equal(cv.belt, s.box_index("belt"));
+	assert_int_equal(cv.piece, s.box_index("part"));
+	const SceneBox &belt = s.boxes[static_cast<size_t>(cv.belt)];
+	const SceneBox &part = s.boxes[static_cast<size_t>(cv.piece)];
+	assert_true(belt.is_static && !belt.kinematic);
+	assert_true(std::fabs(belt.pose.xyz[2] + 0.5 * belt.size[2] - 0.13) < 1e-12);
+	assert_true(std::fabs(belt.size[1] - 0.10) < 1e-12 && std::fabs(belt.pose.xyz[1] + 0.30) < 1e-12);
+	assert_true(std::fabs(belt.pose.xyz[2] - 0.5 * belt.size[2] - 0.10) < 1e-12);  // on the table top
+	assert_true(!part.is_static && part.kinematic);
+	assert_true(part.size[0] == 0.05 && part.size[1] == 0.05 && part.size[2] == 0.03);
+	assert_true(part.pose.xyz[0] == 0.50 && part.pose.xyz[1] == -0.30 && std::fabs(part.pose.xyz[2] - 0.145) < 1e-12);
+	assert_true(cv.dir[0] == -1 && cv.dir[1] == 0 && cv.dir[2] == 0);
+	assert_true(cv.travel_m == 0.25 && cv.speed_m_s == 0.02 && cv.ramp_s == 0.5);
+	// the belt carries the piece over its whole travel
+	const double end_x = part.pose.xyz[0] - cv.travel_m;
+	assert_true(belt.pose.xyz[0] - 0.5 * belt.size[0] <= end_x - 0.5 * part.size[0]);
+	assert_true(belt.pose.xyz[0] + 0.5 * belt.size[0] >= part.pose.xyz[0] + 0.5 * part.size[0]);
+}
+
+void test_scene_conveyor_errors(void **)
+{
+	const std::string piece = "workpiece p size 0.05 0.05 0.03 pos 0.5 0 0.1 kinematic\n";
+	const Scene ok = parse_scene_string(piece + "conveyor c size 0.4 0.1 0.03 pos 0.4 0 0.07 carries p dir 0 2 0 "
+						    "travel 0.2\n", "t.scene");
+	assert_true(ok.conveyor.present && ok.conveyor.dir[1] == 1.0);  // normalised
+	assert_true(ok.conveyor.speed_m_s == 0.02 && ok.conveyor.ramp_s == 0.5); // defaults
+	const std::string belt = "conveyor c size 0.4 0.1 0.03 pos 0.4 0 0.07 ";
+	scene_error(belt + "dir 1 0 0 travel 0.2\n", {"t.scene:1: conveyor 'c': missing required key 'carries'"});
+	scene_error(belt + "carries p dir 1 0 0 travel 0.2\n", {"carries 'p': no such workpiece before this line"});
+	scene_error("workpiece p size 0.05 0.05 0.03 pos 0.5 0 0.1 mass 1\n" + belt + "carries p dir 1 0 0 travel 1\n",
+		    {"t.scene:2: conveyor 'c': carries 'p': not a kinematic workpiece"});
+	scene_error(piece + belt + "carries p travel 0.2\n", {"missing required key 'dir'"});
+	scene_error(piece + belt + "carries p dir 1 0 0\n", {"missing required key 'travel'"});
+	scene_error(piece + belt + "carries p dir 0 0 0 travel 0.2\n", {"dir must not be zero"});
+	scene_error(piece + belt + "carries p dir 1 0 0 travel -1\n", {"travel must be > 0"});
+	scene_error(piece + belt + "carries p dir 1 0 0 travel 1 speed 0\n", {"speed must be > 0"});
+	scene_error(piece + belt + "carries p dir 1 0 0 travel 1 ramp -0.1\n", {"ramp must be 0..60 s"});
+	scene_error(piece + belt + "carries p dir 1 0 0 travel 1 mass 2\n", {"unknown key 'mass' (size, pos, rpy, carries"});
+	scene_error(piece + belt + "carries p dir 1 0 0 travel 1\nconveyor d size 1 1 1 pos 0 0 0 carries p dir 1 0 0 travel 1\n",
+		    {"t.scene:3: conveyor 'd': a second conveyor (first on line 2): at most one"});
+	scene_error("workpiece p size 0.05 0.05 0.03 pos 0.5 0 0.1\n", {"missing required key 'mass' (or 'kinematic')"});
+	scene_error("workpiece p size 0.05 0.05 0.03 pos 0.5 0 0.1 kinematic mass 1\n", {"a kinematic workpiece has no mass"});
+	scene_error("table t size 1 1 1 pos 0 0 0 kinematic\n", {"unknown key 'kinematic'"});
 }
 
 void test_scene_errors(void **)
@@ -257,6 +304,7 @@ int main(void)
 		cmocka_unit_test(test_urdf_bad_numbers),
 		cmocka_unit_test(test_scene_default),
 		cmocka_unit_test(test_scene_errors),
+		cmocka_unit_test(test_scene_conveyor_errors),
 	};
 	return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -65,6 +65,37 @@ static void tpdo_every_third_sync(void **)
 	assert_int_equal(r.out.size(), 3);
 }
 
+static void tpdo_every_tenth_sync_from_start(void **)
+{
+	/* type 10 (the conveyor encoder's): SYNCs before the NMT start do not
+	 * count; the 10th, 20th, ... SYNC after it sends; a stop and a new start
+	 * count afresh; the largest cyclic type, 240, likewise */
+	Rig r;
+	assert_int_equal(r.dl(0x1800, 2, 10, 1), 0);
+	for (int i = 0; i < 7; i++)
+		r.sync();
+	operational(&r);
+	for (int k = 1; k <= 35; k++) {
+		r.sync();
+		assert_int_equal(r.count_id(0x185), k / 10);
+	}
+	r.nmt(nmt_cs::STOP);
+	r.sync();
+	r.nmt(nmt_cs::START);
+	r.out.clear();
+	for (int k = 1; k <= 10; k++) {
+		r.sync();
+		assert_int_equal(r.count_id(0x185), k == 10 ? 1 : 0);
+	}
+	r.nmt(nmt_cs::PRE_OPERATIONAL);
+	assert_int_equal(r.dl(0x1800, 2, 240, 1), 0);
+	assert_int_equal(r.dl(0x1800, 2, 241, 1), abort_code::RANGE);
+	operational(&r);
+	for (int k = 1; k <= 480; k++)
+		r.sync();
+	assert_int_equal(r.count_id(0x185), 2);
+}
+
 static void tpdo_acyclic_synchronous(void **)
 {
 	Rig r;
@@ -452,6 +483,7 @@ int main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(tpdo_on_every_sync),
 		cmocka_unit_test(tpdo_every_third_sync),
+		cmocka_unit_test(tpdo_every_tenth_sync_from_start),
 		cmocka_unit_test(tpdo_acyclic_synchronous),
 		cmocka_unit_test(tpdo_event_timer_and_inhibit),
 		cmocka_unit_test(rpdo_latched_at_sync),

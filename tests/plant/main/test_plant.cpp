@@ -216,10 +216,10 @@ PlantConfig posed_config()
 void test_boot_and_config(void **)
 {
 	Rig r(base_config());
-	// eight boot-up messages, drives first
-	const uint32_t ids[] = {0x701, 0x702, 0x703, 0x704, 0x705, 0x706, 0x710, 0x711};
-	assert_int_equal(r.out.size(), 8);
-	for (size_t i = 0; i < 8; i++) {
+	// ten boot-up messages, drives first, then the sensors, the I/O node and the encoder
+	const uint32_t ids[] = {0x701, 0x702, 0x703, 0x704, 0x705, 0x706, 0x710, 0x711, 0x712, 0x713};
+	assert_int_equal(r.out.size(), 10);
+	for (size_t i = 0; i < 10; i++) {
 		assert_int_equal(r.out[i].id, ids[i]);
 		assert_int_equal(r.out[i].len, 1);
 		assert_int_equal(r.out[i].data[0], 0);
@@ -951,7 +951,7 @@ void test_shipped_eds_current(void **)
 	assert_non_null(mkdtemp(dir));
 	Plant p(base_config(), nullptr);
 	p.write_eds_files(dir);
-	for (const char *name : {"primo-drive.eds", "primo-ft.eds", "primo-dist.eds"}) {
+	for (const char *name : {"primo-drive.eds", "primo-ft.eds", "primo-dist.eds", "primo-io.eds", "primo-enc.eds"}) {
 		const std::string fresh = slurp(std::string(dir) + "/" + name);
 		const std::string shipped = slurp(src(std::string("plant/eds/") + name));
 		assert_true(fresh.size() > 1000);
