@@ -1,7 +1,9 @@
 // Real-time factor of the plant alone in lockstep: six drives in CSP
 // following a sine on every joint, the F/T and distance sensors, SYNC at the
 // cycle rate, physics at physics_hz; every frame through Plant::on_frame (the
-// CANopen path included). Prints figures only.
+// CANopen path included); the I/O node runs the conveyor (its kinematic
+// workpiece moves every step, the encoder node sends every 10th SYNC).
+// Prints figures only.
 //
 //   plant_bench [SIM_SECONDS] [CYCLE_US] [PHYSICS_HZ]
 #include <chrono>
@@ -52,6 +54,12 @@ Run run(double sim_s, uint32_t cycle_us, uint32_t physics_hz, bool profile)
 	nmt.len = 2;
 	nmt.data[0] = 1;
 	p.on_frame(nmt);
+	// the conveyor runs (do2 of the I/O node): its workpiece moves every step
+	hal_can_frame_t io{};
+	io.id = 0x212;
+	io.len = 1;
+	io.data[0] = 0x02;
+	p.on_frame(io);
 	hal_can_frame_t sync{};
 	sync.id = 0x80;
 	const double upr = 1.0 / p.drive(0).joint_rad_per_unit();

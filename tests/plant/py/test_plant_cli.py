@@ -40,6 +40,10 @@ def test_help():
     (["--can", "loopback:0", "--node-base", "0"], "--node-base: expected an integer 1..122, got '0'"),
     (["--can", "loopback:0", "--ft-id", "3"], "sensor node-ID 3 clashes with the drives 1..6"),
     (["--can", "loopback:0", "--ft-id", "17"], "share node-ID 17"),
+    (["--can", "loopback:0", "--io-id", "16"], "F/T sensor and I/O node share node-ID 16"),
+    (["--can", "loopback:0", "--enc-id", "18"], "I/O node and encoder node share node-ID 18"),
+    (["--can", "loopback:0", "--enc-id", "2"], "sensor node-ID 2 clashes with the drives 1..6"),
+    (["--can", "loopback:0", "--io-id", "128"], "--io-id: expected an integer 1..127, got '128'"),
     (["--can", "loopback:0", "--q0", "1,2,3"], "--q0: expected 6 numbers, got 3 in '1,2,3'"),
     (["--can", "loopback:0", "--q0", "1,2,nan,4,5,6"], "--q0: expected 6 finite numbers"),
     (["--can", "loopback:0", "--ft-bias", "1,2"], "--ft-bias: expected 6 numbers, got 2"),
@@ -66,7 +70,7 @@ def test_bad_files(tmp_path):
 def test_write_eds(tmp_path):
     r = plant("--write-eds", str(tmp_path), "--quiet")
     assert r.returncode == 0, r.stderr
-    for name in ("primo-drive.eds", "primo-ft.eds", "primo-dist.eds"):
+    for name in ("primo-drive.eds", "primo-ft.eds", "primo-dist.eds", "primo-io.eds", "primo-enc.eds"):
         assert (tmp_path / name).read_bytes() == (ROOT / "plant" / "eds" / name).read_bytes(), name
     r = plant("--write-eds", str(tmp_path / "no" / "such"))
     assert r.returncode == 1 and "cannot write" in r.stderr
@@ -103,6 +107,62 @@ def _run_on_hub(extra, cycles=50):
         shutil.rmtree(d, ignore_errors=True)
     assert proc.returncode == 0, err
     return got, err
+
+
+def test_cell_nodes_on_the_bus():
+    """Lockstep over primo-bus: NMT start, do1 over RPDO 0x212, 100 SYNCs: the I/O TPDO
+    0x192 on entering OPERATIONAL and with din1 50 SYNCs after do1, the encoder's 0x193
+    (6 bytes) every 10th SYNC, and --trace-cell names the event with its time."""
+    import can
+
+    hub, d = fx.start_hub()
+    proc = subprocess.Popen([str(fx.binary("primo-plant")), "--can", hub.spec, "--trace-cell", "--quiet"],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL,
+                            text=True)
+    io, enc = [], []
+    try:
+        with can.Bus(interface="primo", channel=hub.path, receive_own_messages=False, fd=True) as bus:
+            deadline = time.monotonic() + 20
+            while True:
+                m = bus.recv(0.5)
+                if m is not None and m.arbitration_id == 0x713:
+                    break
+                assert time.monotonic() < deadline, "no boot-up of the encoder node from primo-plant"
+
+            def drain(t):
+                end = time.monotonic() + t
+                while time.monotonic() < end:
+                    m = bus.recv(0.01)
+                    if m is None:
+                        continue
+                    if m.arbitration_id == 0x192:
+                        io.append((sync_no, bytes(m.data)))
+                    elif m.arbitration_id == 0x193:
+                        enc.append((sync_no, bytes(m.data)))
+
+            sync_no = 0
+            bus.send(can.Message(arbitration_id=0x80, data=b"", is_extended_id=False))  # simulated time from here
+            sync_no = 1
+            drain(0.2)
+            bus.send(can.Message(arbitration_id=0, data=b"\x01\x00", is_extended_id=False))
+            bus.send(can.Message(arbitration_id=0x212, data=b"\x01", is_extended_id=False))
+            drain(0.2)
+            for k in range(100):
+                bus.send(can.Message(arbitration_id=0x80, data=b"", is_extended_id=False))
+                sync_no = k + 2
+                drain(0.004)
+            drain(0.5)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=10)
+        fx.stop_process(hub.proc)
+        shutil.rmtree(d, ignore_errors=True)
+    assert proc.returncode == 0, err
+    assert io and io[0] == (1, b"\x00"), io  # on entering OPERATIONAL
+    assert any(data[0] & 1 for _, data in io), io  # din1 (its time: the trace's, below)
+    assert len(enc) == 10 and all(len(data) == 6 for _, data in enc), enc
+    assert "t = 0.051 s: gripper closed (din1 = 1)" in err, err
+    assert "cell: outputs 0x01, inputs 0x01" in err, err
 
 
 def test_realtime_mode():
