@@ -145,10 +145,12 @@ def test_sdo_interface_from_environment_and_canrc(rig, tmp_path):
 def test_scan_lists_every_node_with_identity(rig):
     _, out, _ = primo("scan", *rig.can, check=0)
     rows = {int(ln.split()[0]): ln for ln in out.splitlines()[1:] if ln.strip()}
-    assert sorted(rows) == [1, 2, 3, 4, 5, 6, 16, 17], out
+    assert sorted(rows) == [1, 2, 3, 4, 5, 6, 16, 17, 18, 19], out
     assert "0x00020192" in rows[1] and "0x00000402" in rows[1] and "primo servo drive" in rows[1]
     assert "0x00000194" in rows[16] and "0x0000404F" in rows[16] and "F/T" in rows[16]
     assert "0x0000404D" in rows[17]
+    assert "0x00030191" in rows[18] and "0x00000401" in rows[18] and "primo-io" in rows[18]
+    assert "0x00050196" in rows[19] and "0x00000406" in rows[19] and "primo-enc" in rows[19]
     _, out, _ = primo("scan", "--nodes", "16-17", *rig.can, check=0)
     assert len(out.splitlines()) == 3
 

@@ -99,14 +99,14 @@ int main(int argc, char **argv)
 			a = x;
 	}
 	const double cycles = sim_s * 1e6 / cycle_us;
-	std::printf("plant lockstep, 6 drives (CSP) + F/T + distance, SYNC %u us, physics %u Hz, %.1f s simulated:\n",
+	std::printf("plant lockstep, 6 drives (CSP) + F/T + distance + I/O (conveyor running) + encoder, SYNC %u us, physics %u Hz, %.1f s simulated:\n",
 		    cycle_us, hz, sim_s);
 	std::printf("  best of 3: wall %.3f s, real-time factor %.1fx (simulated s per wall s), %.1f us per cycle, "
 		    "%.2f frames out per cycle\n",
 		    a.wall_s, sim_s / a.wall_s, a.wall_s / cycles * 1e6, static_cast<double>(a.frames_out) / cycles);
 	const Run b = run(sim_s, cycle_us, hz, true);
 	std::printf("  per cycle (profiled run, clock reads included: wall %.1f us per cycle): physics (ODE, arm) %.1f us, "
-		    "drives + gears %.1f us, CANopen (8 nodes) %.1f us\n",
+		    "drives + gears %.1f us, CANopen (10 nodes) %.1f us\n",
 		    b.wall_s / cycles * 1e6, b.st.physics_s / cycles * 1e6, b.st.drives_s / cycles * 1e6,
 		    b.st.canopen_s / cycles * 1e6);
 	return 0;
