@@ -1,8 +1,10 @@
 // primo::plant — the integrated plant: six CiA 402 drives (primo::drive on
-// primo::co nodes) moving the ODE arm (primo::arm), an F/T sensor node and a
-// distance sensor node, all behind one "frames in, frames out" interface.
+// primo::co nodes) moving the ODE arm (primo::arm), an F/T sensor node, a
+// distance sensor node, the cell's CiA 401 I/O node (the gripper on do1, the
+// conveyor on do2: cell.hpp) and the conveyor's CiA 406 encoder node, all
+// behind one "frames in, frames out" interface.
 //
-//   PlantConfig cfg;                       // defaults: node IDs 1..6, 16, 17
+//   PlantConfig cfg;                       // defaults: node IDs 1..6, 16, 17, 18, 19
 //   Plant plant(cfg, [](const hal_can_frame_t &f) { send(f); });
 //   plant.start();                         // boot-up messages (simulated time 0)
 //   for (;;) plant.on_frame(received);     // lockstep: a SYNC advances one cycle

@@ -739,6 +739,41 @@ void test_deterministic_and_workpiece_rests(void **)
 	assert_true(std::abs(wp.translation().x() - 0.45) < 1e-6 && std::abs(wp.translation().y() - 0.25) < 1e-6);
 }
 
+void test_kinematic_box(void **)
+{
+	// a kinematic box moved with set_kinematic_motion: ODE carries a free box
+	// resting on it along (its velocity enters the contacts), gravity and the
+	// load do not move it, it stays where it is put; bad calls are refused
+	const Scene s = parse_scene_string("table floor size 2 2 0.1 pos 0 0 -0.05\n"
+					   "workpiece belt size 1 0.4 0.05 pos 1.5 0 0.3 kinematic mu 0.8\n"
+					   "workpiece load size 0.1 0.1 0.1 pos 1.5 0 0.375 mass 2 mu 0.8 damping 2000\n",
+					   "k.scene");
+	Arm arm(rx60(), s);
+	const int belt = s.box_index("belt"), load = s.box_index("load"), floor = s.box_index("floor");
+	const double zero[6] = {0, 0, 0, 0, 0, 0};
+	arm.set_joint_state(zero, nullptr);
+	Eigen::Vector3d p(1.5, 0, 0.3);
+	const Eigen::Vector3d v(0.1, 0, 0);
+	for (int i = 0; i < 8000; i++) {
+		assert_int_equal(arm.set_kinematic_motion(belt, p, v), PRIMO_OK);
+		arm.apply_torques(zero, 6);
+		assert_int_equal(arm.step(arm.dt()), PRIMO_OK);
+		p += v * arm.dt();
+	}
+	const Eigen::Vector3d pb = arm.box_pose(belt).translation(), pl = arm.box_pose(load).translation();
+	print_message("kinematic belt at 0.1 m/s for 1 s: belt x %.6f (put at %.6f), z %.6f; the load on it x %.4f, z %.4f\n",
+		      pb.x(), p.x(), pb.z(), pl.x(), pl.z());
+	assert_true(std::fabs(pb.x() - p.x()) < 1e-12 && std::fabs(pb.z() - 0.3) < 1e-12);  // no sag under the load
+	assert_true(std::fabs(pl.x() - (1.5 + 0.1 * 1.0)) < 2e-3);  // carried along
+	assert_true(std::fabs(pl.z() - 0.375) < 1e-3);
+	assert_false(arm.touched(belt));  // the arm never touched it
+	assert_int_equal(arm.set_kinematic_motion(floor, p, v), PRIMO_EINVAL);
+	assert_int_equal(arm.set_kinematic_motion(load, p, v), PRIMO_EINVAL);
+	assert_int_equal(arm.set_kinematic_motion(99, p, v), PRIMO_EINVAL);
+	assert_int_equal(arm.set_kinematic_motion(belt, Eigen::Vector3d(NAN, 0, 0), v), PRIMO_ENONFINITE);
+	assert_true(arm.box_pose(belt).translation().isApprox(pb));
+}
+
 } // namespace
 
 int main(void)
@@ -760,6 +795,7 @@ int main(void)
 		cmocka_unit_test(test_tilted_ray_and_moved_base),
 		cmocka_unit_test(test_ft_bias_noise_seeded),
 		cmocka_unit_test(test_deterministic_and_workpiece_rests),
+		cmocka_unit_test(test_kinematic_box),
 	};
 	return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -225,6 +225,41 @@ def test_sensor_nodes_and_bad_rpdo(rig, tmp_path):
     assert node.sdo[0x6041].raw & 0x4F == 0x40
 
 
+def test_cell_nodes_with_their_eds(rig):
+    """The I/O node 18 and the encoder node 19 through the PyPI canopen package with the
+    shipped EDS files: identity, the PDO set-up read over SDO, do1 by SDO and din1 in the
+    event TPDO after the gripper's 50 ms, the encoder's TPDO every 10th SYNC."""
+    network, _, _ = rig
+    io = canopen.RemoteNode(18, str(ROOT / "plant" / "eds" / "primo-io.eds"))
+    enc = canopen.RemoteNode(19, str(ROOT / "plant" / "eds" / "primo-enc.eds"))
+    network.add_node(io)
+    network.add_node(enc)
+    assert io.sdo[0x1000].raw == 0x00030191 and io.sdo[0x1018][2].raw == 0x0401
+    assert enc.sdo[0x1000].raw == 0x00050196 and enc.sdo[0x1018][2].raw == 0x0406
+    assert enc.sdo[0x6005].raw == 1000
+    assert io.sdo[0x6206][1].raw == 0xFF and io.sdo[0x6207][1].raw == 0
+    io.tpdo.read()
+    io.rpdo.read()
+    enc.tpdo.read()
+    assert io.tpdo[1].cob_id == 0x192 and io.tpdo[1].trans_type == 255
+    assert io.tpdo[1].inhibit_time == 10 and io.tpdo[1].event_timer == 100
+    assert io.rpdo[1].cob_id == 0x212
+    assert enc.tpdo[1].cob_id == 0x193 and enc.tpdo[1].trans_type == 10
+    assert [v.index for v in enc.tpdo[1].map] == [0x6004, 0x6030]
+    din, pos = [], []
+    io.tpdo[1].add_callback(lambda m: din.append(m[0].raw))
+    enc.tpdo[1].add_callback(lambda m: pos.append(m[0].raw))
+    network.nmt.state = "OPERATIONAL"
+    io.sdo[0x6200][1].raw = 0x01  # close the gripper
+    for _ in range(120):
+        network.sync.transmit()
+        time.sleep(0.001)
+    wait_until(lambda: any(v & 1 for v in din), what="din1 in the I/O TPDO")
+    assert io.sdo[0x6000][1].raw & 1
+    wait_until(lambda: len(pos) >= 10, what="ten encoder TPDOs")
+    assert all(p == 0 for p in pos)  # the conveyor stands still (do2 = 0)
+
+
 def _scripted_run(tmp_path, tag, jump):
     """primo-plant fed one fixed frame sequence; returns its candump log without timestamps."""
     import can
