@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -493,6 +494,62 @@ void test_conveyor_and_encoder(void **)
 		step(&s);
 }
 
+void test_conveyor_random_commands(void **)
+{
+	// seeded property test of plant::Conveyor under random do2 sequences
+	// (PLANT_CELL_SEED, PLANT_CELL_CASES): the speed stays in [0, V] and
+	// changes by at most pi V / 2T per second (jerk-limited ramps, no jumps
+	// even when a command comes mid-ramp), the travel never decreases nor
+	// passes L, and it is the integral of the speed (within the trapezoid
+	// rule's own error: T h^2 / 12 max|v''| is 1.3e-8 m per ramp at the
+	// shortest ramp and highest speed drawn here)
+	const char *es = std::getenv("PLANT_CELL_SEED");
+	const char *ec = std::getenv("PLANT_CELL_CASES");
+	uint64_t x = es ? std::strtoull(es, nullptr, 10) : 1;
+	const int cases = ec ? std::atoi(ec) : 200;
+	auto rnd = [&x]() {
+		x ^= x >> 12, x ^= x << 25, x ^= x >> 27;
+		return static_cast<double>((x * 2685821657736338717ull) >> 11) * (1.0 / 9007199254740992.0);
+	};
+	if (!x)
+		x = 1;
+	const double h = 1.0 / 8000;
+	double worst_dv = 0, worst_int = 0;
+	for (int c = 0; c < cases; c++) {
+		const double V = 0.005 + 0.1 * rnd(), T = 0.05 + rnd(), L = 0.01 + 0.2 * rnd();
+		plant::Conveyor cv(L, V, T);
+		bool on = false;
+		double s_prev = 0, v_prev = 0, integral = 0;
+		const int steps = 8000 * 4;
+		for (int k = 1; k <= steps; k++) {
+			const double t = k * h;
+			if (rnd() < 1.0 / 800)  // about every 0.1 s
+				on = !on;
+			cv.run(on, t);
+			cv.advance(t);
+			const double v = cv.speed_m_s(), sv = cv.travel_m();
+			assert_true(v >= -1e-15 && v <= V * (1 + 1e-12));
+			assert_true(sv >= s_prev - 1e-15 && sv <= L);
+			if (!cv.at_end()) {
+				const double dv = std::fabs(v - v_prev) / (M_PI * V / (2 * T) * h);
+				worst_dv = std::max(worst_dv, dv);
+				assert_true(dv <= 1.0 + 1e-6);
+				integral += 0.5 * (v + v_prev) * h;
+				worst_int = std::max(worst_int, std::fabs(integral - sv));
+			} else {
+				assert_true(v == 0.0 && sv == L && !cv.running());
+			}
+			assert_true(cv.running() == (on && !cv.at_end() && v == V));
+			s_prev = sv;
+			v_prev = v;
+		}
+	}
+	print_message("conveyor, %d random command sequences (seed %s): largest speed step %.4f of pi V h / 2T, "
+		      "travel vs the integral of the speed %.2g m\n",
+		      cases, es ? es : "1", worst_dv, worst_int);
+	assert_true(worst_int < 2e-7);
+}
+
 void test_fd_profile_frames(void **)
 {
 	// the fd profile: the same classic 1-byte and 6-byte frames (no BRS)
@@ -691,6 +748,7 @@ int main(void)
 		cmocka_unit_test(test_error_outputs),
 		cmocka_unit_test(test_gripper),
 		cmocka_unit_test(test_conveyor_and_encoder),
+		cmocka_unit_test(test_conveyor_random_commands),
 		cmocka_unit_test(test_fd_profile_frames),
 		cmocka_unit_test(test_reach_over_the_belt),
 		cmocka_unit_test(test_push_on_moving_piece),
