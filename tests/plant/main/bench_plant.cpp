@@ -1,7 +1,9 @@
 // Real-time factor of the plant alone in lockstep: six drives in CSP
 // following a sine on every joint, the F/T and distance sensors, SYNC at the
 // cycle rate, physics at physics_hz; every frame through Plant::on_frame (the
-// CANopen path included). Prints figures only.
+// CANopen path included); the I/O node runs the conveyor (its kinematic
+// workpiece moves every step, the encoder node sends every 10th SYNC).
+// Prints figures only.
 //
 //   plant_bench [SIM_SECONDS] [CYCLE_US] [PHYSICS_HZ]
 #include <chrono>
@@ -52,6 +54,12 @@ Run run(double sim_s, uint32_t cycle_us, uint32_t physics_hz, bool profile)
 	nmt.len = 2;
 	nmt.data[0] = 1;
 	p.on_frame(nmt);
+	// the conveyor runs (do2 of the I/O node): its workpiece moves every step
+	hal_can_frame_t io{};
+	io.id = 0x212;
+	io.len = 1;
+	io.data[0] = 0x02;
+	p.on_frame(io);
 	hal_can_frame_t sync{};
 	sync.id = 0x80;
 	const double upr = 1.0 / p.drive(0).joint_rad_per_unit();
@@ -91,14 +99,14 @@ int main(int argc, char **argv)
 			a = x;
 	}
 	const double cycles = sim_s * 1e6 / cycle_us;
-	std::printf("plant lockstep, 6 drives (CSP) + F/T + distance, SYNC %u us, physics %u Hz, %.1f s simulated:\n",
+	std::printf("plant lockstep, 6 drives (CSP) + F/T + distance + I/O (conveyor running) + encoder, SYNC %u us, physics %u Hz, %.1f s simulated:\n",
 		    cycle_us, hz, sim_s);
 	std::printf("  best of 3: wall %.3f s, real-time factor %.1fx (simulated s per wall s), %.1f us per cycle, "
 		    "%.2f frames out per cycle\n",
 		    a.wall_s, sim_s / a.wall_s, a.wall_s / cycles * 1e6, static_cast<double>(a.frames_out) / cycles);
 	const Run b = run(sim_s, cycle_us, hz, true);
 	std::printf("  per cycle (profiled run, clock reads included: wall %.1f us per cycle): physics (ODE, arm) %.1f us, "
-		    "drives + gears %.1f us, CANopen (8 nodes) %.1f us\n",
+		    "drives + gears %.1f us, CANopen (10 nodes) %.1f us\n",
 		    b.wall_s / cycles * 1e6, b.st.physics_s / cycles * 1e6, b.st.drives_s / cycles * 1e6,
 		    b.st.canopen_s / cycles * 1e6);
 	return 0;
