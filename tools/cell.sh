@@ -94,7 +94,7 @@ for _ in $(seq 200); do [ -S "$sock" ] && break; sleep 0.02; done
 
 # the plant is up when its boot-ups are on the bus (the controller then
 # resets the nodes' communication and waits for the boot-ups again)
-"$BIN/primo-can" dump --can "simbus:$sock" --count 8 --timeout-ms 10000 --filter 700:780 \
+"$BIN/primo-can" dump --can "simbus:$sock" --count 10 --timeout-ms 10000 --filter 700:780 \
 	>"$tmp/bootups.txt" 2>&1 &
 watch=$!
 setsid "$BIN/primo-plant" --can "simbus:$sock" --mode "$mode" --profile "$profile" --cycle-us "$cycle_us" \

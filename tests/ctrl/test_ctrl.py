@@ -63,10 +63,10 @@ class Cell:
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
 
     def _wait_bootups(self):
-        # the plant is up when its eight nodes' boot-ups are on the bus (a
+        # the plant is up when its ten nodes' boot-ups are on the bus (a
         # controller started earlier would see some of them, then its own
         # reset's: the logs of two runs would differ)
-        r = subprocess.run([str(fx.binary("primo-can")), "dump", "--can", self.hub.spec, "--count", "8",
+        r = subprocess.run([str(fx.binary("primo-can")), "dump", "--can", self.hub.spec, "--count", "10",
                             "--timeout-ms", "10000", "--filter", "700:780"], capture_output=True, text=True)
         if r.returncode != 0 and self.plant.poll() is not None:
             pytest.fail(f"primo-plant did not start: {self.plant.stdout.read()}")
