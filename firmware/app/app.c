@@ -531,6 +531,14 @@ static void set_otg(app_t *a, bool stop)
 		for (int i = 0; i < NJ; i++)
 			if (fabs(a->dq[i]) > in->vmax[i])
 				in->vmax[i] = fabs(a->dq[i]);
+		/* a commanded acceleration beyond the stop's limit (a state the
+		 * drives could not have followed: e.g. after the naive switcher's
+		 * jump) is cut to the limit: braking it at the jerk limit would let
+		 * the speed run away for seconds (600 rad/s^2 at 30 rad/s^3: 20 s) */
+		if (a->space == APP_SPACE_JOINT)
+			for (int i = 0; i < NJ; i++)
+				if (fabs(in->a0[i]) > in->amax[i])
+					in->a0[i] = in->a0[i] > 0 ? in->amax[i] : -in->amax[i];
 	}
 }
 

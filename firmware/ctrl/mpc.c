@@ -197,6 +197,25 @@ static void tf_at(const mpc_t *c, double h, kin_frame_t *tf)
 	}
 }
 
+/* this cycle's step of a TF that rides on EF: fed forward, the commanded
+ * motion rides along; without feed-forward it stays where it is in the base
+ * and its coordinates in the moved frame shift */
+static void tf_follow_ef(mpc_t *c)
+{
+	if (c->joint || !c->tf_moves)
+		return;
+	double d[3], dl[3];
+	for (int i = 0; i < 3; i++) {
+		d[i] = (c->ef_s - c->ef_s_prev) * c->cfg.ef_axis[i];
+		c->tf.p[i] += d[i];
+	}
+	if (!c->tf_ff) {
+		rot_tapply(c->tf.r, d, dl);
+		for (int i = 0; i < 3; i++)
+			c->x[i] -= dl[i];
+	}
+}
+
 /* the tool pose (base) of task coordinates x in the frame tf */
 static void task_pose(const mpc_t *c, const kin_frame_t *tf, const double *x, kin_frame_t *pose)
 {
@@ -260,8 +279,10 @@ static int place_tf(mpc_t *c, const mp_prim_t *p)
 		rf = c->cfg.world_in_base;
 		break;
 	case MP_FRAME_EF:
+		/* at the estimate of the commanded state's instant (the last
+		 * cycle's): this cycle's EF step is applied after the conversion */
 		kin_frame_identity(&rf);
-		ef_point(c, c->ef_s, rf.p);
+		ef_point(c, c->ef_s_prev, rf.p);
 		break;
 	case MP_FRAME_BF:
 	case MP_FRAME_NONE:
@@ -493,6 +514,7 @@ static int enter(mpc_t *c, int16_t next, const mpc_in_t *in, int *kind_out)
 			}
 			if (!finite_n(c->v, 6) || !finite_n(c->a, 6))
 				return PRIMO_ENONFINITE;
+			tf_follow_ef(c); /* to this cycle's instant, as every cycle */
 		}
 		memcpy(r_new, c->tf.r, sizeof r_new);
 	}
@@ -747,6 +769,7 @@ int mpc_start(mpc_t *c, const mpc_cfg_t *cfg, const kin_model_t *km, const mp_ne
 			ft_tool_on_env(c, in, &ftf, c->ft_bias);
 	}
 	ef_update(c, in);
+	c->ef_s_prev = c->ef_s;
 	int kind;
 	rc = enter(c, net->start, in, &kind);
 	if (rc)
@@ -878,24 +901,12 @@ enum mpc_status mpc_step(mpc_t *c, const mpc_in_t *in, double q[MPC_NJ], double 
 	c->trace.sw = -1;
 	c->trace.fired_unavail = 0;
 	if (c->status == MPC_RUNNING) {
-		const double s_prev = c->ef_s;
 		const bool had_ef = c->ef_init;
+		c->ef_s_prev = c->ef_s;
 		ef_update(c, in);
-		/* a TF on EF moves with the estimate; fed forward, the commanded
-		 * motion rides along; without feed-forward it stays where it is in
-		 * the base and its coordinates in the moved frame shift */
-		if (!c->joint && c->tf_moves && had_ef) {
-			double d[3], dl[3];
-			for (int i = 0; i < 3; i++) {
-				d[i] = (c->ef_s - s_prev) * c->cfg.ef_axis[i];
-				c->tf.p[i] += d[i];
-			}
-			if (!c->tf_ff) {
-				rot_tapply(c->tf.r, d, dl);
-				for (int i = 0; i < 3; i++)
-					c->x[i] -= dl[i];
-			}
-		}
+		if (!had_ef)
+			c->ef_s_prev = c->ef_s; /* the first sample: no step */
+		bool entered = false;
 		measure(c, in);
 		if (c->end == 0) {
 			mp_fired_t fired;
@@ -908,6 +919,7 @@ enum mpc_status mpc_step(mpc_t *c, const mpc_in_t *in, double q[MPC_NJ], double 
 				} else {
 					int kind = -1;
 					rc = enter(c, fired.next, in, &kind);
+					entered = true;
 					if (rc) {
 						c->fault = MPC_FAULT_IK;
 						c->status = MPC_FAULT;
@@ -917,6 +929,11 @@ enum mpc_status mpc_step(mpc_t *c, const mpc_in_t *in, double q[MPC_NJ], double 
 				}
 			}
 		}
+		/* a TF on EF moves with the estimate to this cycle's instant (a
+		 * new MP's did in enter(), after converting the commanded state of
+		 * the last cycle's instant) */
+		if (!entered)
+			tf_follow_ef(c);
 		double qn[NJ];
 		enum mpc_fault f = MPC_FAULT_NONE;
 		if (c->status == MPC_RUNNING && c->end == 0) {

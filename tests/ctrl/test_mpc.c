@@ -470,6 +470,8 @@ static void test_ef_tracked(void **state)
 	(void)state;
 	sim_t *s = &g_sim;
 	sim_init(s,
+		 "mp wait joint\n"
+		 "  when t > 0.3 -> follow\n"
 		 "mp follow\n"
 		 "  frame rf=EF anc=EF ffc=EF at 0 0 100 180 0 0\n"
 		 "  x pose 0 v=100 a=500 j=5000\n"
@@ -503,8 +505,12 @@ static void test_ef_tracked(void **state)
 		}
 	}
 	assert_int_equal(st, MPC_SUCCESS);
-	print_message("EF tracked at 20 mm/s: worst |tcp - target| %.4f mm after 2 s\n", worst_late * 1e3);
-	assert_true(worst_late < 0.1e-3);
+	print_message("EF tracked at 20 mm/s: worst |tcp - target| %.4f mm after 2 s; the switch from joint "
+		      "space onto the moving frame: dv %.3f, da %.3f of the bound\n",
+		      worst_late * 1e3, s->worst_switch_dv, s->worst_switch_da);
+	assert_true(worst_late < 0.01e-3); /* one cycle of the conveyor is 0.02 mm */
+	assert_true(s->worst_switch_dv <= 1.0 + 1e-6);
+	assert_true(s->worst_switch_da <= 1.0 + 1e-6);
 	assert_true(s->worst_jerk <= 1.0 + 1e-6);
 }
 

@@ -50,7 +50,7 @@ mp lift
   frame rf=HF anc=WF at 0 0 110 0 0 0
   z pose -50 v=60 a=300 j=3000
   rz pose 20 v=30 a=150 j=1500
-  when z < -40 -> back
+  when reached -> back                        # up and turned: then back
   when t > 10 -> error
 
 # back over the table (a frame on the hand again: placed where the hand is now)

@@ -38,6 +38,7 @@ typedef struct mpc {
 	double ft_bias[6];      /* tare: tool on environment at the start */
 	bool reached;
 	double ef_s, ef_v, ef_a; /* the EF estimate: travel, speed, acceleration */
+	double ef_s_prev;        /* its travel at the last cycle's instant */
 	bool ef_init;
 	uint8_t dout;
 
