@@ -97,24 +97,14 @@ static const char *node_name(const hub_t *h, uint32_t i)
 
 static void drop_client(hub_t *h, uint32_t i, const char *why, bool counted);
 
-/* Sends one message to client i, or queues it while the socket is full.
- * Returns false when the client had to be dropped. */
+/* Queues one message for client i; the queues go out at the end of the
+ * hub's round (flush_round), after the log: every frame a client has seen
+ * is in the log. Returns false when it could not be queued. */
 static bool client_send(hub_t *h, uint32_t i, const uint8_t *msg, size_t n)
 {
 	hub_node_t *c = &h->node[i];
 	if (c->fd < 0 || c->st == HUB_FREE || c->st == HUB_CLOSING) {
 		return false;
-	}
-	if (c->out_count == 0u) {
-		const ssize_t k = send(c->fd, msg, n, MSG_DONTWAIT | MSG_NOSIGNAL);
-		if (k == (ssize_t)n) {
-			return true;
-		}
-		if (k >= 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != ENOBUFS)) {
-			h->stats.c.clients_lost++;
-			drop_client(h, i, k >= 0 ? "short send" : strerror(errno), false);
-			return false;
-		}
 	}
 	if (n > SIMBUS_MAX_MSG) {
 		return false; /* cannot happen: every message is built here */
@@ -164,22 +154,62 @@ static void send_stats(hub_t *h, uint32_t i)
 	}
 }
 
+/* A message that may travel in a BATCH (proto.h). */
+static bool batchable(uint8_t type)
+{
+	return type == SIMBUS_MSG_RX || type == SIMBUS_MSG_STATE || type == SIMBUS_MSG_FLUSHED ||
+	       type == SIMBUS_MSG_DROPPED;
+}
+
+/* Packs the head of client i's queue: the batchable messages from the head
+ * (at most SIMBUS_MAX_BATCH bytes) into h->batch_buf; returns how many and
+ * the datagram in *p, *n. One message, or one not batchable: sent alone. */
+static uint32_t pack_out(hub_t *h, hub_node_t *c, const uint8_t **p, size_t *n)
+{
+	const uint8_t *m0 = c->outq[c->out_head];
+	if (!c->batch || c->out_count < 2u || !batchable(m0[0]) ||
+	    !batchable(c->outq[(c->out_head + 1u) % HUB_OUTQ_LEN][0])) {
+		*p = m0;
+		*n = c->out_len[c->out_head];
+		return 1;
+	}
+	size_t used = simbus_batch_begin(h->batch_buf);
+	uint32_t k = 0;
+	for (; k < c->out_count; k++) {
+		const uint32_t slot = (c->out_head + k) % HUB_OUTQ_LEN;
+		if (!batchable(c->outq[slot][0]) ||
+		    simbus_batch_add(h->batch_buf, sizeof(h->batch_buf), &used, c->outq[slot],
+		                     c->out_len[slot]) != 0) {
+			break;
+		}
+	}
+	*p = h->batch_buf;
+	*n = used;
+	h->stats.c.batches_out++;
+	return k;
+}
+
 static void flush_out(hub_t *h, uint32_t i)
 {
 	hub_node_t *c = &h->node[i];
 	for (uint32_t k = 0; k < HUB_OUTQ_LEN && c->out_count > 0u; k++) {
-		const ssize_t r =
-		    send(c->fd, c->outq[c->out_head], c->out_len[c->out_head], MSG_DONTWAIT | MSG_NOSIGNAL);
+		const uint8_t *p = NULL;
+		size_t len = 0;
+		const uint32_t nmsg = pack_out(h, c, &p, &len);
+		const ssize_t r = send(c->fd, p, len, MSG_DONTWAIT | MSG_NOSIGNAL);
 		if (r < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
+			if (nmsg > 1u) {
+				h->stats.c.batches_out--;
+			}
 			return;
 		}
-		if (r != (ssize_t)c->out_len[c->out_head]) {
+		if (r != (ssize_t)len) {
 			h->stats.c.clients_lost++;
 			drop_client(h, i, r < 0 ? strerror(errno) : "short send", false);
 			return;
 		}
-		c->out_head = (c->out_head + 1u) % HUB_OUTQ_LEN;
-		c->out_count--;
+		c->out_head = (c->out_head + nmsg) % HUB_OUTQ_LEN;
+		c->out_count -= nmsg;
 		c->stall_since_ns = 0;
 		if (c->rx_missed > 0u && c->out_count < HUB_OUTQ_LEN / 2u) {
 			uint8_t msg[SIMBUS_MAX_MSG];
@@ -921,6 +951,7 @@ static void on_hello(hub_t *h, uint32_t i, const simbus_msg_t *m)
 		snprintf(c->name, sizeof(c->name), "client%u", i);
 	}
 	c->recv_own = (m->flags & SIMBUS_HELLO_RECV_OWN) != 0u;
+	c->batch = (m->flags & SIMBUS_HELLO_BATCH) != 0u;
 	c->st = HUB_ACTIVE;
 	uint8_t pl[SIMBUS_WELCOME_LEN];
 	uint8_t msg[SIMBUS_MAX_MSG];
@@ -929,7 +960,8 @@ static void on_hello(hub_t *h, uint32_t i, const simbus_msg_t *m)
 	simbus_put_u32(pl + 4, h->cfg.dbitrate);
 	simbus_put_u64(pl + 8, now);
 	simbus_put_u64(pl + 16, h->cfg.epoch_ns);
-	const int n = simbus_wire_encode(msg, sizeof(msg), SIMBUS_MSG_WELCOME, 0, i, now, pl, sizeof(pl));
+	const int n = simbus_wire_encode(msg, sizeof(msg), SIMBUS_MSG_WELCOME,
+	                               c->batch ? SIMBUS_WELCOME_BATCH : 0u, i, now, pl, sizeof(pl));
 	if (n > 0 && client_send(h, i, msg, (size_t)n)) {
 		if (h->cfg.bus_off && h->bus_off_done && strcmp(c->name, h->cfg.bus_off_name) == 0) {
 			enter_bus_off(h, i, now, "--bus-off");
@@ -1020,16 +1052,60 @@ static bool on_datagram(hub_t *h, uint32_t i, const uint8_t *buf, size_t n)
 	return h->node[i].st != HUB_FREE;
 }
 
+/* A client's BATCH: only TX messages, at most SIMBUS_MAX_BATCH_TX, checked
+ * whole before any of them is queued. Returns false when it was dropped. */
+static bool on_batch(hub_t *h, uint32_t i, const uint8_t *buf, size_t n)
+{
+	const char *why = NULL;
+	size_t off = 0;
+	uint32_t k = 0;
+	const uint8_t *m = NULL;
+	size_t mlen = 0;
+	int r;
+	if (!h->node[i].batch || h->node[i].st != HUB_ACTIVE) {
+		malformed(h, i, "BATCH not negotiated in HELLO");
+		return false;
+	}
+	if (n >= SIMBUS_HDR_SIZE && buf[2] > SIMBUS_MAX_BATCH_TX) {
+		malformed(h, i, "BATCH of more than 32 frames");
+		return false;
+	}
+	while ((r = simbus_batch_next(buf, n, &off, &k, &m, &mlen, &why)) == 1) {
+		if (m[0] != SIMBUS_MSG_TX) {
+			malformed(h, i, "a BATCH from a client carries only TX messages");
+			return false;
+		}
+	}
+	if (r != 0) {
+		malformed(h, i, why);
+		return false;
+	}
+	h->stats.c.batches_in++;
+	off = 0;
+	k = 0;
+	while (simbus_batch_next(buf, n, &off, &k, &m, &mlen, NULL) == 1) {
+		if (!on_datagram(h, i, m, mlen)) {
+			return false;
+		}
+	}
+	return h->node[i].st != HUB_FREE;
+}
+
+/* Room in the transmit queue for one more datagram of client i. */
+static bool tx_room(const hub_node_t *c)
+{
+	return c->tx_count + (c->batch ? SIMBUS_MAX_BATCH_TX : 1u) <= HUB_TXQ_LEN;
+}
+
 static void read_client(hub_t *h, uint32_t i)
 {
-	uint8_t buf[SIMBUS_MAX_MSG + 1u];
+	uint8_t *buf = h->batch_in;
 	for (uint32_t k = 0; k < HUB_READ_BURST; k++) {
 		hub_node_t *c = &h->node[i];
-		if (c->st == HUB_FREE || c->st == HUB_CLOSING || c->adv_wait ||
-		    c->tx_count >= HUB_TXQ_LEN) {
+		if (c->st == HUB_FREE || c->st == HUB_CLOSING || c->adv_wait || !tx_room(c)) {
 			return; /* full: leave the rest in the socket (back-pressure) */
 		}
-		const ssize_t n = recv(c->fd, buf, sizeof(buf), MSG_DONTWAIT | MSG_TRUNC);
+		const ssize_t n = recv(c->fd, buf, sizeof(h->batch_in), MSG_DONTWAIT | MSG_TRUNC);
 		if (n < 0) {
 			if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) {
 				return;
@@ -1048,13 +1124,17 @@ static void read_client(hub_t *h, uint32_t i)
 			begin_close(h, i, false);
 			return;
 		}
-		if ((size_t)n > SIMBUS_MAX_MSG) {
+		if ((size_t)n > (buf[0] == SIMBUS_MSG_BATCH ? SIMBUS_MAX_BATCH : SIMBUS_MAX_MSG)) {
 			char why[64];
 			snprintf(why, sizeof(why), "datagram of %zd bytes", n);
 			malformed(h, i, why);
 			return;
 		}
-		if (!on_datagram(h, i, buf, (size_t)n)) {
+		if (buf[0] == SIMBUS_MSG_BATCH) {
+			if (!on_batch(h, i, buf, (size_t)n)) {
+				return;
+			}
+		} else if (!on_datagram(h, i, buf, (size_t)n)) {
 			return;
 		}
 	}
@@ -1199,7 +1279,7 @@ int hub_init(hub_t *h, const hub_cfg_t *cfg)
 			hub_fini(h);
 			return PRIMO_EIO;
 		}
-		(void)setvbuf(h->log, NULL, _IOLBF, BUFSIZ);
+		(void)setvbuf(h->log, NULL, _IOFBF, 1u << 16); /* flushed every round */
 	}
 	if (cfg->bridge_spec != NULL) {
 		const hal_can_config_t cc = {cfg->bridge_spec, "primo-bus", false};
@@ -1226,6 +1306,43 @@ static void next_deadline(uint64_t *dl, uint64_t t)
 	}
 }
 
+/* Whether some client's socket is full (it has POLLOUT to wait for). */
+static bool out_waiting(const hub_t *h)
+{
+	for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
+		if (h->node[i].st != HUB_FREE && h->node[i].out_count > 0u) {
+			return true;
+		}
+	}
+	return false;
+}
+
+/* The end of a round: the log first, then what the round made visible to
+ * each client, one datagram each (a BATCH for the clients that asked for
+ * them). Virtual clock: a bus that waited for the queues runs on now that
+ * they are out, until it is done or a socket is full (poll waits for it). */
+static void flush_round(hub_t *h)
+{
+	for (uint32_t step = 0; step < HUB_MAX_STEPS; step++) {
+		if (h->log != NULL) {
+			(void)fflush(h->log);
+		}
+		for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
+			hub_node_t *c = &h->node[i];
+			if (c->st != HUB_FREE && c->fd >= 0 && c->out_count > 0u) {
+				flush_out(h, i);
+			}
+		}
+		if (h->cfg.clock != HUB_CLOCK_VIRTUAL || !h->stalled || out_waiting(h)) {
+			return;
+		}
+		if (run_bus_virtual(h)) {
+			advance_pending(h);
+		}
+		reap_closing(h);
+	}
+}
+
 int hub_run(hub_t *h)
 {
 	struct pollfd *pfd = h->pfd;
@@ -1243,7 +1360,7 @@ int hub_run(hub_t *h)
 				continue;
 			}
 			pfd[n].fd = c->fd;
-			pfd[n].events = (short)((c->tx_count < HUB_TXQ_LEN && !c->adv_wait ? POLLIN : 0) |
+			pfd[n].events = (short)((tx_room(c) && !c->adv_wait ? POLLIN : 0) |
 			                        (c->out_count > 0u || c->stats_pending ? POLLOUT : 0));
 			who[n++] = i;
 		}
@@ -1326,6 +1443,7 @@ int hub_run(hub_t *h)
 			advance_pending(h);
 		}
 		reap_closing(h);
+		flush_round(h);
 	}
 	return 0;
 }

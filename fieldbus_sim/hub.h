@@ -71,6 +71,7 @@ typedef struct hub_node {
 	enum hub_client_state st;
 	char name[SIMBUS_MAX_NAME + 1u];
 	bool recv_own;
+	bool batch; /* negotiated in HELLO: BATCH messages both ways */
 	bool bus_off;
 	enum hal_can_state cstate;
 	uint16_t tec;
@@ -145,6 +146,8 @@ typedef struct hub {
 	bool bridge_open;
 	hal_can_chan_t bridge;
 	/* scratch */
+	uint8_t batch_buf[SIMBUS_MAX_BATCH];     /* a BATCH being sent */
+	uint8_t batch_in[SIMBUS_MAX_BATCH + 1u]; /* a datagram read from a client */
 	struct pollfd pfd[HUB_MAX_CLIENTS + 2u];
 	uint32_t pfd_node[HUB_MAX_CLIENTS + 2u];
 	char json[SIMBUS_MAX_STATS_MSG - SIMBUS_HDR_SIZE];

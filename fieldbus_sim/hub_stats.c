@@ -131,13 +131,15 @@ static void put_counters(out_buf_t *o, const hub_counters_t *c)
 	    "\"malformed\":%" PRIu64 ",\"clients_dropped\":%" PRIu64 ",\"clients_lost\":%" PRIu64
 	    ",\"queue_overflows\":%" PRIu64 ",\"rx_missed\":%" PRIu64 ",\"stalls\":%" PRIu64
 	    ",\"id_collisions\":%" PRIu64 ",\"id_merged\":%" PRIu64 ",\"id_conflicts\":%" PRIu64
-	    ",\"no_hello\":%" PRIu64 ",\"refused_full\":%" PRIu64 ",\"faults\":{\"dropped\":%" PRIu64
+	    ",\"no_hello\":%" PRIu64 ",\"refused_full\":%" PRIu64
+	    ",\"batches\":{\"in\":%" PRIu64 ",\"out\":%" PRIu64 "},\"faults\":{\"dropped\":%" PRIu64
 	    ",\"corrupted\":%" PRIu64 ",\"delayed\":%" PRIu64 ",\"babble\":%" PRIu64
 	    ",\"bus_off\":%" PRIu64 ",\"tx_discarded\":%" PRIu64 "},\"bridge\":{\"rx\":%" PRIu64
 	    ",\"tx\":%" PRIu64 ",\"errors\":%" PRIu64 "}",
 	    c->malformed, c->clients_dropped, c->clients_lost, c->queue_overflows, c->rx_missed,
 	    c->stalls, c->id_collisions, c->id_merged, c->id_conflicts, c->no_hello, c->refused_full,
-	    c->drops, c->corruptions, c->delayed, c->babble_frames, c->bus_off_events, c->tx_discarded,
+	    c->batches_in, c->batches_out, c->drops, c->corruptions, c->delayed, c->babble_frames,
+	    c->bus_off_events, c->tx_discarded,
 	    c->bridge_rx, c->bridge_tx, c->bridge_errors);
 }
 
@@ -195,6 +197,10 @@ void hub_stats_print(const hub_stats_t *st, uint64_t now_ns, FILE *out)
 	if (c->bridge_rx || c->bridge_tx || c->bridge_errors) {
 		fprintf(out, "  bridge: rx %" PRIu64 ", tx %" PRIu64 ", errors %" PRIu64 "\n",
 		        c->bridge_rx, c->bridge_tx, c->bridge_errors);
+	}
+	if (c->batches_in || c->batches_out) {
+		fprintf(out, "  batches: from clients %" PRIu64 ", to clients %" PRIu64 "\n",
+		        c->batches_in, c->batches_out);
 	}
 	fprintf(out, "  %-10s %12s %14s\n", "id", "frames", "bits");
 	/* ascending keys (standard ids, then extended) by repeated minimum */

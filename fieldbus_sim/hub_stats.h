@@ -26,6 +26,8 @@ typedef struct hub_counters {
 	uint64_t queue_overflows;  /* clients dropped for not reading (virtual: stalled) */
 	uint64_t rx_missed;        /* realtime: frames clients missed (queue full; counted, DROPPED) */
 	uint64_t stalls;           /* virtual: times the bus waited for a reader */
+	uint64_t batches_in;       /* BATCH datagrams read from clients */
+	uint64_t batches_out;      /* BATCH datagrams sent to clients */
 	uint64_t id_collisions;    /* same identifier, different data, at once: error frames */
 	uint64_t id_merged;        /* same frame from two nodes at once: one frame on the wire */
 	uint64_t id_conflicts;     /* a standard identifier sent by two connected nodes */

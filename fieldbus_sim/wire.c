@@ -59,8 +59,8 @@ int simbus_wire_decode(const uint8_t *buf, size_t n, simbus_msg_t *m, const char
 		m->ts_ns = simbus_get_u64(buf + 8);
 		m->payload = buf + SIMBUS_HDR_SIZE;
 		m->payload_len = n - SIMBUS_HDR_SIZE;
-		if (m->type == SIMBUS_MSG_STATS) {
-			reason = NULL;
+		if (m->type == SIMBUS_MSG_STATS || m->type == SIMBUS_MSG_BATCH) {
+			reason = NULL; /* the rest of the datagram (BATCH: len = count) */
 		} else if (m->len > SIMBUS_MAX_PAYLOAD) {
 			reason = "len field above 64";
 		} else if (m->payload_len != m->len) {
@@ -116,5 +116,64 @@ int simbus_wire_to_frame(const simbus_msg_t *m, hal_can_frame_t *f)
 	f->len = m->len;
 	f->ts_ns = m->ts_ns;
 	memcpy(f->data, m->payload, m->payload_len);
+	return 0;
+}
+
+int simbus_batch_next(const uint8_t *buf, size_t n, size_t *off, uint32_t *k,
+                      const uint8_t **msg, size_t *mlen, const char **why)
+{
+	const char *reason = NULL;
+	int rc = 0;
+	if (buf == NULL || off == NULL || k == NULL || n < SIMBUS_HDR_SIZE ||
+	    buf[0] != SIMBUS_MSG_BATCH) {
+		reason = "not a BATCH";
+	} else if (buf[2] == 0u) {
+		reason = "BATCH of 0 messages";
+	} else {
+		if (*off < SIMBUS_HDR_SIZE) {
+			*off = SIMBUS_HDR_SIZE;
+		}
+		const size_t left = n > *off ? n - *off : 0u;
+		if (*k >= buf[2]) {
+			reason = left == 0u ? NULL : "BATCH longer than its count of messages";
+		} else if (left < SIMBUS_HDR_SIZE) {
+			reason = "BATCH shorter than its count of messages";
+		} else {
+			const uint8_t *p = buf + *off;
+			const size_t sz = SIMBUS_HDR_SIZE + (size_t)p[2];
+			if (p[2] > SIMBUS_MAX_PAYLOAD || sz > left) {
+				reason = "message in a BATCH cut short";
+			} else if (p[0] == SIMBUS_MSG_BATCH) {
+				reason = "BATCH inside a BATCH";
+			} else {
+				*msg = p;
+				*mlen = sz;
+				*off += sz;
+				(*k)++;
+				rc = 1;
+			}
+		}
+	}
+	if (why != NULL) {
+		*why = reason;
+	}
+	return reason != NULL ? PRIMO_EINVAL : rc;
+}
+
+size_t simbus_batch_begin(uint8_t *buf)
+{
+	memset(buf, 0, SIMBUS_HDR_SIZE);
+	buf[0] = SIMBUS_MSG_BATCH;
+	return SIMBUS_HDR_SIZE;
+}
+
+int simbus_batch_add(uint8_t *buf, size_t size, size_t *used, const uint8_t *m, size_t mlen)
+{
+	if (buf[2] == 255u || *used + mlen > size) {
+		return PRIMO_ENOSPC;
+	}
+	memcpy(buf + *used, m, mlen);
+	*used += mlen;
+	buf[2]++;
 	return 0;
 }

@@ -288,6 +288,40 @@ int hal_can_send(hal_can_chan_t *ch, const hal_can_frame_t *f, int32_t timeout_u
 	return ch->ops->send(ch, f, timeout_us);
 }
 
+int hal_can_send_batch(hal_can_chan_t *ch, const hal_can_frame_t *f, size_t n, int32_t timeout_us,
+                       size_t *sent)
+{
+	if (sent == NULL) {
+		return PRIMO_EINVAL;
+	}
+	*sent = 0;
+	if (ch == NULL || ch->ops == NULL) {
+		return PRIMO_ECLOSED;
+	}
+	if (n > 0u && f == NULL) {
+		return PRIMO_EINVAL;
+	}
+	size_t valid = 0; /* the frames up to the first invalid one go out */
+	while (valid < n && hal_can_frame_valid(&f[valid])) {
+		valid++;
+	}
+	int rc = 0;
+	if (ch->ops->send_batch != NULL && valid > 0u) {
+		rc = ch->ops->send_batch(ch, f, valid, timeout_us, sent);
+	} else {
+		for (size_t i = 0; i < valid && rc == 0; i++) {
+			rc = ch->ops->send(ch, &f[i], timeout_us);
+			if (rc == 0) {
+				(*sent)++;
+			}
+		}
+	}
+	if (rc == 0 && valid < n) {
+		rc = PRIMO_EINVAL;
+	}
+	return rc;
+}
+
 int hal_can_recv(hal_can_chan_t *ch, hal_can_frame_t *f, int32_t timeout_us)
 {
 	if (ch == NULL || ch->ops == NULL) {

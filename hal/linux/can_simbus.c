@@ -16,6 +16,7 @@
 #include <errno.h>
 #include <poll.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -96,6 +97,79 @@ static int read_dgram(struct hal_can_simbus *s, uint8_t *buf, size_t size, size_
 	return 0;
 }
 
+_Static_assert(HAL_CAN_SIMBUS_BATCH == SIMBUS_MAX_BATCH, "the receive buffer holds one BATCH");
+
+/* Reads the socket's next datagram into s->rxb. A BATCH stays there, to be
+ * walked (*single = false); another message is in s->rxb, *n bytes.
+ * @retval 0, PRIMO_EAGAIN (also: a datagram too large for us, skipped),
+ * PRIMO_ECLOSED, PRIMO_EIO */
+static int load_dgram(struct hal_can_simbus *s, size_t *n, bool *single)
+{
+	size_t len = 0;
+	*n = 0;
+	const int rc = read_dgram(s, s->rxb, sizeof(s->rxb), &len);
+	if (rc != 0) {
+		return rc;
+	}
+	*n = len;
+	if (len > sizeof(s->rxb)) {
+		return PRIMO_EAGAIN; /* larger than any message we take (STATS) */
+	}
+	*single = !(s->batch && len >= SIMBUS_HDR_SIZE && s->rxb[0] == SIMBUS_MSG_BATCH);
+	if (!*single) {
+		s->rxb_len = (uint16_t)len;
+		s->rxb_off = SIMBUS_HDR_SIZE;
+		s->rxb_k = 0;
+		s->rxb_n = s->rxb[2];
+	}
+	*n = len;
+	return 0;
+}
+
+/* The next hub message without waiting: the rest of the last BATCH first,
+ * then the socket's next datagram. peek: only look at a buffered one (never
+ * reads the socket). @retval 0 (message in *m, *n), PRIMO_EAGAIN,
+ * PRIMO_ECLOSED, PRIMO_EIO */
+static int next_msg_x(struct hal_can_simbus *s, const uint8_t **m, size_t *n, bool peek)
+{
+	for (uint32_t tries = 0; tries < 64u; tries++) {
+		if (s->rxb_k < s->rxb_n) {
+			size_t off = s->rxb_off;
+			uint32_t k = s->rxb_k;
+			if (simbus_batch_next(s->rxb, s->rxb_len, &off, &k, m, n, NULL) == 1) {
+				if (!peek) {
+					s->rxb_off = (uint16_t)off;
+					s->rxb_k = k;
+				}
+				return 0;
+			}
+			s->rxb_k = s->rxb_n = 0; /* a malformed rest: skipped */
+			continue;
+		}
+		if (peek) {
+			return PRIMO_EAGAIN;
+		}
+		bool single = true;
+		const int rc = load_dgram(s, n, &single);
+		if (rc == PRIMO_EAGAIN && *n > 0u) {
+			continue;
+		}
+		if (rc != 0) {
+			return rc;
+		}
+		if (single) {
+			*m = s->rxb;
+			return 0;
+		}
+	}
+	return PRIMO_EAGAIN;
+}
+
+static int next_msg(struct hal_can_simbus *s, const uint8_t **m, size_t *n)
+{
+	return next_msg_x(s, m, n, false);
+}
+
 static void add_sat(uint32_t *c, uint32_t n)
 {
 	*c = *c > UINT32_MAX - n ? UINT32_MAX : *c + n;
@@ -157,18 +231,33 @@ static int on_msg(struct hal_can_simbus *s, const uint8_t *buf, size_t n, hal_ca
  * a closed hub without consuming frames meant for recv. */
 static void take_control_msgs(struct hal_can_simbus *s)
 {
-	uint8_t buf[SIMBUS_MAX_MSG];
 	for (uint32_t k = 0; k < 64u && !s->peer_closed; k++) {
-		const ssize_t r = recv(s->fd, buf, 1, MSG_DONTWAIT | MSG_PEEK);
-		if (r != 1 || buf[0] == SIMBUS_MSG_RX) {
-			return;
-		}
+		const uint8_t *m = NULL;
 		size_t n = 0;
-		if (read_dgram(s, buf, sizeof(buf), &n) != 0) {
+		if (s->rxb_k >= s->rxb_n) {
+			/* nothing buffered: look at the socket's next datagram */
+			uint8_t t = 0;
+			const ssize_t r = recv(s->fd, &t, 1, MSG_DONTWAIT | MSG_PEEK);
+			if (r != 1 || t == SIMBUS_MSG_RX) {
+				return;
+			}
+			bool single = true;
+			if (load_dgram(s, &n, &single) != 0) {
+				return;
+			}
+			if (single) {
+				hal_can_frame_t f;
+				(void)on_msg(s, s->rxb, n, &f);
+				continue;
+			}
+		}
+		/* a BATCH in the buffer: its leading control messages */
+		if (next_msg_x(s, &m, &n, true) != 0 || m[0] == SIMBUS_MSG_RX) {
 			return;
 		}
+		(void)next_msg(s, &m, &n);
 		hal_can_frame_t f;
-		(void)on_msg(s, buf, n, &f);
+		(void)on_msg(s, m, n, &f);
 	}
 }
 
@@ -198,10 +287,11 @@ static int sb_flush(hal_can_chan_t *ch, int32_t timeout_us)
 	}
 	for (uint32_t k = 0; k < UINT32_MAX; k++) { /* ends by deadline or FLUSHED */
 		size_t m = 0;
-		rc = read_dgram(s, buf, sizeof(buf), &m);
+		const uint8_t *msg = NULL;
+		rc = next_msg(s, &msg, &m);
 		if (rc == 0) {
 			hal_can_frame_t f;
-			rc = on_msg(s, buf, m, &f);
+			rc = on_msg(s, msg, m, &f);
 			if (rc == 1) {
 				return f.id == 0u ? 0 : PRIMO_EIO;
 			}
@@ -276,6 +366,56 @@ static int sb_send(hal_can_chan_t *ch, const hal_can_frame_t *f, int32_t timeout
 	return send_dgram(s, buf, (size_t)n, deadline, timeout_us == 0);
 }
 
+/* The frames (valid: checked by hal_can_send_batch) in datagrams of at most
+ * SIMBUS_MAX_BATCH_TX: one send per datagram (a lone frame as a TX). */
+static int sb_send_batch(hal_can_chan_t *ch, const hal_can_frame_t *f, size_t n, int32_t timeout_us,
+                         size_t *sent)
+{
+	struct hal_can_simbus *s = &ch->u.sb;
+	*sent = 0;
+	if (!s->batch) {
+		for (size_t i = 0; i < n; i++) {
+			const int rc = sb_send(ch, &f[i], timeout_us);
+			if (rc != 0) {
+				return rc;
+			}
+			(*sent)++;
+		}
+		return 0;
+	}
+	take_control_msgs(s);
+	if (s->peer_closed) {
+		return PRIMO_ECLOSED;
+	}
+	if (s->st.state == HAL_CAN_STATE_BUS_OFF) {
+		return PRIMO_EBUSOFF;
+	}
+	const int64_t deadline = hal_linux_deadline_us(timeout_us);
+	uint8_t buf[SIMBUS_HDR_SIZE + SIMBUS_MAX_BATCH_TX * SIMBUS_MAX_MSG];
+	const uint8_t zero[8] = {0};
+	for (uint32_t round = 0; round < UINT32_MAX && *sent < n; round++) {
+		size_t used = simbus_batch_begin(buf);
+		size_t k = 0;
+		for (; k < SIMBUS_MAX_BATCH_TX && *sent + k < n; k++) {
+			const hal_can_frame_t *g = &f[*sent + k];
+			const void *pl = (g->flags & HAL_CAN_FLAG_RTR) ? (const void *)zero : (const void *)g->data;
+			uint8_t m[SIMBUS_MAX_MSG];
+			const int mlen = simbus_wire_encode(m, sizeof(m), SIMBUS_MSG_TX, g->flags, g->id, 0, pl, g->len);
+			if (mlen < 0 || simbus_batch_add(buf, sizeof(buf), &used, m, (size_t)mlen) != 0) {
+				return mlen < 0 ? mlen : PRIMO_EIO;
+			}
+		}
+		const uint8_t *p = k == 1u ? buf + SIMBUS_HDR_SIZE : buf;
+		const size_t len = k == 1u ? used - SIMBUS_HDR_SIZE : used;
+		const int rc = send_dgram(s, p, len, deadline, timeout_us == 0);
+		if (rc != 0) {
+			return rc;
+		}
+		*sent += k;
+	}
+	return 0;
+}
+
 static int sb_recv(hal_can_chan_t *ch, hal_can_frame_t *f, int32_t timeout_us)
 {
 	struct hal_can_simbus *s = &ch->u.sb;
@@ -289,12 +429,12 @@ static int sb_recv(hal_can_chan_t *ch, hal_can_frame_t *f, int32_t timeout_us)
 		return 0;
 	}
 	const int64_t deadline = hal_linux_deadline_us(timeout_us);
-	uint8_t buf[SIMBUS_MAX_MSG];
 	for (uint32_t k = 0; k < UINT32_MAX; k++) { /* ends by deadline or data */
 		size_t n = 0;
-		int rc = read_dgram(s, buf, sizeof(buf), &n);
+		const uint8_t *msg = NULL;
+		int rc = next_msg(s, &msg, &n);
 		if (rc == 0) {
-			rc = on_msg(s, buf, n, f);
+			rc = on_msg(s, msg, n, f);
 			if (rc == 0 || rc == PRIMO_ECLOSED) {
 				return rc;
 			}
@@ -352,9 +492,10 @@ static void sb_close(hal_can_chan_t *ch)
 		if (send_dgram(s, buf, (size_t)n, deadline, false) == 0) {
 			for (uint32_t k = 0; k < 1000000u; k++) {
 				size_t m = 0;
-				const int rc = read_dgram(s, buf, sizeof(buf), &m);
+				const uint8_t *msg = NULL;
+				const int rc = next_msg(s, &msg, &m);
 				if (rc == PRIMO_ECLOSED || rc == PRIMO_EIO ||
-				    (rc == 0 && m >= SIMBUS_HDR_SIZE && buf[0] == SIMBUS_MSG_BYE)) {
+				    (rc == 0 && m >= SIMBUS_HDR_SIZE && msg[0] == SIMBUS_MSG_BYE)) {
 					break;
 				}
 				if (rc == 0) {
@@ -376,6 +517,7 @@ static void sb_close(hal_can_chan_t *ch)
 static const struct hal_can_ops sb_ops = {
 	.name = "simbus",
 	.send = sb_send,
+	.send_batch = sb_send_batch,
 	.recv = sb_recv,
 	.close = sb_close,
 	.set_filters = sb_set_filters,
@@ -419,6 +561,7 @@ static int await_welcome(struct hal_can_simbus *s, char *msg, size_t msg_size, c
 			if ((buf[2] != 16u && buf[2] != SIMBUS_WELCOME_LEN) || n != SIMBUS_HDR_SIZE + buf[2]) {
 				return fail(s, msg, msg_size, path, "malformed WELCOME from the hub", 0);
 			}
+			s->batch = (buf[1] & SIMBUS_WELCOME_BATCH) != 0u;
 			s->client_index = simbus_get_u32(buf + 4);
 			s->bitrate = simbus_get_u32(buf + SIMBUS_HDR_SIZE);
 			s->dbitrate = simbus_get_u32(buf + SIMBUS_HDR_SIZE + 4);
@@ -445,6 +588,14 @@ static int await_welcome(struct hal_can_simbus *s, char *msg, size_t msg_size, c
 		(void)poll(&p, 1, ms);
 	}
 	return fail(s, msg, msg_size, path, "no WELCOME from the hub", 0);
+}
+
+/* PRIMO_SIMBUS_BATCH=0 in the environment: no BATCH messages (one datagram
+ * per message, as a client before them), for comparisons and tests. */
+static bool no_batch(void)
+{
+	const char *v = getenv("PRIMO_SIMBUS_BATCH");
+	return v != NULL && strcmp(v, "0") == 0;
 }
 
 int hal_can_simbus_open(hal_can_chan_t *ch, const char *path, const hal_can_config_t *cfg,
@@ -478,8 +629,9 @@ int hal_can_simbus_open(hal_can_chan_t *ch, const char *path, const hal_can_conf
 		nlen = SIMBUS_MAX_NAME;
 	}
 	uint8_t buf[SIMBUS_HDR_SIZE + SIMBUS_MAX_NAME];
-	const int n = simbus_wire_encode(buf, sizeof(buf), SIMBUS_MSG_HELLO,
-	                                 cfg->recv_own ? SIMBUS_HELLO_RECV_OWN : 0u, SIMBUS_VERSION, 0,
+	const uint8_t hflags = (uint8_t)((cfg->recv_own ? SIMBUS_HELLO_RECV_OWN : 0u) |
+	                                 (no_batch() ? 0u : SIMBUS_HELLO_BATCH));
+	const int n = simbus_wire_encode(buf, sizeof(buf), SIMBUS_MSG_HELLO, hflags, SIMBUS_VERSION, 0,
 	                                 name, nlen);
 	const int64_t deadline = hal_linux_mono_us() + 1000 * (int64_t)HAL_CAN_SIMBUS_HELLO_TIMEOUT_MS;
 	const int hr = send_dgram(s, buf, (size_t)n, deadline, false);

@@ -497,23 +497,31 @@ static void trace_line(FILE *f, const app_trace_t *t, double cycle_s, bool mp)
 	fputc('\n', f);
 }
 
-/* sends a step's frames; a frame the HAL refuses is counted and reported */
+/* sends a step's frames, all at once (hal_can_send_batch: one datagram on
+ * simbus); a frame the HAL refuses is counted and reported, the rest go on */
 static int send_all(io_t *io, const co_txq_t *tx, uint64_t now_us)
 {
+	static hal_can_frame_t h[sizeof tx->f / sizeof tx->f[0]];
 	for (uint16_t i = 0; i < tx->n; i++) {
-		hal_can_frame_t h;
-		to_hal(&tx->f[i], &h, now_us);
-		h.ts_ns = 0;
-		int rc = hal_can_send(&io->ch, &h, 100000);
-		if (rc) {
-			io->send_fail++;
-			fprintf(stderr, PROG ": send of 0x%03" PRIX32 " failed: %s\n", h.id, primo_strerror(rc));
-			if (rc == PRIMO_ECLOSED || rc == PRIMO_EIO)
-				return rc;
-			continue;
+		to_hal(&tx->f[i], &h[i], now_us);
+		h[i].ts_ns = 0;
+	}
+	size_t i = 0;
+	for (uint32_t guard = 0; i < tx->n && guard <= tx->n; guard++) {
+		size_t sent = 0;
+		const int rc = hal_can_send_batch(&io->ch, &h[i], tx->n - i, 100000, &sent);
+		for (size_t k = 0; k < sent; k++) {
+			io->frames_tx++;
+			log_frame(io, &tx->f[i + k], "tx", now_us);
 		}
-		io->frames_tx++;
-		log_frame(io, &tx->f[i], "tx", now_us);
+		i += sent;
+		if (rc == 0)
+			break;
+		io->send_fail++;
+		fprintf(stderr, PROG ": send of 0x%03" PRIX32 " failed: %s\n", h[i].id, primo_strerror(rc));
+		if (rc == PRIMO_ECLOSED || rc == PRIMO_EIO)
+			return rc;
+		i++; /* refused: counted, the next ones still go */
 	}
 	return 0;
 }

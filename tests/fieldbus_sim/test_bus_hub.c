@@ -577,6 +577,120 @@ static void test_bus_off(void **state)
 }
 
 /* Each kind of garbage drops only its sender. */
+/* BATCH (negotiated in HELLO): a client's batch of TX frames is read in one
+ * datagram; a batch client gets what one round made visible in one BATCH,
+ * a plain client the same frames one datagram each; malformed batches and a
+ * batch from a client that did not ask for them drop the client. */
+static void test_batch(void **state)
+{
+	(void)state;
+	hub_start(NULL);
+	raw_client_t a, b, c;
+	join(&a, "a", SIMBUS_HELLO_BATCH);
+	assert_int_equal(a.buf[0], SIMBUS_MSG_WELCOME);
+	assert_int_equal(a.buf[1], SIMBUS_WELCOME_BATCH);
+	join(&b, "b", SIMBUS_HELLO_BATCH);
+	join(&c, "c", 0);
+	assert_int_equal(c.buf[1], 0);
+	hal_can_frame_t fr[6] = {
+	    mk(0x101, 0, 8, 1),
+	    mk(0x102, HAL_CAN_FLAG_FD | HAL_CAN_FLAG_BRS, 64, 2),
+	    mk(0x103, HAL_CAN_FLAG_RTR, 4, 0),
+	    mk(0x1ABCDEF0u, HAL_CAN_FLAG_EFF, 3, 4),
+	    mk(0x105, 0, 0, 0),
+	    mk(0x106, HAL_CAN_FLAG_FD, 12, 6),
+	};
+	uint8_t batch[SIMBUS_MAX_BATCH];
+	size_t used = simbus_batch_begin(batch);
+	for (int i = 0; i < 6; i++) {
+		uint8_t m[SIMBUS_MAX_MSG];
+		const int n = simbus_wire_encode_frame(m, sizeof(m), SIMBUS_MSG_TX, &fr[i]);
+		assert_true(n > 0);
+		assert_int_equal(simbus_batch_add(batch, sizeof(batch), &used, m, (size_t)n), 0);
+	}
+	assert_int_equal(raw_send_bytes(&a, batch, used), 0);
+	/* b: one BATCH with the six frames, in a's order (one node's queue is a
+	 * FIFO), timestamps increasing */
+	simbus_msg_t m;
+	assert_int_equal(raw_recv(&b, &m, T_MS), 0);
+	assert_int_equal(m.type, SIMBUS_MSG_BATCH);
+	assert_int_equal(m.len, 6);
+	const uint32_t order[6] = {0x101, 0x102, 0x103, 0x1ABCDEF0u, 0x105, 0x106};
+	const int src[6] = {0, 1, 2, 3, 4, 5};
+	size_t off = 0;
+	uint32_t k = 0;
+	const uint8_t *p = NULL;
+	size_t plen = 0;
+	uint64_t last_ts = 0;
+	for (int i = 0; i < 6; i++) {
+		assert_int_equal(simbus_batch_next(b.buf, SIMBUS_HDR_SIZE + m.payload_len, &off, &k, &p,
+		                                   &plen, NULL),
+		                 1);
+		simbus_msg_t im;
+		assert_int_equal(simbus_wire_decode(p, plen, &im, NULL), 0);
+		assert_int_equal(im.type, SIMBUS_MSG_RX);
+		hal_can_frame_t g;
+		assert_int_equal(simbus_wire_to_frame(&im, &g), 0);
+		assert_int_equal(g.id, order[i]);
+		assert_int_equal(g.flags, fr[src[i]].flags);
+		assert_int_equal(g.len, fr[src[i]].len);
+		if ((g.flags & HAL_CAN_FLAG_RTR) == 0u) {
+			assert_memory_equal(g.data, fr[src[i]].data, g.len);
+		}
+		assert_true(g.ts_ns > last_ts);
+		last_ts = g.ts_ns;
+	}
+	assert_int_equal(simbus_batch_next(b.buf, SIMBUS_HDR_SIZE + m.payload_len, &off, &k, &p, &plen,
+	                                   NULL),
+	                 0);
+	/* c: the same frames, one RX datagram each */
+	for (int i = 0; i < 6; i++) {
+		expect_frame(&c, order[i], NULL);
+	}
+	expect_nothing(&a); /* not to the sender */
+	/* a lone TX from a batch client still works, and arrives alone */
+	hal_can_frame_t one = mk(0x110, 0, 2, 9);
+	assert_int_equal(raw_send_frame(&a, &one), 0);
+	assert_int_equal(raw_recv(&b, &m, T_MS), 0);
+	assert_int_equal(m.type, SIMBUS_MSG_RX);
+	assert_int_equal(m.id, 0x110);
+	expect_frame(&c, 0x110, NULL);
+	/* malformed: from a plain client; a non-TX message inside; a count
+	 * that does not match; 33 frames; an empty batch */
+	uint8_t bad[5][SIMBUS_MAX_BATCH];
+	size_t badn[5];
+	uint8_t tx[SIMBUS_MAX_MSG];
+	const int txn = simbus_wire_encode_frame(tx, sizeof(tx), SIMBUS_MSG_TX, &one);
+	uint8_t adv[SIMBUS_MAX_MSG];
+	uint8_t t8[8] = {0};
+	const int advn = simbus_wire_encode(adv, sizeof(adv), SIMBUS_MSG_ADVANCE, 0, 0, 0, t8, 8);
+	for (int i = 0; i < 5; i++) {
+		badn[i] = simbus_batch_begin(bad[i]);
+	}
+	simbus_batch_add(bad[0], sizeof(bad[0]), &badn[0], tx, (size_t)txn);
+	simbus_batch_add(bad[1], sizeof(bad[1]), &badn[1], tx, (size_t)txn);
+	simbus_batch_add(bad[1], sizeof(bad[1]), &badn[1], adv, (size_t)advn);
+	simbus_batch_add(bad[2], sizeof(bad[2]), &badn[2], tx, (size_t)txn);
+	bad[2][2] = 2;
+	for (int i = 0; i < 33; i++) {
+		simbus_batch_add(bad[3], sizeof(bad[3]), &badn[3], tx, (size_t)txn);
+	}
+	for (int i = 0; i < 5; i++) {
+		raw_client_t g;
+		join(&g, "garbler", i == 0 ? 0 : SIMBUS_HELLO_BATCH);
+		assert_int_equal(raw_send_bytes(&g, bad[i], badn[i]), 0);
+		assert_true(raw_wait_closed(&g, T_MS));
+		raw_close(&g);
+	}
+	expect_nothing(&c); /* none of their frames went on the bus */
+	const char *js = stats(&c);
+	assert_int_equal(json_num(js, "malformed"), 5);
+	assert_int_equal(json_num(js, "in"), 1);
+	raw_close(&a);
+	raw_close(&b);
+	raw_close(&c);
+}
+
 static void test_garbage(void **state)
 {
 	(void)state;
@@ -1308,6 +1422,7 @@ int main(int argc, char **argv)
 	    cmocka_unit_test_teardown(test_corrupt_retransmit, hub_stop),
 	    cmocka_unit_test_teardown(test_bus_off, hub_stop),
 	    cmocka_unit_test_teardown(test_garbage, hub_stop),
+	    cmocka_unit_test_teardown(test_batch, hub_stop),
 	    cmocka_unit_test_teardown(test_queue_overflow, hub_stop),
 	    cmocka_unit_test_teardown(test_log, hub_stop),
 	    cmocka_unit_test_teardown(test_babble, hub_stop),

@@ -253,6 +253,50 @@ static void test_ordering(void **state)
 	}
 }
 
+/* hal_can_send_batch: the frames in order as single sends would put them,
+ * stopping at an invalid one (*sent = those before it, all delivered); on
+ * simbus more than one datagram (32 frames each). */
+static void test_send_batch(void **state)
+{
+	(void)state;
+	enum { N = 70, BAD = 45 };
+	static hal_can_frame_t fr[N];
+	for (uint32_t i = 0; i < N; i++) {
+		switch (i % 4u) {
+		case 0: fr[i] = mk(0x200u + i, 0, (uint8_t)(i % 9u), (uint8_t)i); break;
+		case 1: fr[i] = mk(0x300u + i, HAL_CAN_FLAG_FD | HAL_CAN_FLAG_BRS, 64, (uint8_t)i); break;
+		case 2: fr[i] = mk(0x400u + i, HAL_CAN_FLAG_RTR, 3, 0); break;
+		default: fr[i] = mk(0x1000000u + i, HAL_CAN_FLAG_EFF, 8, (uint8_t)i); break;
+		}
+	}
+	fr[BAD] = mk(0x123u, 0, 9, 0); /* classic len 9: invalid */
+	size_t sent = 99;
+	assert_int_equal(hal_can_send_batch(&ch_a, fr, 0, TX_US, &sent), 0);
+	assert_int_equal(sent, 0);
+	assert_int_equal(hal_can_send_batch(&ch_a, fr, 1, TX_US, NULL), PRIMO_EINVAL);
+	assert_int_equal(hal_can_send_batch(&ch_a, fr, N, TX_US, &sent), PRIMO_EINVAL);
+	assert_int_equal(sent, BAD);
+	assert_int_equal(hal_can_send_batch(&ch_a, fr + BAD + 1, N - BAD - 1, TX_US, &sent), 0);
+	assert_int_equal(sent, N - BAD - 1);
+	for (uint32_t i = 0; i < N; i++) {
+		if (i == BAD) {
+			continue;
+		}
+		hal_can_frame_t g;
+		recv_ok(&ch_b, &g);
+		assert_frame_eq(&fr[i], &g);
+		recv_ok(&ch_w, &g);
+		assert_frame_eq(&fr[i], &g);
+	}
+	hal_can_frame_t g;
+	assert_int_equal(hal_can_recv(&ch_b, &g, 0), PRIMO_EAGAIN);
+	/* a closed channel */
+	hal_can_chan_t closed;
+	memset(&closed, 0, sizeof(closed));
+	assert_int_equal(hal_can_send_batch(&closed, fr, 1, 0, &sent), PRIMO_ECLOSED);
+	assert_int_equal(sent, 0);
+}
+
 static bool acc_12x_std(const hal_can_frame_t *f)
 {
 	return (f->flags & HAL_CAN_FLAG_EFF) == 0u && (f->id & 0x7F0u) == 0x120u;
@@ -493,6 +537,7 @@ int main(int argc, char **argv)
 		T(test_nonblocking_empty),
 		T(test_timeout_empty),
 		T(test_ordering),
+		T(test_send_batch),
 		T(test_filter_accepts_matching),
 		T(test_filter_eff_vs_std),
 		T(test_filter_replace_and_clear),

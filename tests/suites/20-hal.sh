@@ -45,6 +45,8 @@ fi
 
 echo "--- contract: simbus:$SOCK"
 "$contract" "simbus:$SOCK" || rc=1
+echo "--- contract: simbus:$SOCK without BATCH messages (PRIMO_SIMBUS_BATCH=0, a client before them)"
+PRIMO_SIMBUS_BATCH=0 "$contract" "simbus:$SOCK" || rc=1
 
 # primo-can over the hub: dump in the background, send, compare.
 cli_fail() {

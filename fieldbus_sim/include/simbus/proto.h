@@ -62,6 +62,23 @@
  *                     and closes the connection
  *   hub    -> BYE     the hub ends the session: id = SIMBUS_BYE_* reason
  *
+ * Batches (negotiated: a client sets SIMBUS_HELLO_BATCH in HELLO, a hub that
+ * supports them answers WELCOME with flags = SIMBUS_WELCOME_BATCH; without
+ * both, every message is a datagram of its own, as above):
+ *   BATCH             header: type SIMBUS_MSG_BATCH, flags 0, len = number
+ *                     of messages n (1..255), id 0, ts_ns 0; then the n
+ *                     messages back to back, each one complete as it would
+ *                     be sent alone (16 + len bytes). The datagram is
+ *                     16 + the sum of their sizes, at most SIMBUS_MAX_BATCH.
+ *   client -> BATCH   only TX messages, at most SIMBUS_MAX_BATCH_TX of them;
+ *                     anything else inside (or a size that does not add up)
+ *                     is malformed. The hub reads a batch client only while
+ *                     its transmit queue has room for a whole batch.
+ *   hub    -> BATCH   any hub messages (RX, STATE, FLUSHED, DROPPED), in
+ *                     the order they would have been sent one by one: what
+ *                     one round of the hub made visible to this client.
+ *                     WELCOME, STATS and BYE are never batched.
+ *
  * Flow control (the receive side of every client):
  *   virtual clock: back-pressure. The bus waits (in bus time nothing
  *     happens) while any client's queue is full, so a reader that keeps up
@@ -88,6 +105,7 @@ enum simbus_msg_type {
 	SIMBUS_MSG_ADVANCE = 0x03,
 	SIMBUS_MSG_STATS_REQ = 0x04,
 	SIMBUS_MSG_FLUSH = 0x05,
+	SIMBUS_MSG_BATCH = 0x06, /* both directions, when negotiated */
 	SIMBUS_MSG_BYE = 0x0F,
 	SIMBUS_MSG_WELCOME = 0x81,
 	SIMBUS_MSG_RX = 0x82,
@@ -112,5 +130,12 @@ enum simbus_bye_reason {
 
 /* HELLO flags */
 #define SIMBUS_HELLO_RECV_OWN 0x01u /* echo this client's own frames as RX */
+#define SIMBUS_HELLO_BATCH 0x02u    /* the client reads and sends BATCH messages */
+
+/* WELCOME flags */
+#define SIMBUS_WELCOME_BATCH 0x02u /* the hub sends and reads BATCH messages */
+
+#define SIMBUS_MAX_BATCH 8192u   /* largest BATCH datagram, header included */
+#define SIMBUS_MAX_BATCH_TX 32u  /* TX messages in one client BATCH */
 
 #endif /* SIMBUS_PROTO_H */

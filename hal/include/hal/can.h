@@ -104,6 +104,9 @@ struct hal_can_ops {
 	const char *name;
 	int (*send)(struct hal_can_chan *ch, const hal_can_frame_t *f, int32_t timeout_us);
 	int (*recv)(struct hal_can_chan *ch, hal_can_frame_t *f, int32_t timeout_us);
+	/* optional: n valid frames at once; *sent = how many were accepted */
+	int (*send_batch)(struct hal_can_chan *ch, const hal_can_frame_t *f, size_t n,
+	                  int32_t timeout_us, size_t *sent);
 	void (*close)(struct hal_can_chan *ch);
 	int (*set_filters)(struct hal_can_chan *ch, const hal_can_filter_t *flt, size_t n);
 	int (*get_status)(struct hal_can_chan *ch, hal_can_status_t *st);
@@ -145,6 +148,20 @@ int hal_can_spec_check(const char *spec, char *msg, size_t msg_size);
  * (no room), PRIMO_EBUSOFF, PRIMO_ECLOSED, PRIMO_EIO */
 int hal_can_send(hal_can_chan_t *ch, const hal_can_frame_t *f, int32_t timeout_us);
 
+/*
+ * Sends the n frames f[0..n) in order, as n hal_can_send() calls would, at
+ * fewer system calls where the backend can (simbus: one datagram per 32
+ * frames). Stops at the first frame it cannot send: *sent (not NULL) =
+ * the frames accepted before it, each of them delivered or reported lost
+ * like any sent frame (nothing is held back: on return they have left this
+ * process). timeout_us applies to each datagram.
+ * @retval 0             all n accepted (*sent == n)
+ * @retval PRIMO_EINVAL  f[*sent] is not a valid frame (or f/sent NULL)
+ * @retval else          as hal_can_send() for f[*sent]
+ */
+int hal_can_send_batch(hal_can_chan_t *ch, const hal_can_frame_t *f, size_t n, int32_t timeout_us,
+                       size_t *sent);
+
 /* @retval 0 (frame in *f), PRIMO_EAGAIN (non-blocking, none),
  * PRIMO_ETIMEDOUT, PRIMO_ECLOSED, PRIMO_EIO */
 int hal_can_recv(hal_can_chan_t *ch, hal_can_frame_t *f, int32_t timeout_us);
@@ -156,7 +173,10 @@ int hal_can_set_filters(hal_can_chan_t *ch, const hal_can_filter_t *flt, size_t 
 /* @retval 0, PRIMO_ENOTSUP, PRIMO_EIO */
 int hal_can_get_status(hal_can_chan_t *ch, hal_can_status_t *st);
 
-/* Pollable file descriptor of the channel, or PRIMO_ENOTSUP. */
+/* Pollable file descriptor of the channel, or PRIMO_ENOTSUP. Call
+ * hal_can_recv() until PRIMO_EAGAIN before waiting on it: frames already
+ * read from it (simbus: the rest of a batch, those kept by flush) wait in
+ * the channel, not in the fd. */
 int hal_can_get_fd(const hal_can_chan_t *ch);
 
 /*

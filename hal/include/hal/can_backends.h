@@ -13,6 +13,7 @@
 #define HAL_CAN_SIMBUS_HELLO_TIMEOUT_MS 3000 /* WELCOME must come within this */
 #define HAL_CAN_SIMBUS_BYE_TIMEOUT_MS 5000   /* close: longest wait for the hub's BYE */
 #define HAL_CAN_SIMBUS_PEND 32u /* frames received while flush waits, kept for recv */
+#define HAL_CAN_SIMBUS_BATCH 8192u /* one BATCH datagram from the hub (SIMBUS_MAX_BATCH) */
 
 /* Linux SocketCAN raw socket ("socketcan:IFNAME"). Bus state and error
  * counters come from the error frames the kernel delivers. */
@@ -41,6 +42,12 @@ struct hal_can_simbus {
 	hal_can_frame_t pend[HAL_CAN_SIMBUS_PEND];
 	uint8_t n_filters;
 	hal_can_filter_t filters[HAL_CAN_MAX_FILTERS];
+	bool batch;            /* negotiated: the hub sends and reads BATCH messages */
+	uint16_t rxb_len;      /* the last datagram read (a BATCH), its size */
+	uint16_t rxb_off;      /* where its next message begins */
+	uint32_t rxb_k;        /* messages of it taken so far */
+	uint32_t rxb_n;        /* messages in it; rxb_k == rxb_n: nothing buffered */
+	uint8_t rxb[HAL_CAN_SIMBUS_BATCH];
 };
 
 /* In-memory bus ("loopback:N"). The rings live in the bus instances of
