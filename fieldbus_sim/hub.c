@@ -262,6 +262,16 @@ static void drop_client(hub_t *h, uint32_t i, const char *why, bool counted)
 
 /* ---- frames to clients ---- */
 
+/* Writes the log lines of this round (whole lines, one write). */
+static void log_flush(hub_t *h)
+{
+	if (h->log != NULL && h->log_used > 0u) {
+		(void)fwrite(h->logbuf, 1, h->log_used, h->log);
+		(void)fflush(h->log);
+	}
+	h->log_used = 0;
+}
+
 static void log_frame(hub_t *h, const hal_can_frame_t *f)
 {
 	if (h->log == NULL) {
@@ -272,10 +282,15 @@ static void log_frame(hub_t *h, const hal_can_frame_t *f)
 	g.ts_ns += h->cfg.epoch_ns;
 	const int n = hal_can_text_format_log(line, sizeof(line) - 1u, &g, HUB_LOG_IFACE);
 	if (n > 0) {
-		/* The log is line-buffered: each line reaches the file whole, at
-		 * once (tail -f, a SIGKILL keeps every frame logged). */
+		/* Lines collect in logbuf and are written whole at the end of the
+		 * round, before the clients are sent its frames (flush_round): a
+		 * SIGKILL keeps every frame a client has seen. */
 		line[n] = '\n';
-		(void)fwrite(line, 1, (size_t)n + 1u, h->log);
+		if (h->log_used + (size_t)n + 1u > sizeof(h->logbuf)) {
+			log_flush(h);
+		}
+		memcpy(h->logbuf + h->log_used, line, (size_t)n + 1u);
+		h->log_used += (uint32_t)n + 1u;
 	}
 }
 
@@ -1279,7 +1294,7 @@ int hub_init(hub_t *h, const hub_cfg_t *cfg)
 			hub_fini(h);
 			return PRIMO_EIO;
 		}
-		(void)setvbuf(h->log, NULL, _IOFBF, 1u << 16); /* flushed every round */
+		(void)setvbuf(h->log, NULL, _IONBF, 0); /* whole lines from logbuf, once a round */
 	}
 	if (cfg->bridge_spec != NULL) {
 		const hal_can_config_t cc = {cfg->bridge_spec, "primo-bus", false};
@@ -1324,9 +1339,7 @@ static bool out_waiting(const hub_t *h)
 static void flush_round(hub_t *h)
 {
 	for (uint32_t step = 0; step < HUB_MAX_STEPS; step++) {
-		if (h->log != NULL) {
-			(void)fflush(h->log);
-		}
+		log_flush(h);
 		for (uint32_t i = 0; i < HUB_MAX_CLIENTS; i++) {
 			hub_node_t *c = &h->node[i];
 			if (c->st != HUB_FREE && c->fd >= 0 && c->out_count > 0u) {
@@ -1473,6 +1486,7 @@ void hub_fini(hub_t *h)
 		h->bridge_open = false;
 	}
 	if (h->log != NULL) {
+		log_flush(h);
 		fclose(h->log);
 		h->log = NULL;
 	}

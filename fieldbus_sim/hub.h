@@ -145,6 +145,9 @@ typedef struct hub {
 	/* bridge */
 	bool bridge_open;
 	hal_can_chan_t bridge;
+	/* log lines of this round, written whole at its end */
+	char logbuf[1u << 16];
+	uint32_t log_used;
 	/* scratch */
 	uint8_t batch_buf[SIMBUS_MAX_BATCH];     /* a BATCH being sent */
 	uint8_t batch_in[SIMBUS_MAX_BATCH + 1u]; /* a datagram read from a client */

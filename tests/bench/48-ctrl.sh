@@ -16,17 +16,23 @@ moves=tools/moves/demo.moves
 out=$(mktemp -d /tmp/primo-bench-ctrl.XXXXXX)
 trap 'rm -rf "$out"' EXIT
 
-for run in fd:1000 classic:4000; do
-	p=${run%%:*} c=${run##*:}
+# nb: the simbus clients without BATCH messages (PRIMO_SIMBUS_BATCH=0: one
+# datagram per frame, as before them), for the comparison
+for run in fd:1000 classic:4000 fd:1000:nb classic:4000:nb; do
+	IFS=: read -r p c nb <<<"$run"
 	t0=$(date +%s.%N)
-	tools/cell.sh --moves "$moves" --profile "$p" --cycle-us "$c" --out "$out/$p" >/dev/null 2>&1 ||
-		{ echo "48-ctrl: the $p cell run failed"; cat "$out/$p/ctrl.out"; exit 1; }
+	PRIMO_SIMBUS_BATCH=${nb:+0} tools/cell.sh --moves "$moves" --profile "$p" --cycle-us "$c" \
+		--out "$out/$p$nb" >/dev/null 2>&1 ||
+		{ echo "48-ctrl: the $p cell run failed"; cat "$out/$p$nb/ctrl.out"; exit 1; }
 	t1=$(date +%s.%N)
-	cycles=$(sed -n 's/^primo-ctrl: \([0-9]*\) cycles,.*/\1/p' "$out/$p/ctrl.out" | tail -1)
-	awk -v a="$t0" -v b="$t1" -v n="$cycles" -v c="$c" -v p="$p" 'BEGIN {
+	cycles=$(sed -n 's/^primo-ctrl: \([0-9]*\) cycles,.*/\1/p' "$out/$p$nb/ctrl.out" | tail -1)
+	awk -v a="$t0" -v b="$t1" -v n="$cycles" -v c="$c" -v p="$p" -v nb="${nb:+, without BATCH messages}" 'BEGIN {
 		s = n * c * 1e-6; w = b - a
-		printf "cell in lockstep, %s profile, %d us cycle (bus + plant at 2 kHz physics + controller, start-up included): %.2f s simulated in %.2f s wall = %.1fx real time\n", p, c, s, w, s / w }'
-	grep "bus load" "$out/$p/ctrl.out"
+		printf "cell in lockstep, %s profile, %d us cycle%s (bus + plant at 2 kHz physics + controller, start-up included): %.2f s simulated in %.2f s wall = %.1fx real time\n", p, c, nb, s, w, s / w }'
+	[ -z "$nb" ] && grep "bus load" "$out/$p/ctrl.out"
+	[ -n "$nb" ] && { cmp -s "$out/$p/ctrl.log" "$out/$p$nb/ctrl.log" &&
+		echo "  the controller's log is byte-identical with and without batches" ||
+		echo "  the controller's log DIFFERS with and without batches"; }
 done
 
 echo "cycle compute, replayed from the fd run's log (best of 3):"
