@@ -12,6 +12,12 @@
  * arrive meanwhile are kept for recv). close: BYE, wait (bounded) for the
  * hub's BYE, which comes once the frames this client queued are on the bus,
  * then close the socket.
+ *
+ * BATCH messages (asked for in HELLO unless PRIMO_SIMBUS_BATCH=0, used when
+ * the hub's WELCOME agrees): a BATCH from the hub is kept in rxb and walked
+ * message by message, so recv costs no system call while it has frames left
+ * (callers drain recv to PRIMO_EAGAIN before polling the fd); send_batch
+ * puts up to SIMBUS_MAX_BATCH_TX frames in one datagram and keeps nothing.
  */
 #include <errno.h>
 #include <poll.h>
