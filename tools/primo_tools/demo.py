@@ -27,47 +27,35 @@ above and from the side). Exit status 0 when every check holds.
 from __future__ import annotations
 
 import argparse
-import csv
 import math
-import re
 import sys
 from pathlib import Path
 
-#: joint limits primo-ctrl plans with (firmware/app/app.c, app_cfg_default)
-VMAX = [1.0, 1.0, 1.2, 1.5, 1.5, 2.0]
-AMAX = [3.0, 3.0, 3.0, 4.0, 4.0, 4.0]
-JMAX = [30.0, 30.0, 30.0, 40.0, 40.0, 40.0]
-#: rounding of the finite differences of exact samples
-TOL = 1.01
+from . import runlog
+from .runlog import TOL
 
 
 class Run:
     def __init__(self, path: Path):
         self.path = path
         self.name = path.name
-        rows = list(csv.DictReader(open(path / "trace.csv")))
-        if len(rows) < 10:
-            raise ValueError(f"{path}/trace.csv: only {len(rows)} cycles")
-        self.rows = rows
-        self.t = [float(r["t_s"]) for r in rows]
+        tr = runlog.Trace(path / "trace.csv")
+        if len(tr) < 10:
+            raise ValueError(f"{path}/trace.csv: only {len(tr)} cycles")
+        self.t = tr.col("t_s")
         self.dt = self.t[1] - self.t[0]
-        self.q = [[float(r[f"q{j}"]) for j in range(1, 7)] for r in rows]
-        self.qa = [[float(r[f"qa{j}"]) for j in range(1, 7)] for r in rows]
-        self.x = [[float(r[k]) for k in ("x", "y", "z")] for r in rows]
-        self.move = [int(r["move"]) for r in rows]
-        self.cart = [r["cart"] == "1" for r in rows]
-        self.state = [r["state"] for r in rows]
-        self.switch = [k for k, r in enumerate(rows) if r["switched"] == "1"]
+        self.q = tr.cols("q")
+        self.qa = tr.cols("qa")
+        self.x = [list(v) for v in zip(tr.col("x"), tr.col("y"), tr.col("z"))]
+        self.move = [int(m) for m in tr.col("move")]
+        self.cart = [c == "1" for c in tr.text("cart")]
+        self.state = tr.text("state")
+        self.switch = [k for k, s in enumerate(tr.text("switched")) if s == "1"]
         self.out = (path / "ctrl.out").read_text() if (path / "ctrl.out").exists() else ""
-        self.profile = "fd" if " fd profile" in self.out else "classic"
+        self.profile = runlog.profile_of(self.out)
 
     def diffs(self, j: int):
-        dt = self.dt
-        p = [q[j] for q in self.q]
-        v = [(p[k + 1] - p[k]) / dt for k in range(len(p) - 1)]
-        a = [(v[k + 1] - v[k]) / dt for k in range(len(v) - 1)]
-        jk = [(a[k + 1] - a[k]) / dt for k in range(len(a) - 1)]
-        return v, a, jk
+        return runlog.diffs([q[j] for q in self.q], self.dt)
 
 
 def parse_moves(path: Path):
@@ -88,29 +76,16 @@ def check(run: Run, moves) -> list[str]:
     say(f"\n== {run.name}: {run.profile} profile, cycle {run.dt * 1e3:g} ms, {n} cycles "
         f"({n * run.dt:.2f} s), {len(run.switch)} move starts")
     # limits over the whole run
-    worst = []
-    for j in range(6):
-        v, a, jk = run.diffs(j)
-        for name, xs, lim in (("velocity", v, VMAX[j]), ("acceleration", a, AMAX[j]), ("jerk", jk, JMAX[j])):
-            peak = max(abs(x) for x in xs)
-            worst.append(peak / lim)
-            if peak > lim * TOL:
-                k = max(range(len(xs)), key=lambda i: abs(xs[i]))
-                bad.append(f"joint {j + 1}: commanded {name} {peak:.4g} beyond its limit {lim} at t = {run.t[k]:.3f} s")
+    bad, worst, _ = runlog.joint_limits(run.q, run.t, run.dt)
     say(f"joint set-points within v/a/j limits: {'yes' if not bad else 'NO'} "
-        f"(peak {100 * max(worst):.1f} % of a limit)")
+        f"(peak {100 * worst:.1f} % of a limit)")
     # the switches mid-motion
     sw_lines = []
     for k in run.switch:
         m = run.move[k]
         if m <= 0 or m >= len(moves) or not moves[m]["after"] or k < 3 or k + 2 >= n:
             continue
-        dv = da = 0.0
-        for j in range(6):
-            v, a, _ = run.diffs(j)
-            dvj = abs(v[k] - v[k - 1]) / (AMAX[j] * run.dt)
-            daj = abs(a[k - 1] - a[k - 2]) / (JMAX[j] * run.dt)
-            dv, da = max(dv, dvj), max(da, daj)
+        dv, da, _, _ = runlog.joint_switch(run.q, run.dt, k)
         kind = {(False, False): "joint -> joint", (True, True): "task -> task",
                 (True, False): "task -> joint", (False, True): "joint -> task"}[(run.cart[k - 1], run.cart[k + 1])]
         sw_lines.append(f"  t = {run.t[k]:7.3f} s  move {m + 1} ({kind:14s}) |dv|/(amax Tc) = {dv:.3f}  "
@@ -121,8 +96,7 @@ def check(run: Run, moves) -> list[str]:
     for line in sw_lines:
         say(line)
     # the working counter
-    m = re.search(r"TPDOs missing (\d+)", run.out)
-    missing = int(m.group(1)) if m else -1
+    missing = runlog.tpdo_missing(run.out)
     say(f"working counter: TPDOs missing {missing}")
     if missing != 0:
         bad.append(f"TPDOs missing: {missing}")
@@ -157,8 +131,8 @@ def check(run: Run, moves) -> list[str]:
             say(f"Cartesian move {i + 1} from rest: largest distance from the straight line {1e6 * dev:.1f} um")
             if dev > 1e-4:
                 bad.append(f"Cartesian move {i + 1} leaves its straight line by {1e3 * dev:.3f} mm")
-    m = re.search(r"bus load ([0-9.]+) %", run.out)
-    say(f"bus load: {m.group(1) + ' %' if m else 'not measured'}")
+    load = runlog.bus_load(run.out)
+    say(f"bus load: {f'{load:g} %' if load is not None else 'not measured'}")
     for b in bad:
         say("  FAILED: " + b)
     return bad
@@ -176,12 +150,8 @@ def dist_to_line(p, a, b):
 
 
 def plot(run: Run, out: Path) -> list[Path]:
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib not installed: no plots")
+    plt = runlog.pyplot()
+    if plt is None:
         return []
     t = run.t
     fig, axes = plt.subplots(4, 1, figsize=(11, 11), sharex=True)
@@ -192,26 +162,13 @@ def plot(run: Run, out: Path) -> list[Path]:
         axes[1].plot(t[1:], v, color=line.get_color())
         axes[2].plot(t[2:], a, color=line.get_color())
         axes[3].plot(t[3:], jk, color=line.get_color(), linewidth=0.8)
-    for k in run.switch:
-        for ax in axes:
-            ax.axvline(t[k], color="k", linestyle="--" if run.move[k] > 0 else ":", linewidth=0.7)
+    runlog.mark_switches(axes, [t[k] for k in run.switch],
+                         linestyles=["--" if run.move[k] > 0 else ":" for k in run.switch])
     labels = ["position (rad)\ncommanded, measured (dotted)", "velocity (rad/s)", "acceleration (rad/s²)", "jerk (rad/s³)"]
     for ax, lab in zip(axes, labels):
         ax.set_ylabel(lab)
         ax.grid(True, alpha=0.3)
-    for k in range(len(run.t)):
-        pass
-    spans = []
-    k0 = None
-    for k, c in enumerate(run.cart + [False]):
-        if c and k0 is None:
-            k0 = k
-        elif not c and k0 is not None:
-            spans.append((t[k0], t[min(k, len(t) - 1)]))
-            k0 = None
-    for a, b in spans:
-        for ax in axes:
-            ax.axvspan(a, b, color="tab:blue", alpha=0.06)
+    runlog.shade(axes, t, run.cart, {True: "tab:blue"}, alpha=0.06)
     axes[0].legend(ncol=6, fontsize="small", loc="upper right")
     axes[3].set_xlabel("time (s) — dashed: a move starts (shaded: task space, the OTG on x y z + rotation)")
     fig.suptitle(f"primo-ctrl, {run.profile} profile, {run.dt * 1e3:g} ms cycle: joint set-points sent to the six "
@@ -255,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         moves = parse_moves(Path(args.moves))
         runs = [Run(Path(r)) for r in args.runs]
-    except (OSError, ValueError, KeyError) as e:
+    except (OSError, ValueError) as e:
         print(f"demo: {e}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else Path(args.runs[0]).parent
