@@ -63,6 +63,7 @@ class Trace:
         self.rows, self.lines = rows, lines
         self.index = {h: i for i, h in enumerate(self.header)}
         self._num: dict[str, list[float]] = {}
+        self._columns: list[tuple[str, ...]] | None = None
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -70,22 +71,29 @@ class Trace:
     def has(self, name: str) -> bool:
         return name in self.index
 
+    def _raw(self, name: str) -> tuple[str, ...]:
+        if self._columns is None:
+            self._columns = list(zip(*self.rows)) if self.rows else [() for _ in self.header]
+        return self._columns[self.index[name]]
+
     def text(self, name: str) -> list[str]:
-        i = self.index[name]
-        return [r[i].strip() for r in self.rows]
+        return [v.strip() for v in self._raw(name)]
 
     def col(self, name: str) -> list[float]:
         hit = self._num.get(name)
         if hit is not None:
             return hit
-        i = self.index[name]
-        out = []
-        for n, r in enumerate(self.rows):
-            s = r[i].strip()
-            try:
-                out.append(float(s))
-            except ValueError:
-                raise TraceError(f"{self.path}:{self.lines[n]}: column {name}: expected a number, got '{s}'") from None
+        raw = self._raw(name)
+        try:
+            out = list(map(float, raw))
+        except ValueError:
+            for n, v in enumerate(raw):
+                try:
+                    float(v)
+                except ValueError:
+                    raise TraceError(f"{self.path}:{self.lines[n]}: column {name}: expected a number, "
+                                     f"got '{v.strip()}'") from None
+            raise
         self._num[name] = out
         return out
 
