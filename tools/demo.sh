@@ -43,7 +43,7 @@ trap 'echo; echo "demo: interrupted"; exit 130' INT TERM
 
 # the MP nets and what each run must show (primo_tools.mpdemo --expect)
 MP_NETS=(tools/mp/three_switches.mp tools/mp/conveyor.mp)
-MP_EXPECT=(--expect three_switches=ctrl,new_frame,to_joint,force --expect conveyor=track,force)
+declare -A MP_EXPECT=([three_switches]=ctrl,new_frame,to_joint,force [conveyor]=track,force)
 MP_CELL=(--profile fd --cycle-us 1000)
 
 rc=0
@@ -56,35 +56,37 @@ if [ "$naive" = 0 ]; then
 	"$PY" -m primo_tools.demo --moves "$MOVES" --out "$out" "$out/fd" "$out/classic" || rc=1
 fi
 
-mp_runs=() naive_runs=() have_mp=1
+mp_runs=() naive_runs=() expect=()
 for net in "${MP_NETS[@]}"; do
-	[ -r "$net" ] || { have_mp=0; echo "demo: $net not found: the MP part of the demo is skipped"; }
-done
-if [ "$have_mp" = 1 ]; then
-	for net in "${MP_NETS[@]}"; do
-		name=$(basename "$net" .mp)
-		echo "=== MP net $net: tools/cell.sh --mp $net ${MP_CELL[*]}"
-		tools/cell.sh --mp "$net" "${MP_CELL[@]}" --out "$out/$name" || rc=1
-		mp_runs+=("$out/$name")
-		if [ "$naive" = 1 ]; then
-			echo "=== MP net $net, naive switching"
-			tools/cell.sh --mp "$net" "${MP_CELL[@]}" --ctrl-arg=--switching --ctrl-arg=naive \
-				--out "$out/naive/$name" || echo "demo: the naive run of $net failed (not counted)"
-			naive_runs+=("$out/naive/$name")
-		fi
-	done
-	"$PY" -m primo_tools.mpdemo --out "$out" "${MP_EXPECT[@]}" "${mp_runs[@]}" || rc=1
-	if [ "$naive" = 1 ]; then
-		"$PY" -m primo_tools.mpdemo --naive --out "$out/naive" "${MP_EXPECT[@]}" "${naive_runs[@]}" \
-			|| echo "demo: the naive runs' analysis failed (not counted)"
+	if [ ! -r "$net" ]; then
+		echo "demo: $net not found: that MP net is left out"
+		continue
 	fi
+	name=$(basename "$net" .mp)
+	echo "=== MP net $net: tools/cell.sh --mp $net ${MP_CELL[*]}"
+	tools/cell.sh --mp "$net" "${MP_CELL[@]}" --out "$out/$name" || rc=1
+	mp_runs+=("$out/$name")
+	[ -n "${MP_EXPECT[$name]:-}" ] && expect+=(--expect "$name=${MP_EXPECT[$name]}")
+	if [ "$naive" = 1 ]; then
+		echo "=== MP net $net, naive switching"
+		tools/cell.sh --mp "$net" "${MP_CELL[@]}" --ctrl-arg=--switching --ctrl-arg=naive \
+			--out "$out/naive/$name" || echo "demo: the naive run of $net failed (not counted)"
+		naive_runs+=("$out/naive/$name")
+	fi
+done
+if [ ${#mp_runs[@]} -gt 0 ]; then
+	"$PY" -m primo_tools.mpdemo --out "$out" "${expect[@]}" "${mp_runs[@]}" || rc=1
+fi
+if [ ${#naive_runs[@]} -gt 0 ]; then
+	"$PY" -m primo_tools.mpdemo --naive --out "$out/naive" "${expect[@]}" "${naive_runs[@]}" \
+		|| echo "demo: the naive runs' analysis failed (not counted)"
 fi
 echo
 if [ "$naive" = 0 ]; then
 	echo "demo: files in $out/ (fd/ and classic/: ctrl.log = the controller's candump -L log, replay with"
 	echo "      build/bin/primo-ctrl --replay $out/fd/ctrl.log --moves $MOVES --profile fd)"
 fi
-if [ "$have_mp" = 1 ]; then
+if [ ${#mp_runs[@]} -gt 0 ]; then
 	echo "demo: MP nets in $out/: ${mp_runs[*]##*/} (runs), summary.md, summary.csv, *-task.png, *-joint.png,"
 	echo "      *-force.png, *-path.png, *-switches.png${naive_runs:+; naive switching in $out/naive/ (*-switches.png: both at the switches)}"
 fi

@@ -742,10 +742,22 @@ def plot_switches(plt, run: MpRun, naive: MpRun | None, out: Path, window_s: flo
     ks = run.switches[:8]
     if not ks:
         return None
-    other = naive.switches if naive else []
+    # the naive run's switch of the same kind between the same MPs, in order
+    pair: dict[int, int] = {}
+    if naive:
+        used: set[int] = set()
+        for ka in ks:
+            key = (run.switch[ka], _mpname(run, ka - 1), _mpname(run, ka))
+            kb = next((k for k in naive.switches if k not in used
+                       and (naive.switch[k], _mpname(naive, k - 1), _mpname(naive, k)) == key), None)
+            if kb is not None:
+                used.add(kb)
+                pair[ka] = kb
     fig, axes = plt.subplots(3, len(ks), figsize=(3.1 * len(ks) + 1.2, 8.5), squeeze=False)
     for c, ka in enumerate(ks):
-        cases = [(run, ka, "-")] + ([(naive, other[c], "--")] if c < len(other) else [])
+        cases = [(run, ka, "-")] + ([(naive, pair[ka], "--")] if ka in pair else [])
+        normal_y: list[list[float]] = [[], [], []]
+        naive_peak = [0.0, 0.0, 0.0]
         for r, k, ls in cases:
             w = max(4, int(round(window_s / r.dt)))
             lo, hi = max(0, k - w), min(r.n, k + w)
@@ -756,9 +768,22 @@ def plot_switches(plt, run: MpRun, naive: MpRun | None, out: Path, window_s: flo
                 axes[0][c].plot(tt[1:], v, label=f"q{j + 1}" if ls == "-" else None, **kw)
                 axes[1][c].plot(tt[2:], a, **kw)
                 axes[2][c].plot(tt[3:], jk, **kw)
+                for row, ys in enumerate((v, a, jk)):
+                    if ls == "-":
+                        normal_y[row].append(ys)
+                    else:
+                        naive_peak[row] = max([naive_peak[row]] + [abs(y) for y in ys if math.isfinite(y)])
+        for row in range(3):
+            # the scale of primo's switching; the naive one's peaks are written out
+            _ylim(axes[row][c], normal_y[row], margin=0.6)
+            if ka in pair:
+                axes[row][c].text(0.02, 0.96, f"naive peak {naive_peak[row]:.3g}", transform=axes[row][c].transAxes,
+                                  fontsize="x-small", va="top")
         title = f"{run.switch[ka]} at {run.t[ka]:.3f} s\n{_mpname(run, ka - 1)} -> {_mpname(run, ka)}"
-        if c < len(other):
-            title += f"\n(naive: {naive.switch[other[c]]} at {naive.t[other[c]]:.3f} s)"
+        if ka in pair:
+            title += f"\n(naive: at {naive.t[pair[ka]]:.3f} s)"
+        elif naive:
+            title += "\n(no such switch in the naive run)"
         axes[0][c].set_title(title, fontsize="small")
         for r in range(3):
             axes[r][c].axvline(0, color="k", linewidth=0.7, linestyle="--")
@@ -848,13 +873,14 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as e:
         print(f"mpdemo: cannot create {out}: {e.strerror}", file=sys.stderr)
         return 2
-    failed = 0
+    failed = n_naive = 0
     items: dict[str, list[Item]] = {}
     files: list[Path] = []
     for r in runs:
         bad, items[r.name] = check(r, expect.get(r.name, set()))
         if bad and not r.naive:
             failed += 1
+        n_naive += len(bad) if r.naive else 0
         if not args.no_plots:
             files += plots(r, out)
     files = write_summary(out, runs, items) + files
@@ -862,8 +888,9 @@ def main(argv: list[str] | None = None) -> int:
     for f in files:
         print(f"mpdemo: wrote {f}")
     if args.naive:
-        print("mpdemo: naive switching: the violations above are expected")
-    print("mpdemo: every check holds" if not failed else f"mpdemo: {failed} run(s) FAILED their checks")
+        print(f"mpdemo: naive switching: {n_naive} violation(s), expected; they do not fail the exit status")
+    else:
+        print("mpdemo: every check holds" if not failed else f"mpdemo: {failed} run(s) FAILED their checks")
     return 1 if failed else 0
 
 
