@@ -123,7 +123,9 @@ class MpRun:
                                     f"{', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''}")
         n = len(tr)
         if n < 10:
-            raise runlog.TraceError(f"{tr.path}: only {n} cycles")
+            faults = [ln for ln in _read(self.path / "ctrl.out").splitlines() if "FAULT" in ln or "failed" in ln]
+            raise runlog.TraceError(f"{tr.path}: only {n} cycles: the run did not get going"
+                                    + (f" ({self.path / 'ctrl.out'}: {faults[0].strip()})" if faults else ""))
         self.n = n
         self.t = tr.col("t_s")
         self.dt = self.t[1] - self.t[0]
@@ -227,7 +229,7 @@ def switch_figures(run: MpRun, k: int) -> Item:
     task = run.space[k] != "joint"
     name = TASK_DOFS[d] if task else f"q{d + 1}"
     unit = ("m" if d < 3 else "rad") if task else "rad"
-    return _pair(base, dv, bv, da, ba, f"OTG-guided DOFs {''.join(_dofname(run, k, e) for e in pose)}, "
+    return _pair(base, dv, bv, da, ba, f"OTG-guided DOFs {' '.join(_dofname(run, k, e) for e in pose)}, "
                  f"worst {name}", f"{unit}/s", f"{unit}/s²")
 
 
@@ -236,7 +238,7 @@ def _mpname(run: MpRun, k: int) -> str:
 
 
 def _dofname(run, k, d):
-    return (TASK_DOFS[d] if run.space[k] != "joint" else f"q{d + 1}") + " "
+    return TASK_DOFS[d] if run.space[k] != "joint" else f"q{d + 1}"
 
 
 def _pair(base, dv, bv, da, ba, note, uv, ua) -> Item:
@@ -375,8 +377,9 @@ def check(run: MpRun, expect: set[str]) -> tuple[list[str], list[Item]]:
     if k >= 0:
         dof = TASK_DOFS[d] if run.space[k] != "joint" else f"q{d + 1}"
         say(f"OTG jerk: peak {100 * r:.1f} % of its limit ({dof}, t = {run.t[k]:.3f} s)")
-        items.append(Item(run.name, "jerk (OTG, cj / jmax)", abs(run.cj[k][d]), run.jmax[k][d], "per s³",
-                          r <= TOL, run.t[k], note=dof))
+        unit = "rad/s³" if run.space[k] == "joint" or d >= 3 else "m/s³"
+        items.append(Item(run.name, "max jerk of the OTG (cj vs jmax)", abs(run.cj[k][d]), run.jmax[k][d], unit,
+                          r <= TOL, run.t[k], note=f"{dof} at t = {run.t[k]:.3f} s"))
         if r > TOL:
             bad.append(f"commanded jerk {abs(run.cj[k][d]):.4g} on {dof} beyond its limit {run.jmax[k][d]:.4g} "
                        f"at t = {run.t[k]:.3f} s")
@@ -385,7 +388,9 @@ def check(run: MpRun, expect: set[str]) -> tuple[list[str], list[Item]]:
     jbad, worst, worst_j = runlog.joint_limits(run.q, run.t, run.dt)
     say(f"joint set-points within v/a/j limits: {'yes' if not jbad else 'NO'} (peak {100 * worst:.1f} % of a "
         f"limit, jerk {100 * worst_j:.1f} %)")
-    items.append(Item(run.name, "joint set-points v/a/j (peak / limit)", worst, 1.0, "", not jbad))
+    items.append(Item(run.name, "joint set-points' v/a/j peak (fraction of the limit)", worst, 1.0, "", not jbad,
+                      note=f"jerk {worst_j:.3f} of its limit" + (f"; {jbad[0]}" if jbad else "")
+                      + (f" (+{len(jbad) - 1} more)" if len(jbad) > 1 else "")))
     bad += jbad
     # working counter, statistics, bus
     st = runlog.ctrl_stats(run.out)
@@ -474,7 +479,7 @@ def _result(it: Item, naive: bool) -> str:
 
 def write_summary(out: Path, runs: list[MpRun], items_by_run: dict[str, list[Item]]) -> list[Path]:
     md = ["# MP demo summary", ""]
-    sw_head = ["run", "t (s)", "kind", "MP from -> to", "max |Δv|", "bound a·Tc", "ratio", "max |Δa|",
+    sw_head = ["run", "t (s)", "kind", "MP from -> to", "max \\|Δv\\|", "bound a·Tc", "ratio", "max \\|Δa\\|",
                "bound j·Tc", "ratio", "result", "measured on"]
     md += ["## Switches", "", "| " + " | ".join(sw_head) + " |", "|" + "---|" * len(sw_head)]
     csv_rows = [["run", "naive", "what", "t_s", "kind", "from", "to", "value", "limit", "ratio", "unit", "value2",
@@ -511,7 +516,7 @@ def write_summary(out: Path, runs: list[MpRun], items_by_run: dict[str, list[Ite
             r = it.ratio
             val = f"{_fmt(it.value)} {it.unit}".strip()
             cells = [run.name, it.what, val, _fmt(it.limit), "" if r is None else f"{r:.3f}", res, it.note]
-            md.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
+            md.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
             text.append(f"  {run.name:16s} {it.what:38s} {val:24s} " + (f"bound {_fmt(it.limit)}  " if it.limit != ""
                                                                           else "") + (f"{res}" if res else ""))
             csv_rows.append([run.name, int(run.naive), it.what, "" if it.t is None else f"{it.t:.6f}", it.kind, "",
@@ -521,7 +526,7 @@ def write_summary(out: Path, runs: list[MpRun], items_by_run: dict[str, list[Ite
            f"|F − sp| ≤ {FORCE_MEAN_N:g} N / {TORQUE_MEAN_NM:g} N m after {SETTLE_S:g} s in force control; "
            f"tracking ≤ {TRACK_MAX_MM:g} mm max, ≤ {TRACK_RMS_MM:g} mm RMS.", ""]
     p_md, p_csv = out / "summary.md", out / "summary.csv"
-    p_md.write_text("\n".join(md))
+    p_md.write_text("\n".join(md) + "\n")
     with open(p_csv, "w", newline="") as f:
         csv.writer(f).writerows(csv_rows)
     print("\n".join(text))
@@ -703,31 +708,40 @@ def plot_force(plt, run: MpRun, out: Path) -> Path | None:
 
 
 def plot_path(plt, run: MpRun, out: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(8, 7))
-    segs = runlog.spans(list(range(run.n)), run.mp)
+    """The paper's Fig. 6: the tool's XY path (and XZ beside it), one line
+    style per MP, from the cycle the net starts (before it the arm boots)."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 6.5))
+    k_start = next((k for k in range(run.n) if run.mp[k] >= 0), 0)
+    idx = list(range(k_start, run.n))
+    segs = runlog.spans(idx, [run.mp[k] for k in idx])
     styles = ["-", "--", "-.", ":"]
-    for i, (k0, k1, mp) in enumerate(segs):
-        k1 = int(k1) + 1
-        xs = [1e3 * run.x[k][0] for k in range(int(k0), k1)]
-        ys = [1e3 * run.x[k][1] for k in range(int(k0), k1)]
-        name = run.mp_name[int(k0)] or {-2: "success", -3: "error"}.get(mp, "—")
-        ax.plot(xs, ys, linestyle=styles[i % len(styles)], linewidth=1.6, label=f"commanded: {name}")
-    ax.plot([1e3 * p[0] for p in run.xa], [1e3 * p[1] for p in run.xa], color="k", linewidth=0.6, alpha=0.6,
-            label="measured")
-    if any(math.isfinite(e[0]) for e in run.ef):
-        ax.plot([1e3 * e[0] for e in run.ef], [1e3 * e[1] for e in run.ef], color="tab:gray", linewidth=2,
-                alpha=0.5, label="external frame (conveyor)")
-    for k in run.switches:
-        ax.plot(1e3 * run.x[k][0], 1e3 * run.x[k][1], "ko", markersize=3)
-        ax.annotate(run.switch[k], (1e3 * run.x[k][0], 1e3 * run.x[k][1]), fontsize="x-small",
-                    xytext=(3, 3), textcoords="offset points")
-    ax.set_xlabel("x (mm, base frame)")
-    ax.set_ylabel("y (mm, base frame)")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
-    ax.set_title(_title(run) + "\nXY path of the tool (dots: switches)", fontsize="medium")
-    fig.tight_layout()
+    colors = [c for c in (f"C{i}" for i in range(10)) if c != "C7"]  # C7 (gray) is the EF's
+    still = max((abs(v) for v in run.ef_v[k_start:] if math.isfinite(v)), default=0.0) == 0
+    for ax, (h, v) in zip(axes, ((0, 1), (0, 2))):
+        for i, (k0, k1, mp) in enumerate(segs):
+            rows = range(int(k0), int(k1) + 1)
+            name = run.mp_name[int(k0)] or {-2: "success", -3: "error"}.get(mp, "—")
+            ax.plot([1e3 * run.x[k][h] for k in rows], [1e3 * run.x[k][v] for k in rows], linewidth=1.6,
+                    linestyle=styles[i % len(styles)], color=colors[i % len(colors)], label=f"commanded: {name}")
+        ax.plot([1e3 * run.xa[k][h] for k in idx], [1e3 * run.xa[k][v] for k in idx], color="k", linewidth=0.6,
+                alpha=0.6, label="measured")
+        if any(math.isfinite(run.ef[k][0]) for k in idx):
+            ax.plot([1e3 * run.ef[k][h] for k in idx], [1e3 * run.ef[k][v] for k in idx], color="tab:gray",
+                    linewidth=2, alpha=0.5, marker="o" if still else None, markersize=4,
+                    label="external frame" + (" (at rest)" if still else " (conveyor)"))
+        for k in run.switches:
+            ax.plot(1e3 * run.x[k][h], 1e3 * run.x[k][v], "ko", markersize=3)
+            ax.annotate(run.switch[k], (1e3 * run.x[k][h], 1e3 * run.x[k][v]), fontsize="x-small",
+                        xytext=(3, 3), textcoords="offset points")
+        ax.set_xlabel("x (mm, base frame)")
+        ax.set_ylabel("y (mm, base frame)" if v == 1 else "z (mm, base frame)")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize="x-small")
+    axes[0].set_title("XY: from above (dots: switches)", fontsize="medium")
+    axes[1].set_title("XZ: from the side", fontsize="medium")
+    fig.suptitle(_title(run) + ": the tool's path", fontsize="medium")
+    fig.subplots_adjust(left=0.07, right=0.98, top=0.88, bottom=0.09, wspace=0.2)
     p = out / f"{run.name}-path.png"
     fig.savefig(p, dpi=90)
     plt.close(fig)
