@@ -39,7 +39,17 @@ esac
 MOVES=${MOVES:-tools/moves/demo.moves}
 out=$BUILD/demo
 mkdir -p "$out"
-trap 'echo; echo "demo: interrupted"; exit 130' INT TERM
+# Ctrl-C: the cells running in the background get a SIGTERM (a background job
+# of a script ignores SIGINT; cell.sh takes TERM as Ctrl-C: each brings its
+# arm to rest and stops), then the demo ends
+on_int() {
+	local p
+	for p in ${jobs_pid[@]+"${jobs_pid[@]}"}; do kill -TERM "$p" 2>/dev/null; done
+	for p in ${jobs_pid[@]+"${jobs_pid[@]}"}; do wait "$p" 2>/dev/null; done
+	echo; echo "demo: interrupted"; exit 130
+}
+jobs_pid=()
+trap on_int INT TERM
 
 # the MP nets and what each run must show (primo_tools.mpdemo --expect)
 MP_NETS=(tools/mp/three_switches.mp tools/mp/conveyor.mp)
@@ -56,6 +66,31 @@ if [ "$naive" = 0 ]; then
 	"$PY" -m primo_tools.demo --moves "$MOVES" --out "$out" "$out/fd" "$out/classic" || rc=1
 fi
 
+# Two cells at a time (lockstep runs are deterministic: running them side by
+# side changes no figure, only the wall-clock time): the MP nets pairwise,
+# and with SWITCHING=naive each net with primo's and with the naive switcher.
+jobs_pid=() jobs_log=() jobs_what=() jobs_counted=()
+start_cell() { # counted(0/1) what out args...
+	local counted=$1 what=$2 dir=$3
+	shift 3
+	mkdir -p "$dir"
+	tools/cell.sh "$@" --out "$dir" >"$dir.cell.txt" 2>&1 &
+	jobs_pid+=($!) jobs_log+=("$dir.cell.txt") jobs_what+=("$what") jobs_counted+=("$counted")
+}
+wait_cells() {
+	local i
+	for i in "${!jobs_pid[@]}"; do
+		local st=0
+		wait "${jobs_pid[$i]}" || st=$?
+		echo "=== ${jobs_what[$i]}"
+		cat "${jobs_log[$i]}"
+		rm -f "${jobs_log[$i]}"
+		if [ "$st" -ne 0 ]; then
+			if [ "${jobs_counted[$i]}" = 1 ]; then rc=1; else echo "demo: that naive run failed (not counted)"; fi
+		fi
+	done
+	jobs_pid=() jobs_log=() jobs_what=() jobs_counted=()
+}
 mp_runs=() naive_runs=() expect=()
 for net in "${MP_NETS[@]}"; do
 	if [ ! -r "$net" ]; then
@@ -63,23 +98,34 @@ for net in "${MP_NETS[@]}"; do
 		continue
 	fi
 	name=$(basename "$net" .mp)
-	echo "=== MP net $net: tools/cell.sh --mp $net ${MP_CELL[*]}"
-	tools/cell.sh --mp "$net" "${MP_CELL[@]}" --out "$out/$name" || rc=1
+	start_cell 1 "MP net $net: tools/cell.sh --mp $net ${MP_CELL[*]}" "$out/$name" --mp "$net" "${MP_CELL[@]}"
 	mp_runs+=("$out/$name")
 	[ -n "${MP_EXPECT[$name]:-}" ] && expect+=(--expect "$name=${MP_EXPECT[$name]}")
 	if [ "$naive" = 1 ]; then
-		echo "=== MP net $net, naive switching"
-		tools/cell.sh --mp "$net" "${MP_CELL[@]}" --ctrl-arg=--switching --ctrl-arg=naive \
-			--out "$out/naive/$name" || echo "demo: the naive run of $net failed (not counted)"
+		start_cell 0 "MP net $net, naive switching (--ctrl-arg=--switching --ctrl-arg=naive)" "$out/naive/$name" \
+			--mp "$net" "${MP_CELL[@]}" --ctrl-arg=--switching --ctrl-arg=naive
 		naive_runs+=("$out/naive/$name")
 	fi
+	[ ${#jobs_pid[@]} -ge 2 ] && wait_cells
 done
+wait_cells
+# the naive runs' analysis beside the normal one's, printed after it
+naive_pid=
+if [ ${#naive_runs[@]} -gt 0 ]; then
+	"$PY" -m primo_tools.mpdemo --naive --out "$out/naive" "${expect[@]}" "${naive_runs[@]}" \
+		>"$out/naive/mpdemo.txt" 2>&1 &
+	naive_pid=$!
+fi
 if [ ${#mp_runs[@]} -gt 0 ]; then
 	"$PY" -m primo_tools.mpdemo --out "$out" "${expect[@]}" "${mp_runs[@]}" || rc=1
 fi
-if [ ${#naive_runs[@]} -gt 0 ]; then
-	"$PY" -m primo_tools.mpdemo --naive --out "$out/naive" "${expect[@]}" "${naive_runs[@]}" \
-		|| echo "demo: the naive runs' analysis failed (not counted)"
+if [ -n "$naive_pid" ]; then
+	st=0
+	wait "$naive_pid" || st=$?
+	echo
+	echo "=== the naive runs"
+	cat "$out/naive/mpdemo.txt"
+	[ "$st" = 0 ] || echo "demo: the naive runs' analysis failed (not counted)"
 fi
 echo
 if [ "$naive" = 0 ]; then
