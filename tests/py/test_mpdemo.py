@@ -255,11 +255,34 @@ def test_jerk_spike_fails(tmp_path):
     assert any("commanded jerk 35 on x beyond its limit 20 at t = 0.500 s" in b for b in bad), bad
 
 
-def test_jerk_of_a_force_controlled_dof_is_not_the_otgs(tmp_path):
+def test_jerk_of_a_force_controlled_dof_within_the_otgs_limits(tmp_path):
     def spike(rows):
-        rows[500]["cj2"] = "35.0"  # y is force-controlled at 0.5 s
+        rows[500]["cj2"] = "35.0"  # y is force-controlled at 0.5 s, through the OTG (jmax 20 reported)
     bad, _ = checks(make_trace(tmp_path / "r", mutate=spike))
+    assert any("commanded jerk 35 on y beyond its limit 20 at t = 0.500 s" in b for b in bad), bad
+
+    def unlimited(rows):
+        rows[500]["cj2"] = "35.0"  # a force controller that reports no limits is not the OTG's
+        for r in rows[row_at(rows, 0.3):row_at(rows, 0.9)]:
+            r["amax2"] = r["jmax2"] = "nan"
+    bad, items = checks(make_trace(tmp_path / "u", mutate=unlimited))
     assert bad == []
+    ctrl = [it for it in items if it.what == "switch" and it.kind == "ctrl"]
+    assert ctrl and all("y F" not in it.note and "y P->F" not in it.note for it in ctrl)
+
+
+def test_the_dof_that_changes_controller_is_checked(tmp_path):
+    bad, items = checks(make_trace(tmp_path / "r"))
+    ctrl = [it for it in items if it.what == "switch" and it.kind == "ctrl"]
+    assert [it.note.split(", worst")[0] for it in ctrl] == ["OTG-guided DOFs x y z rx ry rz (y P->F)",
+                                                             "OTG-guided DOFs x y z rx ry rz (y F->P)"]
+
+    def jump(rows):  # the force controller takes y over with a jump in velocity
+        for r in rows[row_at(rows, 0.3):row_at(rows, 0.9)]:
+            r["cv2"] = repr(float(r["cv2"]) + 0.01)
+    bad, items = checks(make_trace(tmp_path / "j", mutate=jump))
+    assert any("switch ctrl at t = 0.300 s" in b for b in bad) and any("switch ctrl at t = 0.900 s" in b
+                                                                       for b in bad), bad
 
 
 def test_lost_force_fails(tmp_path):

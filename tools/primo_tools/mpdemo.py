@@ -186,13 +186,13 @@ def switch_figures(run: MpRun, k: int) -> Item:
         dv, da, jv, ja = runlog.joint_switch(run.q, dt, k)
         return _pair(base, dv * AMAX[jv] * dt, AMAX[jv] * dt, da * JMAX[ja] * dt, JMAX[ja] * dt,
                      f"joint set-points (finite differences), worst joints {jv + 1} / {ja + 1}", "rad/s", "rad/s²")
-    pose = [d for d in range(6) if run.sel[k - 1][d] == "P" and run.sel[k][d] == "P"]
+    pose = [d for d in range(6) if _guided(run, k - 1, d) and _guided(run, k, d)]
     if kind == "new_frame":
         # the task frames differ: compare the tool's commanded path in the base
         # frame (a rotation keeps lengths: the vector's change is bounded by
         # the norm of the per-DOF bounds)
         if not all(d in pose for d in range(3)):
-            it = Item(**base, what="switch", value="n/a", note="a translational DOF is not pose-controlled "
+            it = Item(**base, what="switch", value="n/a", note="a translational DOF is not rate-limited "
                       "on both sides: no bound across a change of frame")
             it.ok = True
             return it
@@ -210,7 +210,7 @@ def switch_figures(run: MpRun, k: int) -> Item:
     worst = None
     for d in pose:
         for i in (k, k + 1):
-            if i >= run.n or run.sel[i - 1][d] != "P" or run.sel[i][d] != "P":
+            if i >= run.n or not (_guided(run, i - 1, d) and _guided(run, i, d)):
                 continue
             if not _fin(run.cv[i][d], run.cv[i - 1][d], run.ca[i][d], run.ca[i - 1][d]):
                 continue
@@ -222,15 +222,28 @@ def switch_figures(run: MpRun, k: int) -> Item:
             if worst is None or r > worst[0]:
                 worst = (r, d, dv, bv, da, ba)
     if worst is None:
-        it = Item(**base, what="switch", value="n/a", note="no DOF pose-controlled on both sides")
+        it = Item(**base, what="switch", value="n/a", note="no DOF rate-limited on both sides")
         it.ok = True
         return it
     _, d, dv, bv, da, ba = worst
     task = run.space[k] != "joint"
     name = TASK_DOFS[d] if task else f"q{d + 1}"
     unit = ("m" if d < 3 else "rad") if task else "rad"
-    return _pair(base, dv, bv, da, ba, f"OTG-guided DOFs {' '.join(_dofname(run, k, e) for e in pose)}, "
-                 f"worst {name}", f"{unit}/s", f"{unit}/s²")
+    changed = [e for e in pose if run.sel[k - 1][e] != run.sel[k][e]]
+    note = f"OTG-guided DOFs {' '.join(_dofname(run, k, e) for e in pose)}"
+    if changed:
+        note += " (" + ", ".join(f"{_dofname(run, k, e)} {run.sel[k - 1][e]}->{run.sel[k][e]}" for e in changed) + ")"
+    return _pair(base, dv, bv, da, ba, f"{note}, worst {name}", f"{unit}/s", f"{unit}/s²")
+
+
+def _guided(run: MpRun, k: int, d: int) -> bool:
+    """DOF d in cycle k moves under the OTG's limits: the pose controller, or
+    another controller whose output the firmware passes through the OTG (it
+    reports that cycle's limits for the DOF)."""
+    c = run.sel[k][d]
+    if c == "P":
+        return True
+    return c in "VFD" and run.amax[k][d] > 0 and run.jmax[k][d] > 0 and _fin(run.amax[k][d], run.jmax[k][d])
 
 
 def _mpname(run: MpRun, k: int) -> str:
@@ -249,13 +262,14 @@ def _pair(base, dv, bv, da, ba, note, uv, ua) -> Item:
 
 
 def jerk_figures(run: MpRun):
-    """The OTG's commanded jerk against its limit on the pose-controlled DOFs:
+    """The commanded jerk against its limit on the DOFs the OTG guides (see
+    _guided; a pose-controlled DOF moving without a limit is a violation):
     (worst ratio, its row, its DOF) over the run."""
     worst = (0.0, -1, -1)
     for k in range(run.n):
         s = run.sel[k]
         for d in range(6):
-            if s[d] != "P":
+            if s[d] != "P" and not _guided(run, k, d):
                 continue
             j, lim = run.cj[k][d], run.jmax[k][d]
             if not math.isfinite(j) or (not lim > 0 and j == 0):
