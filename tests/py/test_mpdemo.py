@@ -248,6 +248,17 @@ def test_joint_jump_at_to_joint_fails(tmp_path):
     assert any("joint 2: commanded" in b for b in bad), bad  # and the whole-run finite differences see it
 
 
+def test_joint_velocity_jump_at_to_joint_is_measured(tmp_path):
+    def jump(rows):  # from the switch on, q2 moves 0.05 rad/s faster: the step into 1.3 s is the first new one
+        k = row_at(rows, 1.3)
+        for i, r in enumerate(rows[k:]):
+            r["q2"] = repr(float(r["q2"]) + 0.05 * DT * (i + 1))
+    bad, items = checks(make_trace(tmp_path / "r", mutate=jump))
+    it = next(it for it in items if it.what == "switch" and it.kind == "to_joint")
+    assert it.value == pytest.approx(0.05, rel=0.05) and it.ratio == pytest.approx(0.05 / (3.0 * DT), rel=0.05)
+    assert "worst joints 2 / 2" in it.note and not it.ok
+
+
 def test_jerk_spike_fails(tmp_path):
     def spike(rows):
         rows[500]["cj1"] = "35.0"  # jmax 20

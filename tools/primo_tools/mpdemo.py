@@ -183,7 +183,9 @@ def switch_figures(run: MpRun, k: int) -> Item:
     base = dict(run=run.name, t=run.t[k], kind=kind, frm=_mpname(run, k - 1), to=_mpname(run, k))
     dt = run.dt
     if kind in ("to_joint", "to_task"):
-        dv, da, jv, ja = runlog.joint_switch(run.q, dt, k)
+        # k is the first cycle of the new trajectory: a jump shows between
+        # the steps into k-1 and into k, or one later
+        dv, da, jv, ja = runlog.joint_switch(run.q, dt, k, offsets=(-1, 0, 1))
         return _pair(base, dv * AMAX[jv] * dt, AMAX[jv] * dt, da * JMAX[ja] * dt, JMAX[ja] * dt,
                      f"joint set-points (finite differences), worst joints {jv + 1} / {ja + 1}", "rad/s", "rad/s²")
     pose = [d for d in range(6) if _guided(run, k - 1, d) and _guided(run, k, d)]

@@ -133,24 +133,28 @@ def joint_limits(q: list[list[float]], t: list[float], dt: float):
     return bad, worst, worst_jerk
 
 
-def joint_switch(q: list[list[float]], dt: float, k: int):
-    """Continuity of the joint set-points at a switch in cycle k (the first
-    cycle of the new trajectory): max over the joints of |dv| / (amax Tc) and
-    |da| / (jmax Tc), by finite differences, and the joint of each."""
+def joint_switch(q: list[list[float]], dt: float, k: int, offsets=(0,)):
+    """Continuity of the joint set-points at a switch in cycle k: max over
+    the joints, and over the cycles k + offsets, of |dv| / (amax Tc) and
+    |da| / (jmax Tc) by finite differences (dv at cycle i: the velocity over
+    (i, i+1) less the one over (i-1, i); da at i: the change of acceleration
+    ending there), and the joint of each."""
     dv = da = 0.0
     jv = ja = 0
+    lo = max(0, k + min(offsets) - 3)
+    hi = min(len(q), k + max(offsets) + 3)
     for j in range(6):
-        p = [r[j] for r in q[max(0, k - 3):k + 3]]
-        o = k - max(0, k - 3)  # index of cycle k in p
-        v, a, _ = diffs(p, dt)
-        if o < 1 or o >= len(v) or o - 2 < 0 or o - 1 >= len(a):
-            continue
-        dvj = abs(v[o] - v[o - 1]) / (AMAX[j] * dt)
-        daj = abs(a[o - 1] - a[o - 2]) / (JMAX[j] * dt)
-        if dvj > dv:
-            dv, jv = dvj, j
-        if daj > da:
-            da, ja = daj, j
+        v, a, _ = diffs([r[j] for r in q[lo:hi]], dt)
+        for off in offsets:
+            o = k + off - lo  # index of cycle k + off in the slice
+            if o < 2 or o >= len(v):
+                continue
+            dvj = abs(v[o] - v[o - 1]) / (AMAX[j] * dt)
+            daj = abs(a[o - 1] - a[o - 2]) / (JMAX[j] * dt)
+            if dvj > dv:
+                dv, jv = dvj, j
+            if daj > da:
+                da, ja = daj, j
     return dv, da, jv, ja
 
 
