@@ -318,8 +318,14 @@ def test_expected_force_missing_fails(tmp_path):
             if r["switch"] == "ctrl":
                 r["switch"] = ""
     bad, _ = checks(make_trace(tmp_path / "r", mutate=no_contact), expect={"force", "ctrl"})
-    assert "expected the force held in contact: no settled force-controlled cycle" in bad
+    assert "expected the force held in contact: no DOF held 0.3 s after settling" in bad
     assert "expected a switch of kind ctrl: there is none" in bad
+
+    def brief_contact(rows):  # force control 0.3..0.9 s, cut to 0.3..0.7 s: 0.1 s after settling
+        for r in rows[row_at(rows, 0.7):row_at(rows, 0.9)]:
+            r["sel"] = "PPPPPP"
+    bad, _ = checks(make_trace(tmp_path / "b", mutate=brief_contact), expect={"force"})
+    assert "expected the force held in contact: no DOF held 0.3 s after settling" in bad
 
 
 def test_tracking_error_fails(tmp_path):

@@ -9,14 +9,17 @@ MP's coordinates, the OTG's limits, the set-points, the sensors, the external
 frame), ``ctrl.out``, ``bus-stats.txt``, ``ctrl.log`` and ``bus.log``. Per run
 this checks:
 
-- at every switch, on the DOFs the OTG guides on both sides,
-  |dv| <= amax Tc and |da| <= jmax Tc (the limits of either side; for
-  ``to_joint`` / ``to_task`` the joint set-points by finite differences against
-  the joint limits; for ``new_frame`` the tool's commanded path in the base
-  frame, which does not depend on the task frame);
-- the OTG's commanded jerk never above its limit (cj against jmax), and the
-  joint set-points within the joint velocity, acceleration and jerk limits
-  over the whole run (finite differences);
+- at every switch, on the DOFs the OTG guides on both sides (the pose
+  controller, and a force / distance / velocity controller whose output the
+  firmware passes through the OTG: it reports that cycle's limits for it),
+  |dv| <= amax Tc and |da| <= jmax Tc (the limits of either side), from the
+  commanded state cv, ca; for ``to_joint`` / ``to_task`` the joint set-points
+  by finite differences against the joint limits; for ``new_frame`` the
+  tool's commanded path in the base frame (the task-frame components of two
+  frames cannot be compared);
+- the commanded jerk never above its limit (cj against jmax on the DOFs the
+  OTG guides), and the joint set-points within the joint velocity,
+  acceleration and jerk limits over the whole run (finite differences);
 - no TPDO missing (the working counter);
 - the force held in contact: on each force-controlled DOF, from 0.3 s after it
   became force-controlled, mean |F - sp| within 1.5 N (0.15 N m);
@@ -29,8 +32,9 @@ With --naive (runs of ``primo-ctrl --switching naive``) the same figures are
 printed and a violation is listed as "naive: violated (expected)"; it does not
 fail the exit status. --expect NAME=WHAT,... (repeatable) states what the run
 whose folder is named NAME must show: a switch kind (ctrl, same_frame,
-new_frame, to_joint, to_task, joint, end), ``force`` (force held in contact)
-or ``track`` (the external frame tracked).
+new_frame, to_joint, to_task, joint, end), ``force`` (a DOF force-controlled
+for 0.3 s past its settling time) or ``track`` (an MP whose frame moves with
+the external frame). --no-plots: checks and summary only.
 
 Writes DIR/summary.md and DIR/summary.csv (every switch with its time, kind,
 MPs, |dv| and |da| against their bounds; the jerk; cycle statistics, bus
@@ -39,8 +43,8 @@ NAME-task.png, NAME-joint.png (position, velocity, acceleration, jerk with the
 switch instants and the controllers shaded), NAME-force.png, NAME-path.png and
 NAME-switches.png (each switch up close), over which a naive run of the same
 name beside the normal one (RUN_DIR/../naive/NAME, or the other way round) is
-drawn dashed. Exit status: 0 when every
-check holds, 1 when one fails, 2 for bad input.
+drawn dashed. Exit status: 0 when every check holds, 1 when one fails, 2 for
+bad input.
 """
 
 from __future__ import annotations
@@ -446,8 +450,8 @@ def check(run: MpRun, expect: set[str]) -> tuple[list[str], list[Item]]:
                                                if f["unavailable"] else ""))
     if not ff:
         say("force: no DOF force-controlled")
-    if "force" in expect and not any(f["n"] for f in ff):
-        bad.append("expected the force held in contact: no settled force-controlled cycle")
+    if "force" in expect and not any(f["n"] * run.dt >= SETTLE_S - 1e-9 for f in ff):
+        bad.append(f"expected the force held in contact: no DOF held {SETTLE_S:g} s after settling")
     # tracking
     tf, moving, names = track_figures(run)
     if tf:
