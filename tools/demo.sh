@@ -44,11 +44,12 @@ mkdir -p "$out"
 # arm to rest and stops), then the demo ends
 on_int() {
 	local p
+	for p in ${jobs_wd[@]+"${jobs_wd[@]}"}; do kill -TERM "$p" 2>/dev/null; done
 	for p in ${jobs_pid[@]+"${jobs_pid[@]}"}; do kill -TERM "$p" 2>/dev/null; done
-	for p in ${jobs_pid[@]+"${jobs_pid[@]}"}; do wait "$p" 2>/dev/null; done
+	for p in ${jobs_pid[@]+"${jobs_pid[@]}"} ${jobs_wd[@]+"${jobs_wd[@]}"}; do wait "$p" 2>/dev/null; done
 	echo; echo "demo: interrupted"; exit 130
 }
-jobs_pid=()
+jobs_pid=() jobs_wd=()
 trap on_int INT TERM
 
 # the MP nets and what each run must show (primo_tools.mpdemo --expect)
@@ -69,50 +70,88 @@ fi
 # Two cells at a time (lockstep runs are deterministic: running them side by
 # side changes no figure, only the wall-clock time): the MP nets pairwise,
 # and with SWITCHING=naive each net with primo's and with the naive switcher.
-jobs_pid=() jobs_log=() jobs_what=() jobs_counted=()
-start_cell() { # counted(0/1) what out args...
-	local counted=$1 what=$2 dir=$3
+# A cell still running after MP_CELL_TIMEOUT_S seconds (wall clock; a
+# controller that never ends) is stopped like a double Ctrl-C and its run is
+# not analysed.
+MP_CELL_TIMEOUT_S=${MP_CELL_TIMEOUT_S:-120}
+jobs_pid=() jobs_wd=() jobs_dir=() jobs_what=() jobs_kind=()
+start_cell() { # kind(normal|naive) what dir cell.sh-args...
+	local kind=$1 what=$2 dir=$3
 	shift 3
 	mkdir -p "$dir"
+	rm -f "$dir.timedout"
 	tools/cell.sh "$@" --out "$dir" >"$dir.cell.txt" 2>&1 &
-	jobs_pid+=($!) jobs_log+=("$dir.cell.txt") jobs_what+=("$what") jobs_counted+=("$counted")
+	local pid=$!
+	# the watchdog: cell.sh takes a TERM as Ctrl-C, a second one as the second
+	(
+		sp=
+		trap '[ -n "$sp" ] && kill "$sp" 2>/dev/null; exit 0' TERM
+		sleep "$MP_CELL_TIMEOUT_S" & sp=$!
+		wait "$sp"
+		touch "$dir.timedout"
+		kill -TERM "$pid" 2>/dev/null
+		sleep 5 & sp=$!
+		wait "$sp"
+		kill -TERM "$pid" 2>/dev/null
+	) &
+	jobs_pid+=("$pid") jobs_wd+=($!) jobs_dir+=("$dir") jobs_what+=("$what") jobs_kind+=("$kind")
 }
 wait_cells() {
 	local i
 	for i in "${!jobs_pid[@]}"; do
-		local st=0
+		local st=0 dir=${jobs_dir[$i]}
 		wait "${jobs_pid[$i]}" || st=$?
+		kill -TERM "${jobs_wd[$i]}" 2>/dev/null
+		wait "${jobs_wd[$i]}" 2>/dev/null
 		echo "=== ${jobs_what[$i]}"
-		cat "${jobs_log[$i]}"
-		rm -f "${jobs_log[$i]}"
-		if [ "$st" -ne 0 ]; then
-			if [ "${jobs_counted[$i]}" = 1 ]; then rc=1; else echo "demo: that naive run failed (not counted)"; fi
+		cat "$dir.cell.txt"
+		rm -f "$dir.cell.txt"
+		if [ -e "$dir.timedout" ]; then
+			rm -f "$dir.timedout"
+			echo "demo: ${jobs_what[$i]}: still running after ${MP_CELL_TIMEOUT_S} s (MP_CELL_TIMEOUT_S): stopped, not analysed"
+			if [ "${jobs_kind[$i]}" = normal ]; then rc=1; fi
+			continue
+		fi
+		if [ "${jobs_kind[$i]}" = normal ]; then
+			[ "$st" -ne 0 ] && rc=1
+			mp_runs+=("$dir")
+		else
+			[ "$st" -ne 0 ] && echo "demo: that naive run failed (not counted)"
+			naive_runs+=("$dir")
 		fi
 	done
-	jobs_pid=() jobs_log=() jobs_what=() jobs_counted=()
+	jobs_pid=() jobs_wd=() jobs_dir=() jobs_what=() jobs_kind=()
 }
-mp_runs=() naive_runs=() expect=()
+# --expect for the runs in the folders given
+expect_for() {
+	local d name
+	for d in "$@"; do
+		name=${d##*/}
+		[ -n "${MP_EXPECT[$name]:-}" ] && printf '%s\n' --expect "$name=${MP_EXPECT[$name]}"
+	done
+	return 0
+}
+mp_runs=() naive_runs=()
 for net in "${MP_NETS[@]}"; do
 	if [ ! -r "$net" ]; then
 		echo "demo: $net not found: that MP net is left out"
 		continue
 	fi
 	name=$(basename "$net" .mp)
-	start_cell 1 "MP net $net: tools/cell.sh --mp $net ${MP_CELL[*]}" "$out/$name" --mp "$net" "${MP_CELL[@]}"
-	mp_runs+=("$out/$name")
-	[ -n "${MP_EXPECT[$name]:-}" ] && expect+=(--expect "$name=${MP_EXPECT[$name]}")
+	start_cell normal "MP net $net: tools/cell.sh --mp $net ${MP_CELL[*]}" "$out/$name" --mp "$net" "${MP_CELL[@]}"
 	if [ "$naive" = 1 ]; then
-		start_cell 0 "MP net $net, naive switching (--ctrl-arg=--switching --ctrl-arg=naive)" "$out/naive/$name" \
-			--mp "$net" "${MP_CELL[@]}" --ctrl-arg=--switching --ctrl-arg=naive
-		naive_runs+=("$out/naive/$name")
+		start_cell naive "MP net $net, naive switching (--ctrl-arg=--switching --ctrl-arg=naive)" \
+			"$out/naive/$name" --mp "$net" "${MP_CELL[@]}" --ctrl-arg=--switching --ctrl-arg=naive
 	fi
 	[ ${#jobs_pid[@]} -ge 2 ] && wait_cells
 done
 wait_cells
+mapfile -t expect < <(expect_for ${mp_runs[@]+"${mp_runs[@]}"})
+mapfile -t expect_naive < <(expect_for ${naive_runs[@]+"${naive_runs[@]}"})
 # the naive runs' analysis beside the normal one's, printed after it
 naive_pid=
 if [ ${#naive_runs[@]} -gt 0 ]; then
-	"$PY" -m primo_tools.mpdemo --naive --out "$out/naive" "${expect[@]}" "${naive_runs[@]}" \
+	"$PY" -m primo_tools.mpdemo --naive --out "$out/naive" "${expect_naive[@]}" "${naive_runs[@]}" \
 		>"$out/naive/mpdemo.txt" 2>&1 &
 	naive_pid=$!
 fi

@@ -609,7 +609,8 @@ def plot_task(plt, run: MpRun, out: Path) -> Path | None:
     nan = math.nan
     task = [run.space[k] == "task" for k in range(run.n)]
     cuts = {k for k in run.switches if run.switch[k] in ("new_frame", "to_task", "to_joint")}
-    fig, axes = plt.subplots(4, len(groups), figsize=(7.5 * len(groups) + 1, 11), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(4, len(groups), figsize=(max(12.0, 7.5 * len(groups) + 1), 11), sharex=True,
+                             squeeze=False)
     for col, g in enumerate(groups):
         unit = "m" if g[0] == 0 else "rad"
         labels = [f"position ({unit})", f"velocity ({unit}/s)", f"acceleration ({unit}/s²)", f"jerk ({unit}/s³)"]
@@ -651,10 +652,10 @@ def plot_task(plt, run: MpRun, out: Path) -> Path | None:
         colsax[0].set_title("translation" if g[0] == 0 else "rotation (rotation vector from the MP's start)",
                             fontsize="medium", pad=30)
         colsax[-1].set_xlabel("time (s)")
-    fig.suptitle(_title(run) + "\ncommanded (solid) and measured (light; central differences over 4 cycles) state in the task frame; shaded: "
-                 "force (red), distance (purple), velocity (green) control, joint space (gray); "
-                 "dashed: switches", fontsize="medium")
-    fig.subplots_adjust(left=0.08, right=0.98, top=0.86, bottom=0.05, hspace=0.12, wspace=0.18)
+    fig.suptitle(_title(run) + "\ncommanded (solid) and measured (light; central differences over 4 cycles) "
+                 "state in the task frame\nshaded: force (red), distance (purple), velocity (green) control, "
+                 "joint space (gray); dashed: switches", fontsize="medium")
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.84, bottom=0.05, hspace=0.12, wspace=0.18)
     p = out / f"{run.name}-task.png"
     fig.savefig(p, dpi=90)
     plt.close(fig)
