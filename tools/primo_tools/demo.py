@@ -39,7 +39,7 @@ class Run:
     def __init__(self, path: Path):
         self.path = path
         self.name = path.name
-        tr = runlog.Trace(path / "trace.csv")
+        tr = runlog.Trace(path / "trace.csv", text=("state", "cart", "switched"))
         if len(tr) < 10:
             raise ValueError(f"{path}/trace.csv: only {len(tr)} cycles")
         self.t = tr.col("t_s")

@@ -61,6 +61,8 @@ from .runlog import AMAX, JMAX, TOL
 
 KINDS = ("same_frame", "new_frame", "to_joint", "to_task", "joint", "end", "ctrl")
 CTRLS = "PVFD"
+#: the trace's text columns (the others are numbers)
+MP_TEXT = ("state", "mp_name", "space", "switch", "sel")
 TASK_DOFS = ("x", "y", "z", "rx", "ry", "rz")
 MP_COLUMNS = (list(runlog.BASE_COLUMNS) + ["mp", "mp_name", "space", "switch", "sel"]
               + [f"{p}{j}" for p in ("c", "cv", "ca", "cj", "m", "vmax", "amax", "jmax", "sp", "F")
@@ -120,11 +122,12 @@ class MpRun:
         self.naive = naive
         if not self.path.is_dir():
             raise runlog.TraceError(f"{self.path}: no such folder (expected a tools/cell.sh output folder)")
-        tr = runlog.Trace(self.path / "trace.csv", required=())
-        missing = [c for c in MP_COLUMNS if not tr.has(c)]
+        header = runlog.read_header(self.path / "trace.csv")
+        missing = [c for c in MP_COLUMNS if c not in header]
         if missing:
-            raise runlog.TraceError(f"{tr.path}:1: not an MP trace (primo-ctrl --mp): the header lacks "
-                                    f"{', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''}")
+            raise runlog.TraceError(f"{self.path / 'trace.csv'}:1: not an MP trace (primo-ctrl --mp): the header "
+                                    f"lacks {', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''}")
+        tr = runlog.Trace(self.path / "trace.csv", required=MP_COLUMNS, text=MP_TEXT)
         n = len(tr)
         if n < 10:
             faults = [ln for ln in _read(self.path / "ctrl.out").splitlines() if "FAULT" in ln or "failed" in ln]

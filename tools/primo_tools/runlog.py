@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import math
 import re
+from array import array
 from pathlib import Path
 
 #: joint limits primo-ctrl plans with (firmware/app/app.c, app_cfg_default)
@@ -31,12 +32,29 @@ class TraceError(ValueError):
     """A trace that cannot be read: the message names the file and line."""
 
 
-class Trace:
-    """The columns of a trace CSV. ``col(name)`` gives a column as floats
-    (``nan`` allowed), ``text(name)`` as strings; a value that is not a number
-    raises TraceError naming the file, the line and the column."""
+def read_header(path: Path) -> list[str]:
+    """The column names of a trace CSV (its first line)."""
+    try:
+        with open(path, newline="") as f:
+            header = next(csv.reader(f), None)
+    except OSError as e:
+        raise TraceError(f"{path}: cannot read the trace: {e.strerror}") from None
+    if not header:
+        raise TraceError(f"{path}: empty file, expected a CSV header line")
+    return [h.strip() for h in header]
 
-    def __init__(self, path: Path, required=BASE_COLUMNS):
+
+class Trace:
+    """The columns of a trace CSV: ``col(name)`` a numeric column (an
+    array of floats, ``nan`` allowed), ``text(name)`` one of the columns named
+    in ``text``. Only the columns in ``required`` and ``text`` are kept (read
+    a block of rows at a time: a long trace costs 8 bytes per number); a
+    value that is not a number raises TraceError naming the file, the line and
+    the column."""
+
+    BLOCK = 4096
+
+    def __init__(self, path: Path, required=BASE_COLUMNS, text=("state",)):
         self.path = Path(path)
         try:
             f = open(self.path, newline="")
@@ -48,54 +66,60 @@ class Trace:
             if not header:
                 raise TraceError(f"{self.path}: empty file, expected a CSV header line")
             self.header = [h.strip() for h in header]
-            missing = [c for c in required if c not in self.header]
+            self.index = {h: i for i, h in enumerate(self.header)}
+            missing = [c for c in list(required) + list(text) if c not in self.index]
             if missing:
-                raise TraceError(f"{self.path}:1: header lacks the column(s) {', '.join(missing)}")
-            rows, lines = [], []
+                raise TraceError(f"{self.path}:1: header lacks the column(s) {', '.join(dict.fromkeys(missing))}")
+            self._num = {c: array("d") for c in required if c not in text}
+            self._txt: dict[str, list[str]] = {c: [] for c in text}
+            self.lines = array("l")
+            block: list[list[str]] = []
             for row in reader:
                 if not row:
                     continue
                 if len(row) != len(self.header):
                     raise TraceError(f"{self.path}:{reader.line_num}: {len(row)} fields, the header has "
                                      f"{len(self.header)}")
-                rows.append(row)
-                lines.append(reader.line_num)
-        self.rows, self.lines = rows, lines
-        self.index = {h: i for i, h in enumerate(self.header)}
-        self._num: dict[str, list[float]] = {}
-        self._columns: list[tuple[str, ...]] | None = None
+                block.append(row)
+                self.lines.append(reader.line_num)
+                if len(block) == self.BLOCK:
+                    self._take(block)
+                    block = []
+            self._take(block)
+        self.n = len(self.lines)
+
+    def _take(self, block: list[list[str]]) -> None:
+        if not block:
+            return
+        first = len(self.lines) - len(block)
+        for name, out in self._num.items():
+            i = self.index[name]
+            raw = [r[i] for r in block]
+            try:
+                out.extend(map(float, raw))
+            except ValueError:
+                for n, v in enumerate(raw):
+                    try:
+                        float(v)
+                    except ValueError:
+                        raise TraceError(f"{self.path}:{self.lines[first + n]}: column {name}: expected a "
+                                         f"number, got '{v.strip()}'") from None
+                raise
+        for name, out in self._txt.items():
+            i = self.index[name]
+            out.extend(r[i].strip() for r in block)
 
     def __len__(self) -> int:
-        return len(self.rows)
+        return self.n
 
     def has(self, name: str) -> bool:
         return name in self.index
 
-    def _raw(self, name: str) -> tuple[str, ...]:
-        if self._columns is None:
-            self._columns = list(zip(*self.rows)) if self.rows else [() for _ in self.header]
-        return self._columns[self.index[name]]
-
     def text(self, name: str) -> list[str]:
-        return [v.strip() for v in self._raw(name)]
+        return self._txt[name]
 
-    def col(self, name: str) -> list[float]:
-        hit = self._num.get(name)
-        if hit is not None:
-            return hit
-        raw = self._raw(name)
-        try:
-            out = list(map(float, raw))
-        except ValueError:
-            for n, v in enumerate(raw):
-                try:
-                    float(v)
-                except ValueError:
-                    raise TraceError(f"{self.path}:{self.lines[n]}: column {name}: expected a number, "
-                                     f"got '{v.strip()}'") from None
-            raise
-        self._num[name] = out
-        return out
+    def col(self, name: str) -> array:
+        return self._num[name]
 
     def cols(self, prefix: str, n: int = 6) -> list[list[float]]:
         """Rows of the columns PREFIX1..PREFIXn: one list of n values per cycle."""
