@@ -446,6 +446,17 @@ def test_a_moves_trace_is_not_an_mp_trace(tmp_path):
     assert "trace.csv:1: not an MP trace (primo-ctrl --mp): the header lacks mp, mp_name" in p.stderr
 
 
+def test_unwritable_out(tmp_path):
+    r = make_trace(tmp_path / "r")
+    (tmp_path / "o").write_text("a file, not a folder")
+    p = run_mpdemo("--out", tmp_path / "o", "--no-plots", r)
+    assert p.returncode == 2 and f"mpdemo: cannot create {tmp_path / 'o'}" in p.stderr, p.stderr
+    (tmp_path / "o2").mkdir()
+    (tmp_path / "o2" / "summary.md").mkdir()  # the summary cannot be written
+    p = run_mpdemo("--out", tmp_path / "o2", "--no-plots", r)
+    assert p.returncode == 2 and f"mpdemo: cannot write into {tmp_path / 'o2'}: Is a directory" in p.stderr, p.stderr
+
+
 def test_bad_expect(tmp_path):
     r = make_trace(tmp_path / "r")
     p = run_mpdemo("--out", tmp_path / "o", "--expect", "r=sideways", r)

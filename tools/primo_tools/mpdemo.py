@@ -914,14 +914,18 @@ def main(argv: list[str] | None = None) -> int:
     failed = n_naive = 0
     items: dict[str, list[Item]] = {}
     files: list[Path] = []
-    for r in runs:
-        bad, items[r.name] = check(r, expect.get(r.name, set()))
-        if bad and not r.naive:
-            failed += 1
-        n_naive += len(bad) if r.naive else 0
-        if not args.no_plots:
-            files += plots(r, out)
-    files = write_summary(out, runs, items) + files
+    try:
+        for r in runs:
+            bad, items[r.name] = check(r, expect.get(r.name, set()))
+            if bad and not r.naive:
+                failed += 1
+            n_naive += len(bad) if r.naive else 0
+            if not args.no_plots:
+                files += plots(r, out)
+        files = write_summary(out, runs, items) + files
+    except OSError as e:
+        print(f"mpdemo: cannot write into {out}: {e.strerror or e}", file=sys.stderr)
+        return 2
     print()
     for f in files:
         print(f"mpdemo: wrote {f}")
