@@ -15,7 +15,9 @@
 # tools/mp/conveyor.mp (an MP whose task frame rides on the conveyor touches
 # the workpiece and follows it), checked and plotted by primo_tools.mpdemo
 # into $BUILD/demo/: three_switches/, conveyor/ (the runs), summary.md,
-# summary.csv, NAME-task.png, NAME-joint.png, NAME-force.png, NAME-path.png.
+# summary.csv, NAME-task.png, NAME-joint.png, NAME-force.png, NAME-path.png,
+# NAME-switches.png (each switch up close). MP_CELL_TIMEOUT_S (default 120)
+# bounds each MP cell's wall-clock time.
 #
 # SWITCHING=naive (make demo SWITCHING=naive): the MP nets run twice, with
 # primo's switching and with the naive switcher (primo-ctrl --switching naive:
@@ -32,9 +34,9 @@ export BUILD
 cd "$ROOT"
 PY=.venv/bin/python
 case ${SWITCHING:-} in
-"" | primo) naive=0 ;;
+"" | continuous) naive=0 ;;
 naive) naive=1 ;;
-*) echo "demo: SWITCHING: expected naive (or nothing), got '$SWITCHING'" >&2; exit 2 ;;
+*) echo "demo: SWITCHING: expected naive or continuous (the default), got '$SWITCHING'" >&2; exit 2 ;;
 esac
 MOVES=${MOVES:-tools/moves/demo.moves}
 out=$BUILD/demo

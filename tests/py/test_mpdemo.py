@@ -469,7 +469,7 @@ def test_demo_sh_refuses_an_unknown_switching(tmp_path):
     p = subprocess.run(["tools/demo.sh"], capture_output=True, text=True, cwd=ROOT, timeout=60,
                        env={"PATH": "/usr/bin:/bin", "SWITCHING": "fast", "BUILD": str(tmp_path / "b")})
     assert p.returncode == 2 and not (tmp_path / "b").exists()
-    assert "demo: SWITCHING: expected naive (or nothing), got 'fast'" in p.stderr
+    assert "demo: SWITCHING: expected naive or continuous (the default), got 'fast'" in p.stderr
 
 
 def test_ctrl_stats_reads_primo_ctrls_last_line():
