@@ -146,6 +146,8 @@ struct Io {
 	bool closed = false;       ///< the channel was closed by the other end
 	std::vector<hal_can_frame_t> ring = std::vector<hal_can_frame_t>(kRing);
 	size_t head = 0, count = 0;
+	char logbuf[1 << 16];  ///< log lines not yet written (log_flush)
+	size_t log_used = 0;
 
 	void log_frame(const hal_can_frame_t &f, const char *dir, uint64_t ts)
 	{
@@ -156,9 +158,22 @@ struct Io {
 		char line[HAL_CAN_TEXT_MAX + 1];
 		const int n = hal_can_text_format_log(line, sizeof line - 1, &c, dir);
 		if (n > 0) {
-			line[n] = '\n';  // one whole line per write (the log is line-buffered)
-			(void)std::fwrite(line, 1, static_cast<size_t>(n) + 1, log);
+			line[n] = '\n';
+			if (log_used + static_cast<size_t>(n) + 1 > sizeof logbuf)
+				log_flush();
+			std::memcpy(logbuf + log_used, line, static_cast<size_t>(n) + 1);
+			log_used += static_cast<size_t>(n) + 1;
 		}
+	}
+	/// Writes the lines collected so far, whole, in one write: before frames
+	/// are sent and before a wait, so the log has every frame up to a crash.
+	void log_flush()
+	{
+		if (log && log_used > 0) {
+			(void)std::fwrite(logbuf, 1, log_used, log);
+			(void)std::fflush(log);
+		}
+		log_used = 0;
 	}
 	void received(const hal_can_frame_t &f)
 	{
@@ -175,22 +190,28 @@ struct Io {
 			return;
 		}
 		ring[(head + count) % kRing] = f;
-		count++;
-		flush();
+		count++;  // sent by the next flush(): what one received frame caused goes out at once
 	}
 	/// Sends what the channel takes now. Returns false when the channel closed.
 	bool flush()
 	{
-		while (count > 0 && !closed) {
-			const int r = hal_can_send(&chan, &ring[head], 0);
+		if (count > 0)
+			log_flush();
+		for (size_t guard = 0; count > 0 && !closed && guard <= kRing; guard++) {
+			const size_t run = std::min(count, kRing - head);  // contiguous in the ring
+			size_t sent = 0;
+			const int r = hal_can_send_batch(&chan, &ring[head], run, 0, &sent);
+			head = (head + sent) % kRing;
+			count -= sent;
+			if (r == 0)
+				continue;
 			if (r == PRIMO_EAGAIN || r == PRIMO_ETIMEDOUT)
 				return true;
 			if (r == PRIMO_ECLOSED) {
 				closed = true;
 				break;
 			}
-			if (r != 0)
-				send_errors++;  // refused (bus-off, invalid): counted, not retried
+			send_errors++;  // refused (bus-off, invalid): counted, not retried
 			head = (head + 1) % kRing;
 			count--;
 		}
@@ -200,6 +221,7 @@ struct Io {
 	/// while frames wait.
 	void wait(int timeout_ms)
 	{
+		log_flush();
 		const int fd = hal_can_get_fd(&chan);
 		if (fd < 0) {
 			if (count > 0) {
@@ -384,7 +406,7 @@ int main(int argc, char **argv)
 			hal_can_close(&io.chan);
 			return 1;
 		}
-		(void)setvbuf(io.log, nullptr, _IOLBF, BUFSIZ);
+		(void)setvbuf(io.log, nullptr, _IONBF, 0);  // whole lines from Io::logbuf
 	}
 	io.epoch_ns = hal_can_epoch_ns(&io.chan);
 	if (std::strncmp(spec, "socketcan:", 10) == 0)
@@ -470,6 +492,7 @@ int main(int argc, char **argv)
 				continue;
 			}
 			const uint64_t wake = t0 + std::min(deadline, now + 200000u);
+			io.log_flush();
 			timespec ts;
 			ts.tv_sec = static_cast<time_t>(wake / 1000000000u);
 			ts.tv_nsec = static_cast<long>(wake % 1000000000u);
@@ -497,8 +520,10 @@ int main(int argc, char **argv)
 	}
 	if (stats || g_stop || rc != 0)  // a signal or a failure ends the run with the counters
 		print_stats(*plant, io, late, cycles_rt, worst_late_us);
-	if (io.log)
+	if (io.log) {
+		io.log_flush();
 		std::fclose(io.log);
+	}
 	hal_can_close(&io.chan);
 	return rc;
 }
