@@ -58,9 +58,11 @@ void mpc_cfg_default(mpc_cfg_t *cfg, double cycle_s)
 	cfg->ef_origin_m[1] = -0.30;
 	cfg->ef_origin_m[2] = 0.16;
 	cfg->ef_axis[0] = -1.0;
+	/* gentle: the feed-forward's jerk reaches the joints (2 m/s^3 is about
+	 * 5 rad/s^3 at the wrist over the conveyor) */
 	cfg->ef_vmax = 0.5;
-	cfg->ef_amax = 1.0;
-	cfg->ef_jmax = 20.0;
+	cfg->ef_amax = 0.5;
+	cfg->ef_jmax = 2.0;
 	cfg->naive = false;
 }
 

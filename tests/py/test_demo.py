@@ -61,7 +61,7 @@ def test_demo_checks_fail_on_a_bad_run(tmp_path):
 
 def test_cell_bad_arguments():
     for args, msg in ((["--profile", "xl", "--moves", "tools/moves/demo.moves"], "--profile: expected fd or classic"),
-                      ([], "--moves FILE is required"),
+                      ([], "--moves FILE or --mp FILE is required"),
                       (["--moves", "/nonexistent"], "cannot read the moves file"),
                       (["--moves", "tools/moves/demo.moves", "--bogus"], "unknown argument '--bogus'")):
         p = subprocess.run(["tools/cell.sh", *args], capture_output=True, text=True, cwd=ROOT, timeout=60)

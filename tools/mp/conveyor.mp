@@ -20,9 +20,9 @@ mp home joint
 # 2 mm above the block's centre, riding along with it (z points down)
 mp approach
   frame rf=EF anc=EF ffc=EF at 0 0 0 180 0 0
-  x pose 0 v=200 a=800 j=6000
-  y pose 0 v=200 a=800 j=6000
-  z pose -2 v=200 a=800 j=6000
+  x pose 0 v=150 a=500 j=2000
+  y pose 0 v=150 a=500 j=2000
+  z pose -2 v=150 a=500 j=2000
   when reached and t > 0.2 -> touch
   when din3 or t > 8 -> error            # the block reached the belt's end
 
