@@ -160,9 +160,11 @@ soak: setup
 
 soak-bins: $(SOAK_BINS)
 
+# make demo SWITCHING=naive: the MP nets also with the naive switcher (tools/demo.sh)
+SWITCHING ?=
 demo: setup
 	$(Q)$(MAKE) --no-print-directory all
-	$(Q)BUILD=$(BUILD) tools/demo.sh
+	$(Q)BUILD=$(BUILD) SWITCHING=$(SWITCHING) tools/demo.sh
 
 # The sanitizer build in its own folder, then the unit tests, the hub's and
 # the HAL's suites and the plant fuzz run with it (tests/suites/50-asan.sh
