@@ -203,11 +203,11 @@ def make_motion_log(tmp: Path) -> Path:
 
             boot = set()
             deadline = time.monotonic() + 30
-            while len(boot) < 8 and time.monotonic() < deadline:
+            while len(boot) < 10 and time.monotonic() < deadline:
                 m = bus.recv(0.5)
                 if m is not None and 0x701 <= m.arbitration_id <= 0x77F and m.data[:1] == b"\0":
                     boot.add(m.arbitration_id)
-            assert len(boot) == 8, f"boot-ups: {sorted(boot)}"
+            assert len(boot) == 10, f"boot-ups: {sorted(boot)}"
             pos = {n: 0 for n in range(1, 7)}
             bus.send(can.Message(arbitration_id=0, data=b"\x01\x00", is_extended_id=False))
             for cw in (0x06, 0x07, 0x0F):
