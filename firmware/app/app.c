@@ -5,6 +5,8 @@
 
 #include <math.h>
 
+#include "primo/finite.h"
+
 #define NJ PRIMO_MAX_AXES
 /* the step of the central differences that convert a plan's state of
  * motion into the other space at a switch, as a fraction of the cycle */
@@ -15,14 +17,6 @@
 #define APP_CART_MARGIN 0.95
 #define APP_CART_SCALE_ITER 4
 #define APP_CART_MIN_SCALE 0.25
-
-static bool finite6(const double *v, int n)
-{
-	for (int i = 0; i < n; i++)
-		if (!isfinite(v[i]))
-			return false;
-	return true;
-}
 
 /* ---------- configuration ---------- */
 
@@ -119,7 +113,7 @@ int app_init(app_t *a, const app_cfg_t *cfg, const kin_model_t *km, const app_pr
 				if (!isfinite(mv->q_rad[i]) || mv->q_rad[i] < cfg->q_min_rad[i] ||
 				    mv->q_rad[i] > cfg->q_max_rad[i])
 					return PRIMO_ERANGE;
-		} else if (!finite6(mv->pose.p, 3) || !kin_rot_valid(mv->pose.r, 1e-6)) {
+		} else if (!primo_finite_n(mv->pose.p, 3) || !kin_rot_valid(mv->pose.r, 1e-6)) {
 			return PRIMO_EINVAL;
 		}
 	}
@@ -377,7 +371,7 @@ static int plan_to_cart(app_t *a)
 		a->dx[3 + i] = (vp[i] - vm[i]) / (2 * h);
 		a->ddx[3 + i] = (vp[i] + vm[i]) / (h * h);
 	}
-	if (!finite6(a->dx, 6) || !finite6(a->ddx, 6))
+	if (!primo_finite_n(a->dx, 6) || !primo_finite_n(a->ddx, 6))
 		return PRIMO_ENONFINITE;
 	a->space = APP_SPACE_CART;
 	a->have_plan = false;
@@ -682,7 +676,7 @@ static int advance(app_t *a, bool stop, uint64_t now_us, bool *done)
 		 * a path that leaves the reach or needs another configuration
 		 * cannot be followed: stop */
 		const bool lost = rc == PRIMO_ERANGE && (info.flags & (KIN_IK_UNREACHABLE | KIN_IK_RECONFIGURE));
-		if ((rc && rc != PRIMO_ERANGE) || lost || !finite6(qn, NJ)) {
+		if ((rc && rc != PRIMO_ERANGE) || lost || !primo_finite_n(qn, NJ)) {
 			fault(a, APP_CAUSE_IK, (const co_event_t *)0, 0, now_us);
 			for (int i = 0; i < NJ; i++)
 				qn[i] = a->q[i];

@@ -5,20 +5,14 @@
 #include "ctrl/mpc.h"
 
 #include <math.h>
+
+#include "primo/finite.h"
 #include <string.h>
 
 #define NJ MPC_NJ
 /* the step of the central differences of the commanded motion at a
  * switch, as a fraction of the cycle */
 #define SWITCH_H_FRACTION 0.25
-
-static bool finite_n(const double *v, int n)
-{
-	for (int i = 0; i < n; i++)
-		if (!isfinite(v[i]))
-			return false;
-	return true;
-}
 
 static double clampd(double v, double lo, double hi)
 {
@@ -83,7 +77,7 @@ static int check_cfg(const mpc_cfg_t *c)
 	if (!(c->contact_off_n >= 0) || !(c->contact_on_n >= c->contact_off_n) || !(c->dist_max_m > c->dist_min_m))
 		return PRIMO_EINVAL;
 	double ax = c->ef_axis[0] * c->ef_axis[0] + c->ef_axis[1] * c->ef_axis[1] + c->ef_axis[2] * c->ef_axis[2];
-	if (!(fabs(ax - 1.0) < 1e-6) || !finite_n(c->ef_origin_m, 3) || !kin_rot_valid(c->world_in_base.r, 1e-6))
+	if (!(fabs(ax - 1.0) < 1e-6) || !primo_finite_n(c->ef_origin_m, 3) || !kin_rot_valid(c->world_in_base.r, 1e-6))
 		return PRIMO_EINVAL;
 	return 0;
 }
@@ -321,7 +315,7 @@ static void measure(mpc_t *c, const mpc_in_t *in)
 	mp_signals_t *s = &c->sig;
 	const double nan = (double)NAN;
 	kin_frame_t tool, ftf;
-	bool q_ok = finite_n(in->q_act, NJ) && kin_fk(c->km, in->q_act, &tool) == 0 &&
+	bool q_ok = primo_finite_n(in->q_act, NJ) && kin_fk(c->km, in->q_act, &tool) == 0 &&
 		    kin_fk_ft(c->km, in->q_act, &ftf) == 0;
 	for (int i = 0; i < NJ; i++)
 		s->q_rad[i] = q_ok ? in->q_act[i] : nan;
@@ -336,7 +330,7 @@ static void measure(mpc_t *c, const mpc_in_t *in)
 		for (int i = 0; i < 3; i++)
 			c->trace.tcp_act[i] = tool.p[i];
 		double jac[6 * NJ], vb[3] = {0, 0, 0};
-		if (finite_n(in->dq_act, NJ) && kin_jacobian(c->km, in->q_act, jac) == 0) {
+		if (primo_finite_n(in->dq_act, NJ) && kin_jacobian(c->km, in->q_act, jac) == 0) {
 			for (int i = 0; i < 3; i++)
 				for (int k = 0; k < NJ; k++)
 					vb[i] += jac[NJ * i + k] * in->dq_act[k];
@@ -355,7 +349,7 @@ static void measure(mpc_t *c, const mpc_in_t *in)
 			c->trace.tcp_act[i] = nan;
 	}
 	/* force and torque the tool exerts, in the signal frame, torque about the TCP */
-	bool ft_ok = in->ft_ok && q_ok && finite_n(in->wrench, 6);
+	bool ft_ok = in->ft_ok && q_ok && primo_finite_n(in->wrench, 6);
 	if (ft_ok) {
 		double w[6], fb[3], tb[3], r[3], d[3];
 		ft_tool_on_env(c, in, &ftf, w);
@@ -409,7 +403,7 @@ static void set_targets(mpc_t *c)
 /* measured state in the MP's coordinates (the naive switcher's start) */
 static int measured_state(mpc_t *c, const mpc_in_t *in)
 {
-	if (!finite_n(in->q_act, NJ) || !finite_n(in->dq_act, NJ))
+	if (!primo_finite_n(in->q_act, NJ) || !primo_finite_n(in->dq_act, NJ))
 		return PRIMO_ENONFINITE;
 	if (c->joint) {
 		for (int i = 0; i < 6; i++) {
@@ -514,7 +508,7 @@ static int enter(mpc_t *c, int16_t next, const mpc_in_t *in, int *kind_out)
 				c->a[i] = (xs[2][i] - 2 * xs[1][i] + xs[0][i]) / (h * h);
 				c->j[i] = 0.0;
 			}
-			if (!finite_n(c->v, 6) || !finite_n(c->a, 6))
+			if (!primo_finite_n(c->v, 6) || !primo_finite_n(c->a, 6))
 				return PRIMO_ENONFINITE;
 			tf_follow_ef(c); /* to this cycle's instant, as every cycle */
 		}
@@ -698,7 +692,7 @@ static int control(mpc_t *c, const mpc_in_t *in, bool *ctrl_changed)
 		memcpy(o->amax, am, sizeof am);
 		memcpy(o->jmax, jm, sizeof jm);
 	}
-	if (!finite_n(nx, 6) || !finite_n(nv, 6) || !finite_n(na, 6))
+	if (!primo_finite_n(nx, 6) || !primo_finite_n(nv, 6) || !primo_finite_n(na, 6))
 		return PRIMO_ENONFINITE;
 	for (int k = 0; k < 6; k++) {
 		c->x[k] = nx[k];
@@ -724,7 +718,7 @@ static enum mpc_fault to_joints(mpc_t *c, double qn[NJ], uint8_t *axis)
 		kin_ik_info_t info;
 		int rc = kin_ik_step(c->km, &pose, c->q, dq_max, c->cfg.ik_sigma_dls, qn, &info);
 		const bool lost = rc == PRIMO_ERANGE && (info.flags & (KIN_IK_UNREACHABLE | KIN_IK_RECONFIGURE));
-		if ((rc && rc != PRIMO_ERANGE) || lost || !finite_n(qn, NJ))
+		if ((rc && rc != PRIMO_ERANGE) || lost || !primo_finite_n(qn, NJ))
 			return MPC_FAULT_IK;
 	}
 	for (int i = 0; i < NJ; i++)
@@ -745,7 +739,7 @@ int mpc_start(mpc_t *c, const mpc_cfg_t *cfg, const kin_model_t *km, const mp_ne
 		return rc;
 	if (!net || net->n_prims == 0 || net->start < 0 || net->start >= (int16_t)net->n_prims)
 		return PRIMO_EINVAL;
-	if (!finite_n(q, NJ))
+	if (!primo_finite_n(q, NJ))
 		return PRIMO_ENONFINITE;
 	memset(c, 0, sizeof *c);
 	c->cfg = *cfg;
@@ -765,7 +759,7 @@ int mpc_start(mpc_t *c, const mpc_cfg_t *cfg, const kin_model_t *km, const mp_ne
 		return PRIMO_EINVAL;
 	memcpy(c->r0, pose.r, sizeof c->r0);
 	/* tare the F/T sensor: the tool touches nothing now */
-	if (in->ft_ok && finite_n(in->wrench, 6) && finite_n(in->q_act, NJ)) {
+	if (in->ft_ok && primo_finite_n(in->wrench, 6) && primo_finite_n(in->q_act, NJ)) {
 		kin_frame_t ftf;
 		if (kin_fk_ft(km, in->q_act, &ftf) == 0)
 			ft_tool_on_env(c, in, &ftf, c->ft_bias);

@@ -219,6 +219,15 @@ static enum mpc_status sim_step(sim_t *s)
 	return st;
 }
 
+/* every switch of the run within the new OTG's one-cycle bounds, the
+ * commanded jerk within its limit */
+static void assert_continuous(const sim_t *s)
+{
+	assert_true(s->worst_switch_dv <= 1.0 + 1e-6);
+	assert_true(s->worst_switch_da <= 1.0 + 1e-6);
+	assert_true(s->worst_jerk <= 1.0 + 1e-6);
+}
+
 static enum mpc_status sim_run(sim_t *s, double max_s)
 {
 	enum mpc_status st = MPC_RUNNING;
@@ -282,9 +291,7 @@ static void test_touch_and_hold(void **state)
 		      mean, fn, s->worst_switch_dv, s->worst_switch_da, s->worst_jerk);
 	assert_true(mean < 0.05);
 	assert_true(s->ctrl_switches >= 1); /* pose -> force on contact */
-	assert_true(s->worst_switch_dv <= 1.0 + 1e-6);
-	assert_true(s->worst_switch_da <= 1.0 + 1e-6);
-	assert_true(s->worst_jerk <= 1.0 + 1e-6);
+	assert_continuous(s);
 }
 
 /* the tool slides off the table's edge: force -> pose inside one MP */
@@ -322,9 +329,7 @@ static void test_contact_lost_hands_back(void **state)
 	}
 	assert_int_equal(st, MPC_SUCCESS);
 	assert_true(handed_back >= 0 && handed_back < 5);
-	assert_true(s->worst_switch_dv <= 1.0 + 1e-6);
-	assert_true(s->worst_switch_da <= 1.0 + 1e-6);
-	assert_true(s->worst_jerk <= 1.0 + 1e-6);
+	assert_continuous(s);
 }
 
 /* new task frames and task <-> joint switches mid-motion, time-triggered */
@@ -365,9 +370,7 @@ static void test_switches_continuous(void **state)
 		      "its limit\n",
 		      s->switch_kinds, s->worst_switch_dv, s->worst_switch_da, s->worst_jerk);
 	assert_string_equal(s->switch_kinds, "ntte"); /* new_frame, to_joint, to_task, end */
-	assert_true(s->worst_switch_dv <= 1.0 + 1e-6);
-	assert_true(s->worst_switch_da <= 1.0 + 1e-6);
-	assert_true(s->worst_jerk <= 1.0 + 1e-6);
+	assert_continuous(s);
 }
 
 /* the naive switcher restarts from the measured state with a = 0: the
@@ -509,9 +512,7 @@ static void test_ef_tracked(void **state)
 		      "space onto the moving frame: dv %.3f, da %.3f of the bound\n",
 		      worst_late * 1e3, s->worst_switch_dv, s->worst_switch_da);
 	assert_true(worst_late < 0.01e-3); /* one cycle of the conveyor is 0.02 mm */
-	assert_true(s->worst_switch_dv <= 1.0 + 1e-6);
-	assert_true(s->worst_switch_da <= 1.0 + 1e-6);
-	assert_true(s->worst_jerk <= 1.0 + 1e-6);
+	assert_continuous(s);
 }
 
 /* success while a velocity DOF moves: the end brakes to rest, jerk-limited */
