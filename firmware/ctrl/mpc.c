@@ -153,6 +153,18 @@ static void ef_update(mpc_t *c, const mpc_in_t *in)
 	}
 	if (!c->ef_init)
 		return;
+	if (ok) {
+		/* on the sample's line already (within a picometre): ride on it
+		 * (the OTG would compute that motion at a cost, 43 k instructions) */
+		const double pt = in->enc_pos_m + in->enc_vel_m_s * (double)(in->enc_age_cycles + 1u) * dt;
+		if (fabs(c->ef_s + c->ef_v * dt - pt) <= 1e-12 && fabs(c->ef_v - in->enc_vel_m_s) <= 1e-12 &&
+		    fabs(c->ef_a) <= 1e-12) {
+			c->ef_s = pt;
+			c->ef_v = in->enc_vel_m_s;
+			c->ef_a = 0.0;
+			return;
+		}
+	}
 	otg_input_t *e = &c->oin;
 	otg_input_init(e, 1);
 	e->p0[0] = c->ef_s;
@@ -209,6 +221,7 @@ static void tf_follow_ef(mpc_t *c)
 		rot_tapply(c->tf.r, d, dl);
 		for (int i = 0; i < 3; i++)
 			c->x[i] -= dl[i];
+		c->pose_valid = false; /* the state left the plan */
 	}
 }
 
@@ -529,6 +542,7 @@ static int enter(mpc_t *c, int16_t next, const mpc_in_t *in, int *kind_out)
 	for (int k = 0; k < 6; k++)
 		c->sel[k] = 0;
 	c->reached = false;
+	c->pose_valid = false;
 	return 0;
 }
 
@@ -579,7 +593,7 @@ static int control(mpc_t *c, const mpc_in_t *in, bool *ctrl_changed)
 		ray[2] = rb[8];
 	}
 	bool pos_sel[6], vel_sel[6];
-	double vt[6];
+	double vt[6], vm[6], am[6], jm[6];
 	int n_pos = 0, n_vel = 0;
 	*ctrl_changed = false;
 	for (int k = 0; k < 6; k++) {
@@ -598,6 +612,7 @@ static int control(mpc_t *c, const mpc_in_t *in, bool *ctrl_changed)
 				save[i][2] = c->a[i];
 				save[i][3] = c->j[i];
 			}
+			c->pose_valid = false;
 			if (measured_state(c, in) == 0) {
 				for (int i = 0; i < 6; i++)
 					if (i != k) {
@@ -612,9 +627,9 @@ static int control(mpc_t *c, const mpc_in_t *in, bool *ctrl_changed)
 		const double vmax = (sp && ctrl == MP_CTRL_POSE && sp->v_max > 0) ? sp->v_max : dof_lim(c, k, 0);
 		const double amax = (sp && ctrl == MP_CTRL_POSE && sp->a_max > 0) ? sp->a_max : dof_lim(c, k, 1);
 		const double jmax = (sp && ctrl == MP_CTRL_POSE && sp->j_max > 0) ? sp->j_max : dof_lim(c, k, 2);
-		c->oin.vmax[k] = vmax;
-		c->oin.amax[k] = amax;
-		c->oin.jmax[k] = jmax;
+		vm[k] = vmax;
+		am[k] = amax;
+		jm[k] = jmax;
 		c->trace.vmax[k] = vmax;
 		c->trace.amax[k] = amax;
 		c->trace.jmax[k] = jmax;
@@ -653,44 +668,66 @@ static int control(mpc_t *c, const mpc_in_t *in, bool *ctrl_changed)
 		const bool pos = pass == 0;
 		if ((pos && n_pos == 0) || (!pos && n_vel == 0))
 			continue;
-		otg_input_t *o = &c->oin;
-		double vm[6], am[6], jm[6];
-		memcpy(vm, o->vmax, sizeof vm);
-		memcpy(am, o->amax, sizeof am);
-		memcpy(jm, o->jmax, sizeof jm);
-		otg_input_init(o, 6);
-		o->iface = pos ? OTG_IFACE_POSITION : OTG_IFACE_VELOCITY;
-		o->sync = pos ? OTG_SYNC_TIME : OTG_SYNC_NONE;
-		for (int k = 0; k < 6; k++) {
-			o->selected[k] = pos ? pos_sel[k] : vel_sel[k];
-			o->p0[k] = c->x[k];
-			o->v0[k] = c->v[k];
-			o->a0[k] = c->a[k];
-			o->pt[k] = pos ? c->target[k] : 0.0;
-			o->vt[k] = pos ? 0.0 : vt[k];
-			o->at[k] = 0.0;
-			o->vmax[k] = vm[k];
-			o->amax[k] = am[k];
-			o->jmax[k] = jm[k];
-		}
+		/* the pose DOFs follow one plan while their set stays (the OTG's
+		 * trajectory from any later state on it is the same one: sampled,
+		 * not computed again); a new MP, another selection, a state not
+		 * from this plan (a frame on EF without feed-forward, the naive
+		 * switcher) plans anew. The other DOFs' targets change every cycle. */
+		bool same = pos && c->pose_valid;
+		for (int k = 0; k < 6 && same; k++)
+			same = c->pose_sel[k] == pos_sel[k] &&
+			       (!pos_sel[k] || (c->pose_lim[k][0] == vm[k] && c->pose_lim[k][1] == am[k] &&
+						c->pose_lim[k][2] == jm[k] && c->pose_pt[k] == c->target[k]));
 		otg_state_t st;
-		int r = otg_cycle(o, dt, &c->tr, &st);
+		int r = 0;
+		if (same) {
+			c->pose_k++;
+			otg_traj_at(&c->tr_pose, (double)c->pose_k * dt, &st);
+		} else {
+			otg_input_t *o = &c->oin;
+			otg_input_init(o, 6);
+			o->iface = pos ? OTG_IFACE_POSITION : OTG_IFACE_VELOCITY;
+			o->sync = pos ? OTG_SYNC_TIME : OTG_SYNC_NONE;
+			for (int k = 0; k < 6; k++) {
+				o->selected[k] = pos ? pos_sel[k] : vel_sel[k];
+				o->p0[k] = c->x[k];
+				o->v0[k] = c->v[k];
+				o->a0[k] = c->a[k];
+				o->pt[k] = pos ? c->target[k] : 0.0;
+				o->vt[k] = pos ? 0.0 : vt[k];
+				o->at[k] = 0.0;
+				o->vmax[k] = vm[k];
+				o->amax[k] = am[k];
+				o->jmax[k] = jm[k];
+			}
+			if (pos) {
+				r = otg_calculate(o, &c->tr_pose);
+				otg_traj_at(&c->tr_pose, dt, &st);
+				c->pose_k = 1;
+				c->pose_valid = r == 0 || r == PRIMO_EINTERNAL;
+				for (int k = 0; k < 6; k++) {
+					c->pose_sel[k] = pos_sel[k];
+					c->pose_lim[k][0] = vm[k];
+					c->pose_lim[k][1] = am[k];
+					c->pose_lim[k][2] = jm[k];
+					c->pose_pt[k] = c->target[k];
+				}
+			} else {
+				r = otg_cycle(o, dt, &c->tr, &st);
+			}
+		}
 		if (r && r != PRIMO_EINTERNAL)
 			rc = rc ? rc : r;
-		if (pos && c->tr.duration_s <= dt)
+		if (pos && c->tr_pose.duration_s <= (double)c->pose_k * dt + 1e-12)
 			c->reached = true;
 		for (int k = 0; k < 6; k++) {
-			if (!o->selected[k])
+			if (!(pos ? pos_sel[k] : vel_sel[k]))
 				continue;
 			nx[k] = st.p[k];
 			nv[k] = st.v[k];
 			na[k] = st.a[k];
 			nj[k] = st.j[k];
 		}
-		/* restore the limits for the trace's other pass */
-		memcpy(o->vmax, vm, sizeof vm);
-		memcpy(o->amax, am, sizeof am);
-		memcpy(o->jmax, jm, sizeof jm);
 	}
 	if (!primo_finite_n(nx, 6) || !primo_finite_n(nv, 6) || !primo_finite_n(na, 6))
 		return PRIMO_ENONFINITE;

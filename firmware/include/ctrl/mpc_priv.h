@@ -42,8 +42,15 @@ typedef struct mpc {
 	bool ef_init;
 	uint8_t dout;
 
+	/* the pose DOFs' plan, sampled while their set, targets and limits stay */
+	bool pose_valid;
+	bool pose_sel[6];
+	double pose_lim[6][3], pose_pt[6];
+	uint32_t pose_k;        /* cycles since it was planned */
+	otg_traj_t tr_pose;
+
 	otg_input_t oin;
-	otg_traj_t tr;
+	otg_traj_t tr;          /* the other DOFs', the EF's, the end's (planned every cycle) */
 	mp_signals_t sig;
 	mpc_trace_t trace;
 } mpc_t;
