@@ -330,8 +330,8 @@ static int fake_hub_child(int lfd, enum fake_mode mode)
 	const ssize_t n = recv(c, b, sizeof(b), 0);
 	if (n < 16 || b[0] != SIMBUS_MSG_HELLO || b[4] != SIMBUS_VERSION || b[2] != 4u ||
 	    (size_t)n != 16u + b[2] || memcmp(b + 16, "unit", 4) != 0 ||
-	    b[1] != SIMBUS_HELLO_RECV_OWN) {
-		return 11;
+	    (b[1] & (uint8_t)~SIMBUS_HELLO_BATCH) != SIMBUS_HELLO_RECV_OWN) {
+		return 11; /* (a client may ask for batches: this hub never grants them) */
 	}
 	if (mode == FAKE_SILENT) {
 		(void)recv(c, b, sizeof(b), 0); /* until the client gives up */
