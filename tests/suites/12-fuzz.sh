@@ -13,4 +13,13 @@ if ! printf 'int LLVMFuzzerTestOneInput(const char *d, unsigned long n) { (void)
 	echo "12-fuzz: clang with libFuzzer is missing (Debian 12: apt-get install clang libclang-rt-14-dev; make setup)" >&2
 	exit 1
 fi
-exec make --no-print-directory BUILD="$BUILD" fuzz FUZZ_SECONDS="${FUZZ_SECONDS:-30}"
+make --no-print-directory BUILD="$BUILD" fuzz FUZZ_SECONDS="${FUZZ_SECONDS:-30}"
+rc=$?
+# one line in the form tests/run-tests.sh counts
+if [ "$rc" -eq 0 ]; then
+	echo "[  PASSED  ] 1 test(s)."
+else
+	echo "[  FAILED  ] 1 test(s), listed below:"
+	echo "[  FAILED  ] the MP parser under libFuzzer (rc $rc)"
+fi
+exit $rc
