@@ -1,6 +1,7 @@
-"""`make demo` (tools/demo.sh): the controller firmware runs the demo moves on the
-cell in both bus profiles and every check of primo_tools.demo holds; the checks
-fail when the run is bad; cell.sh refuses bad arguments."""
+"""`make demo` (tools/demo.sh): the controller firmware runs the MP nets
+(tools/mp/*.mp) and the demo moves on the cell, every check of
+primo_tools.mpdemo and primo_tools.demo holds; the checks fail when the run is
+bad; cell.sh refuses bad arguments."""
 import os
 import subprocess
 import sys
@@ -20,13 +21,23 @@ def test_demo_passes_its_checks(tmp_path):
     assert p.returncode == 0, p.stdout + p.stderr
     out = p.stdout
     assert "demo: every check holds" in out
-    assert out.count("joint set-points within v/a/j limits: yes") == 2
-    assert out.count("working counter: TPDOs missing 0") == 2
+    assert "mpdemo: every check holds" in out
+    # the two moves runs and the two MP nets
+    assert out.count("joint set-points within v/a/j limits: yes") == 4
+    assert out.count("working counter: TPDOs missing 0") == 4
     assert "(task -> joint )" in out and "(task -> task  )" in out and "(joint -> joint)" in out
     assert "fd profile, cycle 1 ms" in out and "classic profile, cycle 4 ms" in out
     demo = tmp_path / "b" / "demo"
     for f in ("demo-fd.png", "demo-classic.png", "path-fd.png", "path-classic.png"):
         assert (demo / f).stat().st_size > 10000, f
+    for net in ("three_switches", "conveyor"):
+        for kind in ("task", "joint", "force", "path", "switches"):
+            assert (demo / f"{net}-{kind}.png").stat().st_size > 10000, (net, kind)
+        assert (demo / net / "trace.csv").stat().st_size > 100000
+    summary = (demo / "summary.md").read_text()
+    for kind in ("ctrl", "new_frame", "to_joint", "to_task"):
+        assert f"| {kind} |" in summary, kind
+    assert "FAIL" not in summary
     for prof in ("fd", "classic"):
         log = (demo / prof / "ctrl.log").read_text().splitlines()
         assert any(" tx 080#" in line for line in log) and any(" rx 181" in line for line in log)
