@@ -396,6 +396,28 @@ static void test_arbitration(void **state)
 /* Virtual clock: frames that are pending in one round (the hub is stopped
  * with SIGSTOP while they are sent) leave in arbitration order, ties by
  * client index, with timestamps the running sum of their durations. */
+/* SIGSTOP is asynchronous: true once the process is really stopped (state
+ * 'T' in /proc/PID/stat), so that nothing sent after it can be seen early */
+static bool wait_stopped(pid_t pid, int timeout_ms)
+{
+	char path[64];
+	(void)snprintf(path, sizeof path, "/proc/%d/stat", (int)pid);
+	for (int k = 0; k < timeout_ms; k++) {
+		FILE *f = fopen(path, "r");
+		char buf[256] = "";
+		if (f) {
+			size_t n = fread(buf, 1, sizeof buf - 1, f);
+			buf[n] = 0;
+			fclose(f);
+		}
+		const char *r = strrchr(buf, ')');
+		if (r && r[1] == ' ' && (r[2] == 'T' || r[2] == 't'))
+			return true;
+		usleep(1000);
+	}
+	return false;
+}
+
 static void test_arbitration_virtual(void **state)
 {
 	(void)state;
@@ -414,6 +436,7 @@ static void test_arbitration_virtual(void **state)
 	    mk(0x040, HAL_CAN_FLAG_FD | HAL_CAN_FLAG_BRS, 16, 0x05),
 	};
 	assert_int_equal(kill(g_hub.pid, SIGSTOP), 0);
+	assert_true(wait_stopped(g_hub.pid, 2000));
 	for (int i = 0; i < 5; i++) {
 		assert_int_equal(raw_send_frame(&c[i], &f[i]), 0);
 	}
