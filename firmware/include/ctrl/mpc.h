@@ -83,7 +83,6 @@ typedef struct mpc_cfg {
 	double ef_origin_m[3], ef_axis[3]; /* EF(s) */
 	/* the EF estimator's limits (a jerk-limited follower of the encoder) */
 	double ef_vmax, ef_amax, ef_jmax;
-	/* "reached": the pose DOFs' OTG arrives within this cycle */
 	bool naive; /* SWITCHING=naive: a new controller restarts from the measured
 	               state with zero acceleration (for comparison only) */
 } mpc_cfg_t;
