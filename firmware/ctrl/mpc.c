@@ -413,17 +413,15 @@ static void set_targets(mpc_t *c)
 	c->dout = (uint8_t)((c->dout & (uint8_t)~p->do_mask) | (p->do_value & p->do_mask));
 }
 
-/* measured state in the MP's coordinates (the naive switcher's start) */
-static int measured_state(mpc_t *c, const mpc_in_t *in)
+/* the measured position and velocity in the MP's coordinates (the naive
+ * switcher's start: it takes them with zero acceleration) */
+static int measured_state(const mpc_t *c, const mpc_in_t *in, double x[6], double v[6])
 {
 	if (!primo_finite_n(in->q_act, NJ) || !primo_finite_n(in->dq_act, NJ))
 		return PRIMO_ENONFINITE;
 	if (c->joint) {
-		for (int i = 0; i < 6; i++) {
-			c->x[i] = in->q_act[i];
-			c->v[i] = in->dq_act[i];
-			c->a[i] = c->j[i] = 0.0;
-		}
+		memcpy(x, in->q_act, 6 * sizeof x[0]);
+		memcpy(v, in->dq_act, 6 * sizeof v[0]);
 		return 0;
 	}
 	kin_frame_t tool;
@@ -436,11 +434,26 @@ static int measured_state(mpc_t *c, const mpc_in_t *in)
 		for (int k = 0; k < NJ; k++)
 			tw[i] += jac[NJ * i + k] * in->dq_act[k];
 	/* the orientation reference stays: the rotation relative to it */
-	pose_task(c->r0, &c->tf, &tool, c->x);
-	rot_tapply(c->tf.r, tw, c->v);
-	rot_tapply(c->tf.r, tw + 3, c->v + 3);
-	for (int i = 0; i < 6; i++)
+	pose_task(c->r0, &c->tf, &tool, x);
+	rot_tapply(c->tf.r, tw, v);
+	rot_tapply(c->tf.r, tw + 3, v + 3);
+	return 0;
+}
+
+/* the naive switcher: DOFs [first, last) restart from their measured state
+ * with zero acceleration */
+static int naive_restart(mpc_t *c, const mpc_in_t *in, int first, int last)
+{
+	double x[6], v[6];
+	const int rc = measured_state(c, in, x, v);
+	if (rc)
+		return rc;
+	for (int i = first; i < last; i++) {
+		c->x[i] = x[i];
+		c->v[i] = v[i];
 		c->a[i] = c->j[i] = 0.0;
+	}
+	c->pose_valid = false;
 	return 0;
 }
 
@@ -528,7 +541,7 @@ static int enter(mpc_t *c, int16_t next, const mpc_in_t *in, int *kind_out)
 		memcpy(r_new, c->tf.r, sizeof r_new);
 	}
 	if (c->cfg.naive && !first) {
-		rc = measured_state(c, in);
+		rc = naive_restart(c, in, 0, 6);
 		if (rc)
 			return rc;
 	}
@@ -603,26 +616,8 @@ static int control(mpc_t *c, const mpc_in_t *in, bool *ctrl_changed)
 		const char l = ctrl_letter(ctrl);
 		if (c->sel[k] != 0 && c->sel[k] != l)
 			*ctrl_changed = true;
-		if (c->sel[k] != l && c->cfg.naive && c->sel[k] != 0) {
-			/* the naive switcher: this DOF restarts from its measured state */
-			double save[6][4];
-			for (int i = 0; i < 6; i++) {
-				save[i][0] = c->x[i];
-				save[i][1] = c->v[i];
-				save[i][2] = c->a[i];
-				save[i][3] = c->j[i];
-			}
-			c->pose_valid = false;
-			if (measured_state(c, in) == 0) {
-				for (int i = 0; i < 6; i++)
-					if (i != k) {
-						c->x[i] = save[i][0];
-						c->v[i] = save[i][1];
-						c->a[i] = save[i][2];
-						c->j[i] = save[i][3];
-					}
-			}
-		}
+		if (c->sel[k] != l && c->cfg.naive && c->sel[k] != 0)
+			(void)naive_restart(c, in, k, k + 1); /* (a NaN measurement: it keeps its state) */
 		c->sel[k] = l;
 		const double vmax = (sp && ctrl == MP_CTRL_POSE && sp->v_max > 0) ? sp->v_max : dof_lim(c, k, 0);
 		const double amax = (sp && ctrl == MP_CTRL_POSE && sp->a_max > 0) ? sp->a_max : dof_lim(c, k, 1);
@@ -974,12 +969,7 @@ enum mpc_status mpc_step(mpc_t *c, const mpc_in_t *in, double q[MPC_NJ], double 
 			int rc = control(c, in, &changed);
 			if (changed && c->trace.sw < 0)
 				c->trace.sw = MPC_SWITCH_CTRL;
-			if (rc == PRIMO_ENONFINITE)
-				f = MPC_FAULT_OTG;
-			else if (rc)
-				f = MPC_FAULT_OTG;
-			if (f == MPC_FAULT_NONE)
-				f = to_joints(c, qn, &c->fault_axis);
+			f = rc ? MPC_FAULT_OTG : to_joints(c, qn, &c->fault_axis);
 		} else if (c->status == MPC_RUNNING) {
 			end_step(c);
 			for (int i = 0; i < NJ; i++)
