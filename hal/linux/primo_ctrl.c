@@ -907,6 +907,50 @@ static int replay(const opts_t *o, app_cfg_t *cfg)
 	return result;
 }
 
+/* a joint target within the planning limits, else the file's line and what
+ * is out (who: "joint 2", "MP 'home': q2") */
+static bool target_ok(const char *path, unsigned line, const char *who, double q, const app_cfg_t *cfg, int i)
+{
+	if (q >= cfg->q_min_rad[i] && q <= cfg->q_max_rad[i])
+		return true;
+	fprintf(stderr, "%s:%u: %s target %.3f deg outside its limits [%.3f, %.3f] deg\n", path, line, who,
+		q * 180 / M_PI, cfg->q_min_rad[i] * 180 / M_PI, cfg->q_max_rad[i] * 180 / M_PI);
+	return false;
+}
+
+static bool moves_targets_ok(const char *path, const app_cfg_t *cfg)
+{
+	for (uint16_t k = 0; k < g_prog.n; k++) {
+		const app_move_t *mv = &g_prog.move[k];
+		for (int i = 0; mv->kind == APP_MOVE_JOINT && i < PRIMO_MAX_AXES; i++) {
+			char who[32];
+			snprintf(who, sizeof who, "joint %d", i + 1);
+			if (!target_ok(path, mv->line, who, mv->q_rad[i], cfg, i))
+				return false;
+		}
+	}
+	return true;
+}
+
+/* the pose targets of the joint MPs */
+static bool mp_targets_ok(const char *path, const app_cfg_t *cfg)
+{
+	for (uint16_t k = 0; k < g_net.n_prims; k++) {
+		const mp_prim_t *p = &g_net.prim[k];
+		for (int i = 0; p->space == MP_SPACE_JOINT && i < PRIMO_MAX_AXES; i++) {
+			const mp_dof_t *d = &p->dof[i];
+			for (uint8_t l = 0; l < d->n; l++) {
+				const mp_setpoint_t *sp = &g_net.sp[d->first + l];
+				char who[MP_NAME_MAX + 16];
+				snprintf(who, sizeof who, "MP '%s': q%d", p->name, i + 1);
+				if (sp->ctrl == MP_CTRL_POSE && !sp->hold && !target_ok(path, p->line, who, sp->target, cfg, i))
+					return false;
+			}
+		}
+	}
+	return true;
+}
+
 int main(int argc, char **argv)
 {
 	opts_t o;
@@ -934,37 +978,8 @@ int main(int argc, char **argv)
 		if (!o.no_io)
 			co_master_cfg_add_cell_io(&cfg.bus);
 	}
-	for (uint16_t k = 0; k < g_prog.n; k++) {
-		const app_move_t *mv = &g_prog.move[k];
-		if (mv->kind != APP_MOVE_JOINT)
-			continue;
-		for (int i = 0; i < PRIMO_MAX_AXES; i++)
-			if (mv->q_rad[i] < cfg.q_min_rad[i] || mv->q_rad[i] > cfg.q_max_rad[i]) {
-				fprintf(stderr, "%s:%u: joint %d target %.3f deg outside its limits [%.3f, %.3f] deg\n", o.moves,
-					mv->line, i + 1, mv->q_rad[i] * 180 / M_PI, cfg.q_min_rad[i] * 180 / M_PI,
-					cfg.q_max_rad[i] * 180 / M_PI);
-				return 1;
-			}
-	}
-	for (uint16_t k = 0; o.mp && k < g_net.n_prims; k++) {
-		const mp_prim_t *p = &g_net.prim[k];
-		if (p->space != MP_SPACE_JOINT)
-			continue;
-		for (int i = 0; i < PRIMO_MAX_AXES; i++) {
-			const mp_dof_t *d = &p->dof[i];
-			for (uint8_t l = 0; l < d->n; l++) {
-				const mp_setpoint_t *sp = &g_net.sp[d->first + l];
-				if (sp->ctrl != MP_CTRL_POSE || sp->hold)
-					continue;
-				if (sp->target < cfg.q_min_rad[i] || sp->target > cfg.q_max_rad[i]) {
-					fprintf(stderr, "%s:%u: MP '%s': q%d target %.3f deg outside its limits [%.3f, %.3f] deg\n",
-						o.mp, p->line, p->name, i + 1, sp->target * 180 / M_PI,
-						cfg.q_min_rad[i] * 180 / M_PI, cfg.q_max_rad[i] * 180 / M_PI);
-					return 1;
-				}
-			}
-		}
-	}
+	if (o.mp ? !mp_targets_ok(o.mp, &cfg) : !moves_targets_ok(o.moves, &cfg))
+		return 1;
 	struct sigaction sa;
 	memset(&sa, 0, sizeof sa);
 	sa.sa_handler = on_signal;
