@@ -529,8 +529,12 @@ def test_hub_log_is_read_by_python_can(hub_factory, tmp_path):
     for m in sent:
         assert_same(m, by_id[m.arbitration_id])
     live = {m.arbitration_id: m.timestamp for m in got_live}
-    for m in logged:  # the log carries the bus clock, as the clients see it
-        assert m.timestamp == pytest.approx(live[m.arbitration_id], abs=1e-6)
+    # The log carries the bus clock, as the clients see it, cut to whole
+    # microseconds (candump -L); the live stamp has nanoseconds. A float64 of
+    # an epoch near 1.8e9 s resolves 0.24 us, hence the 0.5 us of slack.
+    for m in logged:
+        lag = live[m.arbitration_id] - m.timestamp
+        assert -0.5e-6 <= lag < 1.5e-6, (m.arbitration_id, lag)
 
 
 # ---- issue 10: no frame lost, no failure silent, logs with real dates ----
