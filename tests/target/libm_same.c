@@ -8,8 +8,12 @@
  * transcendental functions makes the targets' results differ from the
  * host's: with them, the test demands bit-identical results.
  *
- * Accuracy: a few units in the last place over the arguments the OTG uses
- * (|x| up to a few times 2 pi for cos and sin); not a general libm.
+ * The kinematics vectors (tests/target/fw_vec.h) also take atan2 and hypot
+ * from here (-Wl,--wrap=atan2,--wrap=hypot added: FW_LIBM_SAME_WRAP).
+ *
+ * Accuracy: a few units in the last place over the arguments the OTG and
+ * the kinematics use (|x| up to a few times 2 pi for cos and sin); not a
+ * general libm.
  */
 #include <math.h>
 
@@ -18,6 +22,8 @@ double __wrap_cos(double x);
 double __wrap_sin(double x);
 double __wrap_cbrt(double x);
 void __wrap_sincos(double x, double *s, double *c);
+double __wrap_atan2(double y, double x);
+double __wrap_hypot(double x, double y);
 
 #define LS_PI 3.141592653589793116
 #define LS_PI_LO 1.2246467991473532072e-16
@@ -141,4 +147,65 @@ double __wrap_cbrt(double x)
 	}
 	const double r = ldexp(y, e / 3);
 	return x < 0 ? -r : r;
+}
+
+/* atan on [0, 1]: two halvings of the angle (tan(a/2) = t / (1 + sqrt(1 + t^2)))
+ * bring t below tan(pi/16) < 0.2, then the series t - t^3/3 + t^5/5 - ...
+ * (terms below 2^-100 of t dropped) */
+static double atan_01(double t)
+{
+	for (int i = 0; i < 2; i++) {
+		t = t / (1.0 + sqrt(1.0 + t * t));
+	}
+	const double t2 = t * t;
+	double term = t, sum = 0.0;
+	for (int n = 0; n < 24; n++) {
+		sum += term / (double)(2 * n + 1);
+		term = -term * t2;
+	}
+	return 4.0 * sum;
+}
+
+double __wrap_atan2(double y, double x)
+{
+	if (isnan(x) || isnan(y)) {
+		return x + y;
+	}
+	const double ax = fabs(x), ay = fabs(y);
+	double a;
+	if (ax == 0.0 && ay == 0.0) {
+		a = signbit(x) ? LS_PI : 0.0;
+	} else if (isinf(ax) || isinf(ay)) {
+		a = isinf(ax) && isinf(ay) ? LS_PI_2 * 0.5 : (isinf(ay) ? LS_PI_2 : 0.0);
+		if (signbit(x)) {
+			a = isinf(ax) && isinf(ay) ? 1.5 * LS_PI_2 : (isinf(ay) ? LS_PI_2 : LS_PI);
+		}
+	} else {
+		a = ay <= ax ? atan_01(ay / ax) : (LS_PI_2 - atan_01(ax / ay)) + LS_PI_2_LO;
+		if (signbit(x)) {
+			a = (LS_PI - a) + LS_PI_LO;
+		}
+	}
+	return signbit(y) ? -a : a;
+}
+
+double __wrap_hypot(double x, double y)
+{
+	double a = fabs(x), b = fabs(y);
+	if (isinf(a) || isinf(b)) {
+		return INFINITY;
+	}
+	if (isnan(a) || isnan(b)) {
+		return a + b;
+	}
+	if (a < b) {
+		const double t = a;
+		a = b;
+		b = t;
+	}
+	if (a == 0.0) {
+		return 0.0;
+	}
+	const double r = b / a;
+	return a * sqrt(1.0 + r * r);
 }
