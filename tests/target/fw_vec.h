@@ -11,6 +11,9 @@
  *   'C' u8 suite, u32 case   a case begins (suites: FW_VEC_KIN, _MP, _CO)
  *   'i' i32                  an integer: return code, flag, count
  *   'd' f64                  a double (its bits)
+ *   'a' f64                  a double that is ill-conditioned by nature (the
+ *                            smallest singular value at a singularity, zero up
+ *                            to rounding): compared by absolute difference
  *   's' u16 n, n bytes       a byte string: a CAN frame, an error message
  *
  * Integers and strings must be equal; doubles are compared bit for bit, and
@@ -44,6 +47,7 @@ void fw_vec_case(fw_vec_out_t *o, enum fw_vec_suite s, uint32_t index);
 void fw_vec_i32(fw_vec_out_t *o, int32_t x);
 void fw_vec_f64(fw_vec_out_t *o, double x);
 void fw_vec_f64s(fw_vec_out_t *o, const double *x, size_t n);
+void fw_vec_f64_abs(fw_vec_out_t *o, double x);
 void fw_vec_bytes(fw_vec_out_t *o, const void *p, size_t n);
 /* @retval 0, -1 (a sink call failed) */
 int fw_vec_flush(fw_vec_out_t *o);

@@ -56,13 +56,22 @@ void fw_vec_i32(fw_vec_out_t *o, int32_t x)
 	put_le(o, (uint32_t)x, 4);
 }
 
-void fw_vec_f64(fw_vec_out_t *o, double x)
+static void put_f64(fw_vec_out_t *o, uint8_t tag, double x)
 {
 	uint64_t u;
 	memcpy(&u, &x, sizeof u);
-	const uint8_t t = 'd';
-	put(o, &t, 1);
+	put(o, &tag, 1);
 	put_le(o, u, 8);
+}
+
+void fw_vec_f64(fw_vec_out_t *o, double x)
+{
+	put_f64(o, 'd', x);
+}
+
+void fw_vec_f64_abs(fw_vec_out_t *o, double x)
+{
+	put_f64(o, 'a', x);
 }
 
 void fw_vec_f64s(fw_vec_out_t *o, const double *x, size_t n)

@@ -26,7 +26,7 @@ static void emit_info(fw_vec_out_t *o, int rc, const double q[KIN_NJ], const kin
 	fw_vec_i32(o, (int32_t)info->flags);
 	fw_vec_f64(o, info->pos_err_m);
 	fw_vec_f64(o, info->rot_err_rad);
-	fw_vec_f64(o, info->sigma_min);
+	fw_vec_f64_abs(o, info->sigma_min); /* zero up to rounding at a singularity */
 }
 
 static double span_lo(const kin_joint_t *j)

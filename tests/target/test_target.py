@@ -457,3 +457,237 @@ def test_m7_drives_the_plant(tmp):
         assert abs(vx - vy) <= 1, (x, y)
     print(f"M7 vs host: {len(ref)} RPDOs, {differ} differ by one count")
     assert differ <= len(ref) // 1000
+
+
+# ---- the firmware vectors: kinematics, MP parser and evaluator, CANopen master
+# (tests/target/fw_vec.h; tests/target/fw_vec_cmp.py compares the streams)
+
+FW_VEC_SCALE = int(os.environ.get("FW_VEC_SCALE", "4"))
+FW_VEC_TOL = float(os.environ.get("FW_VEC_TOL", "1e-14"))
+FW_VEC_TOL_ABS = float(os.environ.get("FW_VEC_TOL_ABS", "1e-7"))
+FW_VEC_CMP = ROOT / "tests/target/fw_vec_cmp.py"
+
+
+def fw_vec_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fw_vec_cmp", FW_VEC_CMP)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def fw_host(name: str) -> Path:
+    return need(build_dir() / "tests" / "target" / name, "make tests")
+
+
+@pytest.fixture(scope="module")
+def fw_vectors(tmp):
+    """The host's streams, with the C library's and with one libm."""
+    for name, out in (("fw_vectors", "fw_host.bin"), ("fw_vectors_same", "fw_host_same.bin")):
+        r = run([fw_host(name), tmp / out, FW_VEC_SCALE])
+        assert r.returncode == 0, r.stderr
+        assert re.search(r"fw_vectors: kin \d+, mp \d+, co \d+ cases", r.stderr), r.stderr
+    return tmp
+
+
+def fw_cmp(tmp: Path, target: str, ref: str = "fw_host.bin", tol: float = FW_VEC_TOL,
+           tol_abs: float = FW_VEC_TOL_ABS) -> dict:
+    """Runs fw_vec_cmp.py; returns per suite (cases, bit-identical, rounding
+    only, structural) after checking that it passed."""
+    r = run([sys.executable, FW_VEC_CMP, "--tol", tol, "--tol-abs", tol_abs, tmp / ref, tmp / target])
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = {}
+    for name in ("kin", "mp", "co"):
+        m = re.search(rf"cmp {name}: (\d+) cases: (\d+) bit-identical, (\d+) differ in rounding only, "
+                      rf"(\d+) structurally", r.stdout)
+        assert m, r.stdout
+        n, same, rounding, structural = map(int, m.groups())
+        assert n > 0 and structural == 0 and same + rounding == n, r.stdout
+        res[name] = (n, same, rounding, structural)
+    return res
+
+
+def check_fw_equal(res: dict):
+    """MP parser/evaluator and master: bit-identical (no libm in their
+    results); kinematics within the tolerances (the C libraries' sin, cos,
+    atan2, hypot)."""
+    for name in ("mp", "co"):
+        n, same, _, _ = res[name]
+        assert same == n, (name, res[name])
+    n, same, _, _ = res["kin"]
+    assert same >= 0.3 * n, res["kin"]
+
+
+def test_fw_vectors_m7_equal_host(fw_vectors):
+    """The M7 computes the kinematics, MP and master vectors as the host:
+    MP and master bit for bit, kinematics within 1e-14 relative (measured
+    1.9e-15; 41 % of the cases bit-identical) and the smallest singular
+    value at singular configurations, which is zero up to rounding, within
+    1e-7 absolute (measured 4.8e-9)."""
+    r = subprocess.run(run_m7(m7("fw_vectors.elf"), "fw_m7.bin", str(FW_VEC_SCALE), timeout=300),
+                       cwd=fw_vectors, capture_output=True, text=True, timeout=400)
+    assert r.returncode == 0, r.stderr
+    assert re.search(r"fw_vectors: kin \d+, mp \d+, co \d+ cases; stack used \d+ bytes", r.stderr), r.stderr
+    check_fw_equal(fw_cmp(fw_vectors, "fw_m7.bin"))
+
+
+def test_fw_vectors_aarch64_equal_host(fw_vectors):
+    r = run(["qemu-aarch64-static", "-L", AARCH64_SYSROOT, a64("fw_vectors"), fw_vectors / "fw_a64.bin",
+             FW_VEC_SCALE], timeout=400)
+    assert r.returncode == 0, r.stderr
+    check_fw_equal(fw_cmp(fw_vectors, "fw_a64.bin"))
+
+
+def test_fw_vectors_bit_identical_with_one_libm(fw_vectors):
+    """With tests/target/libm_same.c's sin, cos, atan2, hypot (and the
+    OTG's acos, cbrt) in every build, every kinematics, MP and master result
+    of the M7 and of aarch64 equals the host's bit for bit: the compilers
+    contract and reorder nothing differently (-ffp-contract=off)."""
+    r = subprocess.run(run_m7(m7("fw_vectors_same.elf"), "fw_m7_same.bin", str(FW_VEC_SCALE), timeout=300),
+                       cwd=fw_vectors, capture_output=True, text=True, timeout=400)
+    assert r.returncode == 0, r.stderr
+    r = run(["qemu-aarch64-static", "-L", AARCH64_SYSROOT, a64("fw_vectors_same"), fw_vectors / "fw_a64_same.bin",
+             FW_VEC_SCALE], timeout=400)
+    assert r.returncode == 0, r.stderr
+    for target in ("fw_m7_same.bin", "fw_a64_same.bin"):
+        res = fw_cmp(fw_vectors, target, ref="fw_host_same.bin", tol=0.0, tol_abs=0.0)
+        for name, (n, same, _, _) in res.items():
+            assert same == n, (target, name, res[name])
+
+
+def test_fw_vectors_exercise_the_firmware(fw_vectors):
+    """The vectors are not vacuous: the IK both reaches and misses poses,
+    the example nets parse and their transitions fire, mutants fail with
+    placed messages, the master boots, fails to boot, faults and recovers."""
+    fv = fw_vec_module()
+    cases = list(fv.cases((fw_vectors / "fw_host.bin").read_bytes()))
+    kin = [c for c in cases if c[0] == 1]
+    mp = [c for c in cases if c[0] == 2]
+    co = [c for c in cases if c[0] == 3]
+    assert len(kin) == 400 * FW_VEC_SCALE + 1 and len(co) == 10 * FW_VEC_SCALE
+    ik_rc = {it[106][1] for _, _, it in kin[1:]}  # the random pose's kin_ik (kin_vec.c's order)
+    assert 0 in ik_rc and -2 in ik_rc, ik_rc  # PRIMO_ERANGE: out of reach
+    originals = {it[0][1].decode(): it for _, _, it in mp if it[1][1] == 0}
+    for net in ("tools/mp/three_switches.mp", "tools/mp/conveyor.mp"):
+        assert originals[net][2][1] == 0, originals[net][:6]
+    rc = [it[2][1] for _, _, it in mp]
+    assert rc.count(0) > 0.1 * len(rc) and rc.count(-1) > 0.3 * len(rc)
+    placed = [it for _, _, it in mp if it[2][1] != 0 and it[3][1] > 0 and it[5][1]]
+    assert len(placed) > 0.3 * len(rc)
+    # the evaluator: fired transitions (trans >= 0 after rc 0) in the example nets
+    ints = [v for k, v in originals["tools/mp/three_switches.mp"] if k == "i"]
+    assert ints.count(-8) + ints.count(-2) > 0  # the net ended (success or the end reported)
+    kinds = set()
+    phases = []
+    for _, _, it in co:
+        for k, v in it:
+            if k == "i" and (v >> 16) == 0x4556:
+                kinds.add((v >> 8) & 0xFF)
+        frames = [v for k, v in it if k == "s"]
+        phases.append(len(frames))
+    # BOOT_DONE, BOOT_TIMEOUT, IDENTITY, SDO_ABORT, EMCY, HEARTBEAT_LOST,
+    # TPDO_MISSING, DRIVE_FAULT, BUS_OFF, BUS_ERROR
+    assert {0, 1, 2, 3, 5, 6, 8, 9, 11, 12} <= kinds, kinds
+    assert max(phases) > 1000
+
+
+def test_fw_vectors_cmp_detects_a_difference(fw_vectors):
+    """The comparison fails on one flipped low bit of one double, one byte
+    of one CAN frame, an ill-conditioned value, and on a cut stream."""
+    fv = fw_vec_module()
+    data = (fw_vectors / "fw_host.bin").read_bytes()
+    suite, first = None, {}
+    for off, t, v in fv.items(data):
+        if t == "C":
+            suite = v[0]
+        elif (suite, t) not in first:
+            first[(suite, t)] = off
+    ref, cmp = fw_vectors / "fw_host.bin", [sys.executable, FW_VEC_CMP]
+
+    def flipped(off: int, bit: int = 0x01) -> Path:
+        d = bytearray(data)
+        d[off] ^= bit
+        p = fw_vectors / "fw_flipped.bin"
+        p.write_bytes(bytes(d))
+        return p
+
+    n_co = 10 * FW_VEC_SCALE
+    r = run(cmp + [ref, flipped(first[(3, "d")] + 1)])  # the master's first decoded input, last bit
+    assert r.returncode == 1, r.stdout
+    assert f"cmp co: {n_co} cases: {n_co - 1} bit-identical, 1 differ in rounding only" in r.stdout, r.stdout
+    assert "co case 0: relative difference" in r.stdout, r.stdout
+    r = run(cmp + [ref, flipped(first[(3, "s")] + 9)])  # a data byte of the master's first frame
+    assert r.returncode == 1 and "co case 0: differs structurally" in r.stdout, r.stdout
+    r = run(cmp + [ref, flipped(first[(2, "s")] + 3, 0x20)])  # an MP text's name
+    assert r.returncode == 1 and "mp case 0: differs structurally" in r.stdout, r.stdout
+    r = run(cmp + [ref, flipped(first[(1, "a")] + 1)])  # a smallest singular value
+    assert r.returncode == 1 and "1 differ in rounding only" in r.stdout, r.stdout
+    r = run(cmp + ["--tol-abs", "1e-12", ref, fw_vectors / "fw_flipped.bin"])
+    assert r.returncode == 0, r.stdout
+    (fw_vectors / "fw_cut.bin").write_bytes(data[: len(data) // 2])
+    r = run(cmp + [ref, fw_vectors / "fw_cut.bin"])
+    assert r.returncode != 0 and ("truncated" in r.stderr or "case lists differ" in r.stderr), r.stderr
+
+
+def test_no_heap_in_fw_vectors_link():
+    files = [m7("fw_vectors.elf"), m7("fw_vectors_same.elf")]
+    r = run([ROOT / "tests/target/check-no-heap.sh", *files])
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout
+    assert r.stdout.count(": ok (") == len(files)
+
+
+def cell_mp_rpdos(bindir: Path, out: Path, mp: Path) -> list[str]:
+    """tools/cell.sh --mp with the programs of bindir: checks that the net
+    ended in success and returns the controller's RPDOs (as cell_rpdos)."""
+    env = dict(os.environ, BUILD=str(bindir.parent))
+    r = subprocess.run([str(ROOT / "tools/cell.sh"), "--mp", str(mp), "--out", str(out),
+                        "--ctrl-arg=--rx-timeout-ms", "--ctrl-arg=5000"], env=env, capture_output=True, text=True,
+                       timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert re.search(r"MP net done: success, \d+ cycles", r.stdout + r.stderr), r.stdout + r.stderr
+    assert "TPDOs missing 0" in r.stdout + r.stderr, r.stdout + r.stderr
+    rpdos = []
+    for line in (out / "ctrl.log").read_text().splitlines():
+        f = line.split()
+        if len(f) == 3 and f[1] == "tx" and re.match(r"2[0-7][0-9A-F]#", f[2]) and f[2][:3] != "200":
+            rpdos.append(f[2])
+    assert len(rpdos) > 1000
+    return rpdos
+
+
+def test_aarch64_primo_ctrl_runs_the_mp_net_against_the_host_plant(tmp):
+    """primo-ctrl cross-built for aarch64, under qemu-aarch64-static, runs
+    the demo MP net (tools/mp/three_switches.mp: force control, a new task
+    frame, joint space) against the host's plant to success; its RPDOs
+    equal the host build's, up to one count of a set-point in at most 0.1 %
+    of them (measured: all 106 588 equal)."""
+    mp = ROOT / "tools/mp/three_switches.mp"
+    host_bin = host("primo-ctrl").parent
+    for b in ("primo-bus", "primo-plant", "primo-can"):
+        host(b)
+    a64_bin = tmp / "a64mp" / "bin"
+    a64_bin.mkdir(parents=True)
+    for b in ("primo-bus", "primo-plant", "primo-can"):
+        (a64_bin / b).symlink_to(host_bin / b)
+    wrapper = a64_bin / "primo-ctrl"
+    wrapper.write_text(f'#!/bin/sh\nexec qemu-aarch64-static -L {AARCH64_SYSROOT} "{a64("primo-ctrl")}" "$@"\n')
+    wrapper.chmod(0o755)
+    ref = cell_mp_rpdos(host_bin, tmp / "cell-mp-host", mp)
+    got = cell_mp_rpdos(a64_bin, tmp / "cell-mp-a64", mp)
+    assert len(got) == len(ref)
+    differ = 0
+    for x, y in zip(ref, got):
+        if x == y:
+            continue
+        differ += 1
+        idx, idy = x.split("#")[0], y.split("#")[0]
+        bx, by = bytes.fromhex(x.split("##")[1][1:]), bytes.fromhex(y.split("##")[1][1:])
+        assert idx == idy and len(bx) == len(by) == 12 and bx[:2] == by[:2] and bx[10:] == by[10:], (x, y)
+        for o in (2, 6):  # target position, velocity offset
+            vx, vy = (int.from_bytes(b[o:o + 4], "little", signed=True) for b in (bx, by))
+            assert abs(vx - vy) <= 1, (x, y)
+    print(f"aarch64 vs host, MP net: {len(ref)} RPDOs, {differ} differ by one count")
+    assert differ <= len(ref) // 1000
