@@ -47,6 +47,7 @@ typedef struct rig {
 	fake_node_t node[CO_VEC_NODES];
 	co_frame_t outq[CO_VEC_OUTQ];
 	uint16_t n_out;
+	uint32_t spilled; /* answers that found the queue full (part of the stream) */
 	uint64_t now;
 	fw_vec_out_t *o;
 } rig_t;
@@ -68,8 +69,9 @@ static uint32_t get32(const uint8_t *d)
 static co_frame_t *emit(uint32_t id, uint8_t len)
 {
 	if (R.n_out == CO_VEC_OUTQ) {
-		static co_frame_t spill;
-		return &spill; /* never in these scenarios: the queue is larger than a cycle's answers */
+		static co_frame_t spill; /* written, never delivered */
+		R.spilled++;
+		return &spill;
 	}
 	co_frame_t *f = &R.outq[R.n_out++];
 	memset(f, 0, sizeof *f);
@@ -324,6 +326,7 @@ static void setup(enum co_profile p, uint32_t cycle_us, bool cell)
 	memset(&R.cfg, 0, sizeof R.cfg);
 	memset(R.node, 0, sizeof R.node);
 	R.n_out = 0;
+	R.spilled = 0;
 	R.now = 0;
 	co_txq_clear(&R.tx);
 	co_master_cfg_default(&R.cfg, p, cycle_us);
@@ -564,6 +567,7 @@ void co_vec_run(fw_vec_out_t *o, uint32_t scale)
 			if (boot() == CO_PHASE_OPERATIONAL) {
 				run_cycles(sc->cycles, sc->script);
 			}
+			fw_vec_i32(o, (int32_t)R.spilled);
 		}
 	}
 }
