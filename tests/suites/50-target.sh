@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # The cross targets (mk/target.mk): builds `make TARGET=cortex-m7` and
 # `make TARGET=aarch64-linux` into $BUILD/<target>/, then runs
-# tests/target/test_target.py: the OTG test vectors on the emulated
-# Cortex-M7 (qemu -M mps2-an500 -semihosting) and on aarch64
+# tests/target/test_target.py: the OTG test vectors and the firmware
+# vectors (kinematics, MP parser and evaluator, CANopen master; fw_vectors)
+# on the emulated Cortex-M7 (qemu -M mps2-an500 -semihosting) and on aarch64
 # (qemu-aarch64-static) against the host's results, the no-heap proof, the
 # stack bound and the budgets, the SLCAN link both ways through primo-slcan,
 # the cross-built HAL on the host's bus, the cross-built primo-ctrl driving
-# the host's plant through the demo net (tools/cell.sh) like the host build,
+# the host's plant through the demo moves and the MP net three_switches.mp
+# (tools/cell.sh) like the host build,
 # and the controller firmware on the emulated M7 driving the plant over
 # SLCAN (tests/target/ctrl_m7.c, tests/target/ctrl-m7.sh) like the host build. OTG_VEC_CASES (default 4000) and
 # OTG_VEC_TOL (default 1e-12) override. Fails, never skips, when a tool
