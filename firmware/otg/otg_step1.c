@@ -429,7 +429,7 @@ static bool poly_degenerate(const double *q, const double *m, int n)
 	return true;
 }
 
-static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
+static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool first, otg_step1_t *s1)
 {
 	const otg_lim_t *l = &pr->lim;
 	const double j = l->jmax;
@@ -503,6 +503,8 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			}
 		}
 		/* no plateau: quartic in a2 on [amin, at] */
+		if (first && s1->ncand > 0)
+			return good;
 		{
 			if (!fam_n) {
 				/* no such profile */
@@ -511,7 +513,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			} else {
 				const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
 				n = otg_poly_roots_fast(qn, 4, lo - sl, hi + sl, r);
-				for (int k = 0; k < n; k++) {
+				for (int k = 0; k < n && !(first && s1->ncand > 0); k++) {
 					const double a2 = r[k];
 					const double A = A0 + a2 * (A1 - 6.0 * a2 * a2), B = B0 + 6.0 * a2 * a2;
 					const double X = X0 + a2 * a2;
@@ -530,11 +532,13 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			}
 		}
 		/* plateau at amax: quartic in a2 on [amin, at], tp1 >= 0 */
+		if (first && s1->ncand > 0)
+			return good;
 		if (fam_p1) {
 			const double ja = j * amax;
 			const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
 			n = otg_poly_roots_fast(qp, 4, lo - sl, hi + sl, r);
-			for (int k = 0; k < n; k++) {
+			for (int k = 0; k < n && !(first && s1->ncand > 0); k++) {
 				const double a2 = r[k];
 				const double tp1 = (0.5 * (a02 - at2) + a2 * a2 - amax * amax + j * (vt - v0)) / ja;
 				if (tp1 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / amax)
@@ -543,6 +547,8 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			}
 		}
 		/* plateau at amin: quartic in a1, tp2 >= 0 */
+		if (first && s1->ncand > 0)
+			return good;
 		if (fam_p2) {
 			const double ja = j * amin;
 			q[4] = -12.0;
@@ -555,7 +561,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			       12.0 * j * amin * amin * (v0 + vt) - 12.0 * at2 * j * vt;
 			const double xhi = (l->vmax - l->vmin) / -amin;
 			n = otg_poly_roots_fast(q, 4, dmin(a0, amin) - as, amax * (1.0 + 1e-12), r);
-			for (int k = 0; k < n; k++) {
+			for (int k = 0; k < n && !(first && s1->ncand > 0); k++) {
 				const double a1 = r[k];
 				const double tp2 = (0.5 * (a02 - at2) - a1 * a1 + amin * amin + j * (vt - v0)) / ja;
 				if (tp2 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / -amin)
@@ -564,6 +570,8 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			}
 		}
 		/* both plateaus: quadratic in tp2 >= 0 */
+		if (first && s1->ncand > 0)
+			return good;
 		{
 			const double amn2 = amin * amin;
 			q[2] = 12.0 * j2 * amin * (amin - amax);
@@ -576,7 +584,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			       24.0 * amax * amn2 * amin - 6.0 * amx2 * (a02 + at2) - 12.0 * at2 * amn2 + 12.0 * amx2 * amn2;
 			const double xhi = (l->vmax - l->vmin) / -amin;
 			n = otg_poly_roots_fast(q, 2, -ARC3_ROOT_SLACK * xhi, xhi, r);
-			for (int k = 0; k < n; k++) {
+			for (int k = 0; k < n && !(first && s1->ncand > 0); k++) {
 				const double tp2 = r[k];
 				const double tp1 = (0.5 * (a02 - at2) - amx2 + amn2 - j * (amin * tp2 + v0 - vt)) / (amax * j);
 				if (tp1 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / amax)
@@ -608,6 +616,28 @@ static int rest_direction(const otg_dof_problem_t *pr)
 	if (fabs(d) <= 1e-6 * (fabs(ds) + fabs(pr->pt - pr->pb)) + 1e3 * otg_dist_tol(pr))
 		return 3;
 	return d > 0.0 ? 1 : 2;
+}
+
+/* The cruise at a velocity limit between the time-optimal pulses, in the
+ * directions dirs. */
+static void step1_cruise(const otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
+{
+	const otg_lim_t *l = &pr->lim;
+	otg_prof_t pf;
+	for (int k = 0; k < 2 && !pr->velocity; k++) {
+		const double vl = k == 0 ? l->vmax : l->vmin;
+		if (!pr->lim_ok[k] || !(dirs & (1 << k)))
+			continue;
+		double tc = (dp - pr->lim_D[k]) / vl;
+		if (tc < -1e-12 * pr->lim_Tp[k])
+			continue;
+		tc = dmax(tc, 0.0);
+		vpeval_t e;
+		if (!otg_eval_vp(pr, vl, &e))
+			continue;
+		if (otg_build(pr, &e.p1, vl, tc, &e.p2, &pf) && otg_prof_reaches(pr, &pf, pr->nbrake))
+			cand_add(pr, s1, &pf);
+	}
 }
 
 static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
@@ -717,33 +747,29 @@ static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 				cand_add(pr, s1, &pf);
 		}
 	}
+	/* one direction (a target at rest, see rest_direction()): no blocked
+	 * interval, so the first valid profile is the minimum; the cruise at
+	 * the limit first (cheap: its pulses are otg_dof_brake()'s), then
+	 * the closed forms up to the first profile */
+	const int dirs = all ? 3 : rest_direction(pr);
+	const bool first = dirs != 3;
+	if (first && s1->ncand == 0)
+		step1_cruise(pr, dp, dirs, s1);
 	/* the closed forms; the sampled scan where they are degenerate
 	 * (-DOTG_STEP1_SAMPLED: the sampled scan alone, to cross-check the
 	 * closed forms against it in development) */
 	bool scanned = false;
-	const int dirs = all ? 3 : rest_direction(pr);
+	if (!(first && s1->ncand > 0)) {
 #ifdef OTG_STEP1_SAMPLED
-	if (!pr->velocity) {
+		if (!pr->velocity) {
 #else
-	if (!pr->velocity && !arc3_closed(pr, dp, dirs, s1)) {
+		if (!pr->velocity && !arc3_closed(pr, dp, dirs, first, s1)) {
 #endif
-		arc3_scan(pr, dp, s1);
-		scanned = true;
-	}
-	/* cruise at a velocity limit */
-	for (int k = 0; k < 2 && !pr->velocity; k++) {
-		const double vl = k == 0 ? l->vmax : l->vmin;
-		if (!pr->lim_ok[k] || !(dirs & (1 << k)))
-			continue;
-		double tc = (dp - pr->lim_D[k]) / vl;
-		if (tc < -1e-12 * pr->lim_Tp[k])
-			continue;
-		tc = dmax(tc, 0.0);
-		vpeval_t e;
-		if (!otg_eval_vp(pr, vl, &e))
-			continue;
-		if (otg_build(pr, &e.p1, vl, tc, &e.p2, &pf) && (pr->velocity || otg_prof_reaches(pr, &pf, pr->nbrake)))
-			cand_add(pr, s1, &pf);
+			arc3_scan(pr, dp, s1);
+			scanned = true;
+		}
+		if (!first)
+			step1_cruise(pr, dp, dirs, s1);
 	}
 	/* a direction that gave nothing (a state at the rounding level of
 	 * the decision): the other one as well */
