@@ -61,6 +61,7 @@ static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_pro
 
 typedef struct arc3 {
 	double t[5], j[5];
+	bool snappable; /* the peak is sqrt(rounding): vm1 != 0 snaps it */
 } arc3_t;
 
 /* fam bit 0: parameter is the plateau time at the lower limit (else the
@@ -90,6 +91,7 @@ static bool arc3_make(const fctx_t *c, double x, arc3_t *r)
 			return false;
 		X = 0.0;
 	}
+	r->snappable = X > 0.0 && X < 1e-10 * xs;
 	if (c->vm1 != 0.0 && X < 1e-10 * xs)
 		X = 0.0; /* asked for: a1 = sqrt(rounding) as a1 = 0 */
 	double a1 = c->branch == 0 ? sqrt(X) : -sqrt(X);
@@ -115,6 +117,15 @@ static bool arc3_make(const fctx_t *c, double x, arc3_t *r)
 	return true;
 }
 
+/* The end position of profile r less the target displacement. */
+static double arc3_f(const fctx_t *c, const arc3_t *r)
+{
+	double p = 0.0, v = c->pr->vb, a = c->pr->ab;
+	for (int k = 0; k < 5; k++)
+		otg_integ(r->t[k], r->j[k], &p, &v, &a);
+	return p - c->arg;
+}
+
 static double f_arc3(const fctx_t *c, double x, bool *ok)
 {
 	arc3_t r;
@@ -122,10 +133,7 @@ static double f_arc3(const fctx_t *c, double x, bool *ok)
 		*ok = false;
 		return 0.0;
 	}
-	double p = 0.0, v = c->pr->vb, a = c->pr->ab;
-	for (int k = 0; k < 5; k++)
-		otg_integ(r.t[k], r.j[k], &p, &v, &a);
-	return p - c->arg;
+	return arc3_f(c, &r);
 }
 
 /* End state of phases t[0..n) with jerks jj from (v, a), and its distance
@@ -221,10 +229,9 @@ static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
 static bool arc3_accept(const fctx_t *c, double x, otg_step1_t *s1)
 {
 	arc3_t r;
-	bool ok = true;
-	const double f = f_arc3(c, x, &ok);
-	if (!ok || !arc3_make(c, x, &r))
+	if (!arc3_make(c, x, &r))
 		return false;
+	const double f = arc3_f(c, &r);
 	if (fabs(f) > 1e-9 * (fabs(c->arg) + c->pr->lim.vmax * (r.t[0] + r.t[1] + r.t[2] + r.t[3] + r.t[4])) + 10.0 * otg_dist_tol(c->pr))
 		return false;
 	/* plateau-free profiles polished in their arc times (plateaus sit at
@@ -256,6 +263,12 @@ static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
 	 * acceptance (a genuine first arc of 1e-8 s whose dip the snap
 	 * drops: a fed-back state one period before the end), the root as
 	 * it is */
+	arc3_t r;
+	if (arc3_make(c0, x, &r) && !r.snappable) {
+		/* (snapping changes nothing: the same profile both ways) */
+		(void)arc3_accept(c0, x, s1);
+		return;
+	}
 	fctx_t cs = *c0;
 	cs.vm1 = 1.0;
 	bool ok = true;
