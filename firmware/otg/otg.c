@@ -133,8 +133,18 @@ typedef struct otg_scale {
 	                            the positions are beyond 2^64 there) */
 } otg_scale_t;
 
+/* ilogb(x) (x finite), from the IEEE 754 bits where x is normal: no
+ * library call on the common path. */
 static int exp2_of(double x)
 {
+	union {
+		double x;
+		uint64_t b;
+	} u;
+	u.x = x;
+	const int be = (int)((u.b >> 52) & 0x7ffu);
+	if (be != 0 && be != 0x7ff)
+		return be - 1023;
 	return x != 0.0 ? ilogb(x) : INT32_MIN / 4;
 }
 
