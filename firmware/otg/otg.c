@@ -343,6 +343,22 @@ static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_
 		const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
 		const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
 		const double off = xf->off[i];
+		if (exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && off == 0.0) {
+			/* the common case: scale2() is the multiplication throughout */
+			for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+				otg_segment_t *s = &d->seg[k];
+				s->t0_s *= ft;
+				s->p *= fp;
+				s->v *= fv;
+				s->a *= fa;
+				s->j *= fj;
+			}
+			d->end_s *= ft;
+			d->p_end *= fp;
+			d->v_end *= fv;
+			d->a_end *= fa;
+			continue;
+		}
 		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 			otg_segment_t *s = &d->seg[k];
 			s->t0_s = scale2(s->t0_s, et, ft);
