@@ -49,23 +49,32 @@ static void brake_velocity(otg_dof_problem_t *pr, double s)
 
 int otg_brk_points(const otg_dof_problem_t *pr, double *x);
 
-/* The fields steps 1 and 2 share: the vp breakpoints, the time-optimal
- * pulses at the velocity limits. */
+/* The fields steps 1 and 2 share, on first use: the time-optimal pulses
+ * at velocity limit k (0: vmax, 1: vmin), the vp breakpoints (k = 2). */
+void otg_dof_prepare(otg_dof_problem_t *pr, int k)
+{
+	if (pr->prep & (1u << k))
+		return;
+	pr->prep = (uint8_t)(pr->prep | (1u << k));
+	if (k == 2) {
+		pr->nbrk = (uint8_t)otg_brk_points(pr, pr->brk);
+		return;
+	}
+	vpeval_t e;
+	pr->lim_ok[k] = otg_eval_vp(pr, k == 0 ? pr->lim.vmax : pr->lim.vmin, &e);
+	pr->lim_D[k] = pr->lim_ok[k] ? e.D : 0.0;
+	pr->lim_Tp[k] = pr->lim_ok[k] ? e.Tp : 0.0;
+}
+
 static void prepare(otg_dof_problem_t *pr)
 {
+	pr->prep = 0;
 	if (pr->velocity) {
 		/* (the velocity interface has no cruise: unused) */
+		pr->prep = 7;
 		pr->nbrk = 0;
 		pr->lim_ok[0] = pr->lim_ok[1] = false;
 		pr->lim_D[0] = pr->lim_D[1] = pr->lim_Tp[0] = pr->lim_Tp[1] = 0.0;
-		return;
-	}
-	pr->nbrk = (uint8_t)otg_brk_points(pr, pr->brk);
-	for (int k = 0; k < 2; k++) {
-		vpeval_t e;
-		pr->lim_ok[k] = otg_eval_vp(pr, k == 0 ? pr->lim.vmax : pr->lim.vmin, &e);
-		pr->lim_D[k] = pr->lim_ok[k] ? e.D : 0.0;
-		pr->lim_Tp[k] = pr->lim_ok[k] ? e.Tp : 0.0;
 	}
 }
 

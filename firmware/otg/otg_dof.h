@@ -69,27 +69,31 @@ typedef struct otg_dof_problem {
 	double pb, vb, ab;          /* state after the brake */
 	double pt, vt, at;
 	bool velocity;              /* velocity interface */
-	/* filled by otg_dof_brake() for steps 1 and 2: the breakpoints of the
-	 * cruise velocity vp (ascending, vmin and vmax included) and, at
-	 * vp = vmax [0] and vmin [1], whether the time-optimal pulses exist
-	 * and their displacement and duration */
+	/* filled on first use by steps 1 and 2 (otg_dof_brake() clears
+	 * prep): the breakpoints of the cruise velocity vp (ascending, vmin
+	 * and vmax included; prep bit 2) and, at vp = vmax [0] and vmin [1]
+	 * (prep bits 0, 1), whether the time-optimal pulses exist and their
+	 * displacement and duration. A DOF whose step-1 profile is its
+	 * answer (the limiting one, phase synchronization) never needs the
+	 * breakpoints, and toward a target at rest only one limit. */
+	uint8_t prep;
 	uint8_t nbrk;
 	double brk[OTG_DOF_NBRK];
 	bool lim_ok[2];
 	double lim_D[2], lim_Tp[2];
 } otg_dof_problem_t;
 
-/* Fills the brake phases, the after-brake state and the breakpoint and
- * velocity-limit fields of pr; before otg_dof_step1/2(). */
+/* Fills the brake phases and the after-brake state of pr; before
+ * otg_dof_step1/2(). */
 void otg_dof_brake(otg_dof_problem_t *pr);
 
 /* Step 1: all valid extremal profiles, min duration and blocked intervals.
  * @retval 0, PRIMO_EINTERNAL (no valid profile found) */
-int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1);
+int otg_dof_step1(otg_dof_problem_t *pr, otg_step1_t *s1);
 
 /* Step 2: a profile of exactly duration T (total, brake included).
  * @retval 0, PRIMO_EINTERNAL */
-int otg_dof_step2(const otg_dof_problem_t *pr, double T, otg_prof_t *out);
+int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out);
 
 /* Do the phases from index first on keep the velocity and acceleration
  * limits (the first of them may start beyond the velocity limit)? */

@@ -108,6 +108,7 @@ bool otg_scan_roots(vp_fn f, const fctx_t *c, const double *xs, int n, root_cb c
 
 /* otg_brake.c */
 int otg_brk_points(const otg_dof_problem_t *pr, double *x);
+void otg_dof_prepare(otg_dof_problem_t *pr, int k);
 int otg_sample_points(const otg_dof_problem_t *pr, double *xs);
 
 /* otg_step1.c */

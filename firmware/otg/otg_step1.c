@@ -655,13 +655,16 @@ static int rest_direction(const otg_dof_problem_t *pr)
 
 /* The cruise at a velocity limit between the time-optimal pulses, in the
  * directions dirs. */
-static void step1_cruise(const otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
+static void step1_cruise(otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
 {
 	const otg_lim_t *l = &pr->lim;
 	otg_prof_t pf;
 	for (int k = 0; k < 2 && !pr->velocity; k++) {
 		const double vl = k == 0 ? l->vmax : l->vmin;
-		if (!pr->lim_ok[k] || !(dirs & (1 << k)))
+		if (!(dirs & (1 << k)))
+			continue;
+		otg_dof_prepare(pr, k);
+		if (!pr->lim_ok[k])
 			continue;
 		double tc = (dp - pr->lim_D[k]) / vl;
 		if (tc < -1e-12 * pr->lim_Tp[k])
@@ -675,7 +678,7 @@ static void step1_cruise(const otg_dof_problem_t *pr, double dp, int dirs, otg_s
 	}
 }
 
-static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
+static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
 
 /*
  * Rest to rest with the acceleration limit the same both ways (the
@@ -739,13 +742,13 @@ bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
  * on both directions (a second pass, no recursion: the stack stays bounded) */
 #define STEP1_BOTH_DIRECTIONS 1
 
-int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
+int otg_dof_step1(otg_dof_problem_t *pr, otg_step1_t *s1)
 {
 	const int rc = step1(pr, s1, false);
 	return rc == STEP1_BOTH_DIRECTIONS ? step1(pr, s1, true) : rc;
 }
 
-static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
+static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 {
 	if (!all && otg_rest_to_rest(pr, s1))
 		return 0;
@@ -784,7 +787,7 @@ static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	}
 	/* one direction (a target at rest, see rest_direction()): no blocked
 	 * interval, so the first valid profile is the minimum; the cruise at
-	 * the limit first (cheap: its pulses are otg_dof_brake()'s), then
+	 * the limit first (cheap: its pulses are needed anyway), then
 	 * the closed forms up to the first profile */
 	const int dirs = all ? 3 : rest_direction(pr);
 	const bool first = dirs != 3;

@@ -392,7 +392,7 @@ static void s2a_eval(const otg_dof_problem_t *pr, double tau, const double *b, i
 		return;
 	ev[i] = true;
 	const int k = b[i] == pr->lim.vmax ? 0 : (b[i] == pr->lim.vmin ? 1 : -1);
-	if (k >= 0) { /* from otg_dof_brake() */
+	if (k >= 0) { /* from otg_dof_prepare() */
 		okb[i] = pr->lim_ok[k];
 		fb[i] = okb[i] ? pr->lim_D[k] + b[i] * (tau - pr->lim_Tp[k]) - (pr->pt - pr->pb) : 0.0;
 	} else {
@@ -1002,8 +1002,10 @@ static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof
 	return false;
 }
 
-int otg_dof_step2(const otg_dof_problem_t *pr, double T, otg_prof_t *out)
+int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 {
+	for (int k = 0; k < 3; k++)
+		otg_dof_prepare(pr, k);
 	double tb = 0.0;
 	for (uint8_t i = 0; i < pr->nbrake; i++)
 		tb += pr->tb[i];
