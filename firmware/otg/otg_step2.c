@@ -1004,8 +1004,6 @@ static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof
 
 int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 {
-	for (int k = 0; k < 3; k++)
-		otg_dof_prepare(pr, k);
 	double tb = 0.0;
 	for (uint8_t i = 0; i < pr->nbrake; i++)
 		tb += pr->tb[i];
@@ -1024,6 +1022,9 @@ int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 	const double good = step2_good(pr, tau);
 	if (rest_to_rest_step2(pr, tau, out) && fabs(out->T - T) <= tol && step2_miss(pr, out) <= good)
 		return 0;
+	/* (the rest-to-rest closed form needs neither) */
+	for (int k = 0; k < 3; k++)
+		otg_dof_prepare(pr, k);
 	otg_prof_t best;
 	double best_miss = HUGE_VAL;
 	for (int fam = 0; fam < 6; fam++) {
