@@ -302,11 +302,44 @@ bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t
 }
 
 
+/*
+ * otg_pulse_make() from and to a = 0 (a target at rest, a start at a = 0),
+ * with the same arithmetic: only the jerk sign of dv gives a pulse (the
+ * other one's X = -|j dv| is far below its tolerance). A velocity change
+ * at the underflow level goes to otg_pulse_make().
+ */
+static bool pulse_make_00(double dv, const otg_lim_t *l, pulse_t *out)
+{
+	const double j = l->jmax, ij = 1.0 / j;
+	if (!(fabs(j * dv) > 1e-290))
+		return otg_pulse_make(0.0, 0.0, dv, l, out);
+	const bool up = dv > 0.0;
+	const double J = up ? j : -j, iJ = up ? ij : -ij;
+	const double X = J * dv;
+	double ap = up ? sqrt(X) : -sqrt(X), t2 = 0.0;
+	if (up ? ap > l->amax : ap < l->amin) {
+		ap = up ? l->amax : l->amin;
+		t2 = (dv - ap * ap * iJ) / ap;
+	}
+	const double tolt = 1e-12 * fabs(ap) * ij;
+	if (t2 < -tolt * 4.0)
+		return false;
+	out->t1 = ap * iJ;
+	out->t2 = dmax(t2, 0.0);
+	out->t3 = ap * iJ;
+	out->J = J;
+	out->J3 = -J;
+	out->ap = ap;
+	return true;
+}
+
 bool otg_eval_vp(const otg_dof_problem_t *pr, double vp, vpeval_t *e)
 {
-	if (!otg_pulse_make(pr->ab, 0.0, vp - pr->vb, &pr->lim, &e->p1))
+	if (!(pr->ab == 0.0 ? pulse_make_00(vp - pr->vb, &pr->lim, &e->p1)
+			    : otg_pulse_make(pr->ab, 0.0, vp - pr->vb, &pr->lim, &e->p1)))
 		return false;
-	if (!otg_pulse_make(0.0, pr->at, pr->vt - vp, &pr->lim, &e->p2))
+	if (!(pr->at == 0.0 ? pulse_make_00(pr->vt - vp, &pr->lim, &e->p2)
+			    : otg_pulse_make(0.0, pr->at, pr->vt - vp, &pr->lim, &e->p2)))
 		return false;
 	e->D = otg_pulse_disp(&e->p1, pr->vb, pr->ab) + otg_pulse_disp(&e->p2, vp, 0.0);
 	e->Tp = otg_pulse_time(&e->p1) + otg_pulse_time(&e->p2);
