@@ -245,7 +245,7 @@ static bool arc3_accept_r(const fctx_t *c, const arc3_t *r0, otg_step1_t *s1)
 		const uint8_t first = pf.n;
 		for (int k = 0; k < 5; k++)
 			otg_prof_add(&pf, rp->t[k], rp->j[k]);
-		if (otg_prof_valid(&pf, first, &c->pr->lim) && otg_prof_reaches(c->pr, &pf, first)) {
+		if (otg_prof_valid_reaches(c->pr, &pf, first)) {
 			cand_add(c->pr, s1, &pf);
 			return true;
 		}
@@ -730,7 +730,7 @@ bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
 	otg_prof_add(&pf, tj, -js);
 	otg_prof_add(&pf, ta, 0.0);
 	otg_prof_add(&pf, tj, js);
-	if (!otg_prof_valid(&pf, 0, l) || !otg_prof_reaches(pr, &pf, 0))
+	if (!otg_prof_valid_reaches(pr, &pf, 0))
 		return false;
 	s1->ncand = 0;
 	s1->nblock = 0;
@@ -781,7 +781,7 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 			otg_prof_start(pr, &pf);
 			const uint8_t first = pf.n;
 			otg_prof_add(&pf, (pr->at - pr->ab) / J, J);
-			if (otg_prof_valid(&pf, first, l) && otg_prof_reaches(pr, &pf, first))
+			if (otg_prof_valid_reaches(pr, &pf, first))
 				cand_add(pr, s1, &pf);
 		}
 	}

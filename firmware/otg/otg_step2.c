@@ -658,7 +658,7 @@ static bool junction_cb(const fctx_t *c, double vm1, void *user)
 	otg_prof_pulse(out, &r.p1);
 	otg_prof_add(out, r.tm, 0.0);
 	otg_prof_pulse(out, &r.p2);
-	return otg_prof_valid(out, first, &pr->lim) && otg_prof_reaches(pr, out, first);
+	return otg_prof_valid_reaches(pr, out, first);
 }
 
 /* ---- step 2, three arcs s, -s, s with a free plateau at peak or trough -- */
@@ -744,7 +744,7 @@ static bool arcs_accept(const fctx_t *c, double f, const double *t, const double
 	const uint8_t first = out->n;
 	for (int k = 0; k < n; k++)
 		otg_prof_add(out, t[k], jj[k]);
-	return otg_prof_valid(out, first, &pr->lim) && otg_prof_reaches(pr, out, first);
+	return otg_prof_valid_reaches(pr, out, first);
 }
 
 static double f_arcp(const fctx_t *c, double x, bool *ok)
