@@ -374,14 +374,16 @@ static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_
 	}
 }
 
+/* Every value finite: x - x is 0 for a finite x and NaN for an infinite
+ * or NaN one, so the sum of them is 0 exactly when all are finite. */
 static bool dof_finite(const otg_dof_traj_t *d)
 {
-	bool ok = fin(d->end_s) && fin(d->p_end) && fin(d->v_end) && fin(d->a_end);
+	double z = (d->end_s - d->end_s) + (d->p_end - d->p_end) + (d->v_end - d->v_end) + (d->a_end - d->a_end);
 	for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 		const otg_segment_t *s = &d->seg[k];
-		ok = ok && fin(s->t0_s) && fin(s->p) && fin(s->v) && fin(s->a) && fin(s->j);
+		z += (s->t0_s - s->t0_s) + (s->p - s->p) + (s->v - s->v) + (s->a - s->a) + (s->j - s->j);
 	}
-	return ok;
+	return z == 0.0;
 }
 
 /* A DOF whose trajectory holds a value that is not finite keeps its start
