@@ -64,15 +64,19 @@ static void dof_limits(const otg_input_t *in, int i, otg_lim_t *l)
 static int check_dof(const otg_input_t *in, int i)
 {
 	const bool pos = in->iface == OTG_IFACE_POSITION;
-	if (!fin(in->p0[i]) || !fin(in->v0[i]) || !fin(in->a0[i]))
-		return PRIMO_ENONFINITE;
+	/* x - x: 0 for a finite x, NaN otherwise (see dof_finite()) */
+	double z = (in->p0[i] - in->p0[i]) + (in->v0[i] - in->v0[i]) + (in->a0[i] - in->a0[i]);
 	if (!in->selected[i])
-		return 0;
-	if ((pos && !fin(in->pt[i])) || !fin(in->vt[i]) || !fin(in->at[i]))
-		return PRIMO_ENONFINITE;
-	if (!fin(in->vmax[i]) || !fin(in->amax[i]) || !fin(in->jmax[i]))
-		return PRIMO_ENONFINITE;
-	if ((in->has_vmin && !fin(in->vmin[i])) || (in->has_amin && !fin(in->amin[i])))
+		return z == 0.0 ? 0 : PRIMO_ENONFINITE;
+	z += (in->vt[i] - in->vt[i]) + (in->at[i] - in->at[i]) + (in->vmax[i] - in->vmax[i]) +
+	     (in->amax[i] - in->amax[i]) + (in->jmax[i] - in->jmax[i]);
+	if (pos)
+		z += in->pt[i] - in->pt[i];
+	if (in->has_vmin)
+		z += in->vmin[i] - in->vmin[i];
+	if (in->has_amin)
+		z += in->amin[i] - in->amin[i];
+	if (z != 0.0)
 		return PRIMO_ENONFINITE;
 	otg_lim_t l;
 	dof_limits(in, i, &l);
