@@ -226,10 +226,10 @@ static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
 
 /* One variant of the 3-arc root x (c: snapped peak or not) checked and,
  * if valid and on target, added to s1. */
-static bool arc3_accept_r(const fctx_t *c, const arc3_t *r0, otg_step1_t *s1)
+/* arc3_accept() of profile r0 whose residual f = arc3_f(c, r0) is known */
+static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step1_t *s1)
 {
 	const arc3_t r = *r0;
-	const double f = arc3_f(c, &r);
 	if (fabs(f) > 1e-9 * (fabs(c->arg) + c->pr->lim.vmax * (r.t[0] + r.t[1] + r.t[2] + r.t[3] + r.t[4])) + 10.0 * otg_dist_tol(c->pr))
 		return false;
 	/* plateau-free profiles polished in their arc times (plateaus sit at
@@ -256,15 +256,16 @@ static bool arc3_accept_r(const fctx_t *c, const arc3_t *r0, otg_step1_t *s1)
 static bool arc3_accept(const fctx_t *c, double x, otg_step1_t *s1)
 {
 	arc3_t r;
-	return arc3_make(c, x, &r) && arc3_accept_r(c, &r, s1);
+	return arc3_make(c, x, &r) && arc3_accept_rf(c, &r, arc3_f(c, &r), s1);
 }
 
-/* arc3_try() of a root x whose profile r0 (arc3_make(c0, x)) is built. */
-static void arc3_try_r(const fctx_t *c0, double x, const arc3_t *r0, otg_step1_t *s1)
+/* arc3_try() of a root x whose profile r0 (arc3_make(c0, x)) and its
+ * residual f0 are known. */
+static void arc3_try_r(const fctx_t *c0, double x, const arc3_t *r0, double f0, otg_step1_t *s1)
 {
 	if (!r0->snappable) {
 		/* (snapping changes nothing: the same profile both ways) */
-		(void)arc3_accept_r(c0, r0, s1);
+		(void)arc3_accept_rf(c0, r0, f0, s1);
 		return;
 	}
 	fctx_t cs = *c0;
@@ -273,7 +274,7 @@ static void arc3_try_r(const fctx_t *c0, double x, const arc3_t *r0, otg_step1_t
 	const double f = f_arc3(&cs, x, &ok);
 	if (ok && fabs(f) <= c0->ftol * 1e3 && arc3_accept(&cs, x, s1))
 		return;
-	(void)arc3_accept_r(c0, r0, s1);
+	(void)arc3_accept_rf(c0, r0, f0, s1);
 }
 
 static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
@@ -435,7 +436,7 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 	const double f = arc3_f(&c, &r);
 	const double xp = otg_root_polish(f_arc3, &c, x, f, lo, hi);
 	if (xp == x)
-		arc3_try_r(&c, x, &r, s1);
+		arc3_try_r(&c, x, &r, f, s1);
 	else
 		arc3_try(&c, xp, s1);
 }
