@@ -415,6 +415,7 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 	arc3_t r;
 	if (!arc3_make(&c, x, &r))
 		return;
+	double f;
 	if (pr->vb <= l->vmax && pr->vb >= l->vmin) {
 		const double tolv = 1e-6 * (l->vmax - l->vmin);
 		double p = 0.0, v = pr->vb, a = pr->ab;
@@ -432,8 +433,10 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 			if (v > l->vmax + tolv || v < l->vmin - tolv)
 				return;
 		}
+		f = p - c.arg; /* arc3_f(): the same integration */
+	} else {
+		f = arc3_f(&c, &r);
 	}
-	const double f = arc3_f(&c, &r);
 	const double xp = otg_root_polish(f_arc3, &c, x, f, lo, hi);
 	if (xp == x)
 		arc3_try_r(&c, x, &r, f, s1);
