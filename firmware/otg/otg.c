@@ -64,15 +64,19 @@ static void dof_limits(const otg_input_t *in, int i, otg_lim_t *l)
 static int check_dof(const otg_input_t *in, int i)
 {
 	const bool pos = in->iface == OTG_IFACE_POSITION;
-	if (!fin(in->p0[i]) || !fin(in->v0[i]) || !fin(in->a0[i]))
-		return PRIMO_ENONFINITE;
+	/* x - x: 0 for a finite x, NaN otherwise (see dof_finite()) */
+	double z = (in->p0[i] - in->p0[i]) + (in->v0[i] - in->v0[i]) + (in->a0[i] - in->a0[i]);
 	if (!in->selected[i])
-		return 0;
-	if ((pos && !fin(in->pt[i])) || !fin(in->vt[i]) || !fin(in->at[i]))
-		return PRIMO_ENONFINITE;
-	if (!fin(in->vmax[i]) || !fin(in->amax[i]) || !fin(in->jmax[i]))
-		return PRIMO_ENONFINITE;
-	if ((in->has_vmin && !fin(in->vmin[i])) || (in->has_amin && !fin(in->amin[i])))
+		return z == 0.0 ? 0 : PRIMO_ENONFINITE;
+	z += (in->vt[i] - in->vt[i]) + (in->at[i] - in->at[i]) + (in->vmax[i] - in->vmax[i]) +
+	     (in->amax[i] - in->amax[i]) + (in->jmax[i] - in->jmax[i]);
+	if (pos)
+		z += in->pt[i] - in->pt[i];
+	if (in->has_vmin)
+		z += in->vmin[i] - in->vmin[i];
+	if (in->has_amin)
+		z += in->amin[i] - in->amin[i];
+	if (z != 0.0)
 		return PRIMO_ENONFINITE;
 	otg_lim_t l;
 	dof_limits(in, i, &l);
@@ -133,8 +137,18 @@ typedef struct otg_scale {
 	                            the positions are beyond 2^64 there) */
 } otg_scale_t;
 
+/* ilogb(x) (x finite), from the IEEE 754 bits where x is normal: no
+ * library call on the common path. */
 static int exp2_of(double x)
 {
+	union {
+		double x;
+		uint64_t b;
+	} u;
+	u.x = x;
+	const int be = (int)((u.b >> 52) & 0x7ffu);
+	if (be != 0 && be != 0x7ff)
+		return be - 1023;
 	return x != 0.0 ? ilogb(x) : INT32_MIN / 4;
 }
 
@@ -333,6 +347,22 @@ static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_
 		const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
 		const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
 		const double off = xf->off[i];
+		if (exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && off == 0.0) {
+			/* the common case: scale2() is the multiplication throughout */
+			for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+				otg_segment_t *s = &d->seg[k];
+				s->t0_s *= ft;
+				s->p *= fp;
+				s->v *= fv;
+				s->a *= fa;
+				s->j *= fj;
+			}
+			d->end_s *= ft;
+			d->p_end *= fp;
+			d->v_end *= fv;
+			d->a_end *= fa;
+			continue;
+		}
 		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 			otg_segment_t *s = &d->seg[k];
 			s->t0_s = scale2(s->t0_s, et, ft);
@@ -348,14 +378,16 @@ static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_
 	}
 }
 
+/* Every value finite: x - x is 0 for a finite x and NaN for an infinite
+ * or NaN one, so the sum of them is 0 exactly when all are finite. */
 static bool dof_finite(const otg_dof_traj_t *d)
 {
-	bool ok = fin(d->end_s) && fin(d->p_end) && fin(d->v_end) && fin(d->a_end);
+	double z = (d->end_s - d->end_s) + (d->p_end - d->p_end) + (d->v_end - d->v_end) + (d->a_end - d->a_end);
 	for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 		const otg_segment_t *s = &d->seg[k];
-		ok = ok && fin(s->t0_s) && fin(s->p) && fin(s->v) && fin(s->a) && fin(s->j);
+		z += (s->t0_s - s->t0_s) + (s->p - s->p) + (s->v - s->v) + (s->a - s->a) + (s->j - s->j);
 	}
-	return ok;
+	return z == 0.0;
 }
 
 /* A DOF whose trajectory holds a value that is not finite keeps its start

@@ -95,6 +95,7 @@ bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_li
 double otg_vel_tol(const otg_lim_t *l);
 double otg_dist_tol(const otg_dof_problem_t *pr);
 bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
+bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
 bool otg_eval_vp(const otg_dof_problem_t *pr, double vp, vpeval_t *e);
 void otg_prof_start(const otg_dof_problem_t *pr, otg_prof_t *pf);
 void otg_prof_add(otg_prof_t *pf, double t, double j);
@@ -108,6 +109,7 @@ bool otg_scan_roots(vp_fn f, const fctx_t *c, const double *xs, int n, root_cb c
 
 /* otg_brake.c */
 int otg_brk_points(const otg_dof_problem_t *pr, double *x);
+void otg_dof_prepare(otg_dof_problem_t *pr, int k);
 int otg_sample_points(const otg_dof_problem_t *pr, double *xs);
 
 /* otg_step1.c */

@@ -61,6 +61,7 @@ static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_pro
 
 typedef struct arc3 {
 	double t[5], j[5];
+	bool snappable; /* the peak is sqrt(rounding): vm1 != 0 snaps it */
 } arc3_t;
 
 /* fam bit 0: parameter is the plateau time at the lower limit (else the
@@ -90,6 +91,7 @@ static bool arc3_make(const fctx_t *c, double x, arc3_t *r)
 			return false;
 		X = 0.0;
 	}
+	r->snappable = X > 0.0 && X < 1e-10 * xs;
 	if (c->vm1 != 0.0 && X < 1e-10 * xs)
 		X = 0.0; /* asked for: a1 = sqrt(rounding) as a1 = 0 */
 	double a1 = c->branch == 0 ? sqrt(X) : -sqrt(X);
@@ -115,6 +117,15 @@ static bool arc3_make(const fctx_t *c, double x, arc3_t *r)
 	return true;
 }
 
+/* The end position of profile r less the target displacement. */
+static double arc3_f(const fctx_t *c, const arc3_t *r)
+{
+	double p = 0.0, v = c->pr->vb, a = c->pr->ab;
+	for (int k = 0; k < 5; k++)
+		otg_integ(r->t[k], r->j[k], &p, &v, &a);
+	return p - c->arg;
+}
+
 static double f_arc3(const fctx_t *c, double x, bool *ok)
 {
 	arc3_t r;
@@ -122,10 +133,7 @@ static double f_arc3(const fctx_t *c, double x, bool *ok)
 		*ok = false;
 		return 0.0;
 	}
-	double p = 0.0, v = c->pr->vb, a = c->pr->ab;
-	for (int k = 0; k < 5; k++)
-		otg_integ(r.t[k], r.j[k], &p, &v, &a);
-	return p - c->arg;
+	return arc3_f(c, &r);
 }
 
 /* End state of phases t[0..n) with jerks jj from (v, a), and its distance
@@ -218,13 +226,10 @@ static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
 
 /* One variant of the 3-arc root x (c: snapped peak or not) checked and,
  * if valid and on target, added to s1. */
-static bool arc3_accept(const fctx_t *c, double x, otg_step1_t *s1)
+/* arc3_accept() of profile r0 whose residual f = arc3_f(c, r0) is known */
+static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step1_t *s1)
 {
-	arc3_t r;
-	bool ok = true;
-	const double f = f_arc3(c, x, &ok);
-	if (!ok || !arc3_make(c, x, &r))
-		return false;
+	const arc3_t r = *r0;
 	if (fabs(f) > 1e-9 * (fabs(c->arg) + c->pr->lim.vmax * (r.t[0] + r.t[1] + r.t[2] + r.t[3] + r.t[4])) + 10.0 * otg_dist_tol(c->pr))
 		return false;
 	/* plateau-free profiles polished in their arc times (plateaus sit at
@@ -240,12 +245,36 @@ static bool arc3_accept(const fctx_t *c, double x, otg_step1_t *s1)
 		const uint8_t first = pf.n;
 		for (int k = 0; k < 5; k++)
 			otg_prof_add(&pf, rp->t[k], rp->j[k]);
-		if (otg_prof_valid(&pf, first, &c->pr->lim) && otg_prof_reaches(c->pr, &pf, first)) {
+		if (otg_prof_valid_reaches(c->pr, &pf, first)) {
 			cand_add(c->pr, s1, &pf);
 			return true;
 		}
 	}
 	return false;
+}
+
+static bool arc3_accept(const fctx_t *c, double x, otg_step1_t *s1)
+{
+	arc3_t r;
+	return arc3_make(c, x, &r) && arc3_accept_rf(c, &r, arc3_f(c, &r), s1);
+}
+
+/* arc3_try() of a root x whose profile r0 (arc3_make(c0, x)) and its
+ * residual f0 are known. */
+static void arc3_try_r(const fctx_t *c0, double x, const arc3_t *r0, double f0, otg_step1_t *s1)
+{
+	if (!r0->snappable) {
+		/* (snapping changes nothing: the same profile both ways) */
+		(void)arc3_accept_rf(c0, r0, f0, s1);
+		return;
+	}
+	fctx_t cs = *c0;
+	cs.vm1 = 1.0;
+	bool ok = true;
+	const double f = f_arc3(&cs, x, &ok);
+	if (ok && fabs(f) <= c0->ftol * 1e3 && arc3_accept(&cs, x, s1))
+		return;
+	(void)arc3_accept_rf(c0, r0, f0, s1);
 }
 
 static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
@@ -256,6 +285,12 @@ static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
 	 * acceptance (a genuine first arc of 1e-8 s whose dip the snap
 	 * drops: a fed-back state one period before the end), the root as
 	 * it is */
+	arc3_t r;
+	if (arc3_make(c0, x, &r) && !r.snappable) {
+		/* (snapping changes nothing: the same profile both ways) */
+		(void)arc3_accept(c0, x, s1);
+		return;
+	}
 	fctx_t cs = *c0;
 	cs.vm1 = 1.0;
 	bool ok = true;
@@ -380,6 +415,7 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 	arc3_t r;
 	if (!arc3_make(&c, x, &r))
 		return;
+	double f;
 	if (pr->vb <= l->vmax && pr->vb >= l->vmin) {
 		const double tolv = 1e-6 * (l->vmax - l->vmin);
 		double p = 0.0, v = pr->vb, a = pr->ab;
@@ -397,12 +433,15 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 			if (v > l->vmax + tolv || v < l->vmin - tolv)
 				return;
 		}
+		f = p - c.arg; /* arc3_f(): the same integration */
+	} else {
+		f = arc3_f(&c, &r);
 	}
-	bool ok = true;
-	const double f = f_arc3(&c, x, &ok);
-	if (ok)
-		x = otg_root_polish(f_arc3, &c, x, f, lo, hi);
-	arc3_try(&c, x, s1);
+	const double xp = otg_root_polish(f_arc3, &c, x, f, lo, hi);
+	if (xp == x)
+		arc3_try_r(&c, x, &r, f, s1);
+	else
+		arc3_try(&c, xp, s1);
 }
 
 /* Is the quartic q at x within 1e-6 of the size of the terms its
@@ -429,7 +468,7 @@ static bool poly_degenerate(const double *q, const double *m, int n)
 	return true;
 }
 
-static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
+static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool first, otg_step1_t *s1)
 {
 	const otg_lim_t *l = &pr->lim;
 	const double j = l->jmax;
@@ -503,6 +542,8 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			}
 		}
 		/* no plateau: quartic in a2 on [amin, at] */
+		if (first && s1->ncand > 0)
+			return good;
 		{
 			if (!fam_n) {
 				/* no such profile */
@@ -511,7 +552,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			} else {
 				const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
 				n = otg_poly_roots_fast(qn, 4, lo - sl, hi + sl, r);
-				for (int k = 0; k < n; k++) {
+				for (int k = 0; k < n && !(first && s1->ncand > 0); k++) {
 					const double a2 = r[k];
 					const double A = A0 + a2 * (A1 - 6.0 * a2 * a2), B = B0 + 6.0 * a2 * a2;
 					const double X = X0 + a2 * a2;
@@ -530,11 +571,13 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			}
 		}
 		/* plateau at amax: quartic in a2 on [amin, at], tp1 >= 0 */
+		if (first && s1->ncand > 0)
+			return good;
 		if (fam_p1) {
 			const double ja = j * amax;
 			const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
 			n = otg_poly_roots_fast(qp, 4, lo - sl, hi + sl, r);
-			for (int k = 0; k < n; k++) {
+			for (int k = 0; k < n && !(first && s1->ncand > 0); k++) {
 				const double a2 = r[k];
 				const double tp1 = (0.5 * (a02 - at2) + a2 * a2 - amax * amax + j * (vt - v0)) / ja;
 				if (tp1 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / amax)
@@ -543,6 +586,8 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			}
 		}
 		/* plateau at amin: quartic in a1, tp2 >= 0 */
+		if (first && s1->ncand > 0)
+			return good;
 		if (fam_p2) {
 			const double ja = j * amin;
 			q[4] = -12.0;
@@ -555,7 +600,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			       12.0 * j * amin * amin * (v0 + vt) - 12.0 * at2 * j * vt;
 			const double xhi = (l->vmax - l->vmin) / -amin;
 			n = otg_poly_roots_fast(q, 4, dmin(a0, amin) - as, amax * (1.0 + 1e-12), r);
-			for (int k = 0; k < n; k++) {
+			for (int k = 0; k < n && !(first && s1->ncand > 0); k++) {
 				const double a1 = r[k];
 				const double tp2 = (0.5 * (a02 - at2) - a1 * a1 + amin * amin + j * (vt - v0)) / ja;
 				if (tp2 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / -amin)
@@ -564,6 +609,8 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			}
 		}
 		/* both plateaus: quadratic in tp2 >= 0 */
+		if (first && s1->ncand > 0)
+			return good;
 		{
 			const double amn2 = amin * amin;
 			q[2] = 12.0 * j2 * amin * (amin - amax);
@@ -576,7 +623,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, otg_st
 			       24.0 * amax * amn2 * amin - 6.0 * amx2 * (a02 + at2) - 12.0 * at2 * amn2 + 12.0 * amx2 * amn2;
 			const double xhi = (l->vmax - l->vmin) / -amin;
 			n = otg_poly_roots_fast(q, 2, -ARC3_ROOT_SLACK * xhi, xhi, r);
-			for (int k = 0; k < n; k++) {
+			for (int k = 0; k < n && !(first && s1->ncand > 0); k++) {
 				const double tp2 = r[k];
 				const double tp1 = (0.5 * (a02 - at2) - amx2 + amn2 - j * (amin * tp2 + v0 - vt)) / (amax * j);
 				if (tp1 < -1e-12 * (fabs(vt) + fabs(v0) + as * as / j) / amax)
@@ -610,7 +657,32 @@ static int rest_direction(const otg_dof_problem_t *pr)
 	return d > 0.0 ? 1 : 2;
 }
 
-static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
+/* The cruise at a velocity limit between the time-optimal pulses, in the
+ * directions dirs. */
+static void step1_cruise(otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
+{
+	const otg_lim_t *l = &pr->lim;
+	otg_prof_t pf;
+	for (int k = 0; k < 2 && !pr->velocity; k++) {
+		const double vl = k == 0 ? l->vmax : l->vmin;
+		if (!(dirs & (1 << k)))
+			continue;
+		otg_dof_prepare(pr, k);
+		if (!pr->lim_ok[k])
+			continue;
+		double tc = (dp - pr->lim_D[k]) / vl;
+		if (tc < -1e-12 * pr->lim_Tp[k])
+			continue;
+		tc = dmax(tc, 0.0);
+		vpeval_t e;
+		if (!otg_eval_vp(pr, vl, &e))
+			continue;
+		if (otg_build(pr, &e.p1, vl, tc, &e.p2, &pf) && otg_prof_reaches(pr, &pf, pr->nbrake))
+			cand_add(pr, s1, &pf);
+	}
+}
+
+static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
 
 /*
  * Rest to rest with the acceleration limit the same both ways (the
@@ -662,7 +734,7 @@ bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
 	otg_prof_add(&pf, tj, -js);
 	otg_prof_add(&pf, ta, 0.0);
 	otg_prof_add(&pf, tj, js);
-	if (!otg_prof_valid(&pf, 0, l) || !otg_prof_reaches(pr, &pf, 0))
+	if (!otg_prof_valid_reaches(pr, &pf, 0))
 		return false;
 	s1->ncand = 0;
 	s1->nblock = 0;
@@ -674,13 +746,13 @@ bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
  * on both directions (a second pass, no recursion: the stack stays bounded) */
 #define STEP1_BOTH_DIRECTIONS 1
 
-int otg_dof_step1(const otg_dof_problem_t *pr, otg_step1_t *s1)
+int otg_dof_step1(otg_dof_problem_t *pr, otg_step1_t *s1)
 {
 	const int rc = step1(pr, s1, false);
 	return rc == STEP1_BOTH_DIRECTIONS ? step1(pr, s1, true) : rc;
 }
 
-static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
+static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 {
 	if (!all && otg_rest_to_rest(pr, s1))
 		return 0;
@@ -713,37 +785,33 @@ static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 			otg_prof_start(pr, &pf);
 			const uint8_t first = pf.n;
 			otg_prof_add(&pf, (pr->at - pr->ab) / J, J);
-			if (otg_prof_valid(&pf, first, l) && otg_prof_reaches(pr, &pf, first))
+			if (otg_prof_valid_reaches(pr, &pf, first))
 				cand_add(pr, s1, &pf);
 		}
 	}
+	/* one direction (a target at rest, see rest_direction()): no blocked
+	 * interval, so the first valid profile is the minimum; the cruise at
+	 * the limit first (cheap: its pulses are needed anyway), then
+	 * the closed forms up to the first profile */
+	const int dirs = all ? 3 : rest_direction(pr);
+	const bool first = dirs != 3;
+	if (first && s1->ncand == 0)
+		step1_cruise(pr, dp, dirs, s1);
 	/* the closed forms; the sampled scan where they are degenerate
 	 * (-DOTG_STEP1_SAMPLED: the sampled scan alone, to cross-check the
 	 * closed forms against it in development) */
 	bool scanned = false;
-	const int dirs = all ? 3 : rest_direction(pr);
+	if (!(first && s1->ncand > 0)) {
 #ifdef OTG_STEP1_SAMPLED
-	if (!pr->velocity) {
+		if (!pr->velocity) {
 #else
-	if (!pr->velocity && !arc3_closed(pr, dp, dirs, s1)) {
+		if (!pr->velocity && !arc3_closed(pr, dp, dirs, first, s1)) {
 #endif
-		arc3_scan(pr, dp, s1);
-		scanned = true;
-	}
-	/* cruise at a velocity limit */
-	for (int k = 0; k < 2 && !pr->velocity; k++) {
-		const double vl = k == 0 ? l->vmax : l->vmin;
-		if (!pr->lim_ok[k] || !(dirs & (1 << k)))
-			continue;
-		double tc = (dp - pr->lim_D[k]) / vl;
-		if (tc < -1e-12 * pr->lim_Tp[k])
-			continue;
-		tc = dmax(tc, 0.0);
-		vpeval_t e;
-		if (!otg_eval_vp(pr, vl, &e))
-			continue;
-		if (otg_build(pr, &e.p1, vl, tc, &e.p2, &pf) && (pr->velocity || otg_prof_reaches(pr, &pf, pr->nbrake)))
-			cand_add(pr, s1, &pf);
+			arc3_scan(pr, dp, s1);
+			scanned = true;
+		}
+		if (!first)
+			step1_cruise(pr, dp, dirs, s1);
 	}
 	/* a direction that gave nothing (a state at the rounding level of
 	 * the decision): the other one as well */

@@ -392,7 +392,7 @@ static void s2a_eval(const otg_dof_problem_t *pr, double tau, const double *b, i
 		return;
 	ev[i] = true;
 	const int k = b[i] == pr->lim.vmax ? 0 : (b[i] == pr->lim.vmin ? 1 : -1);
-	if (k >= 0) { /* from otg_dof_brake() */
+	if (k >= 0) { /* from otg_dof_prepare() */
 		okb[i] = pr->lim_ok[k];
 		fb[i] = okb[i] ? pr->lim_D[k] + b[i] * (tau - pr->lim_Tp[k]) - (pr->pt - pr->pb) : 0.0;
 	} else {
@@ -658,7 +658,7 @@ static bool junction_cb(const fctx_t *c, double vm1, void *user)
 	otg_prof_pulse(out, &r.p1);
 	otg_prof_add(out, r.tm, 0.0);
 	otg_prof_pulse(out, &r.p2);
-	return otg_prof_valid(out, first, &pr->lim) && otg_prof_reaches(pr, out, first);
+	return otg_prof_valid_reaches(pr, out, first);
 }
 
 /* ---- step 2, three arcs s, -s, s with a free plateau at peak or trough -- */
@@ -744,7 +744,7 @@ static bool arcs_accept(const fctx_t *c, double f, const double *t, const double
 	const uint8_t first = out->n;
 	for (int k = 0; k < n; k++)
 		otg_prof_add(out, t[k], jj[k]);
-	return otg_prof_valid(out, first, &pr->lim) && otg_prof_reaches(pr, out, first);
+	return otg_prof_valid_reaches(pr, out, first);
 }
 
 static double f_arcp(const fctx_t *c, double x, bool *ok)
@@ -1002,7 +1002,7 @@ static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof
 	return false;
 }
 
-int otg_dof_step2(const otg_dof_problem_t *pr, double T, otg_prof_t *out)
+int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 {
 	double tb = 0.0;
 	for (uint8_t i = 0; i < pr->nbrake; i++)
@@ -1022,6 +1022,9 @@ int otg_dof_step2(const otg_dof_problem_t *pr, double T, otg_prof_t *out)
 	const double good = step2_good(pr, tau);
 	if (rest_to_rest_step2(pr, tau, out) && fabs(out->T - T) <= tol && step2_miss(pr, out) <= good)
 		return 0;
+	/* (the rest-to-rest closed form needs neither) */
+	for (int k = 0; k < 3; k++)
+		otg_dof_prepare(pr, k);
 	otg_prof_t best;
 	double best_miss = HUGE_VAL;
 	for (int fam = 0; fam < 6; fam++) {
