@@ -301,16 +301,26 @@ def test_monitor_plain_decodes_the_bus(rig, tmp_path):
     assert proc.returncode == 0, err
     assert "Traceback" not in err
     lines = out.splitlines()
+    print("\n".join(ln for ln in lines if ln.startswith("-- ")))  # shown by pytest -rP
     tp = [ln for ln in lines if re.match(r"^\S+ TPDO1 181 node 1: Statusword=\d+ \[0x[0-9A-F]{4} ", ln)]
     assert tp and "Position actual value=" in tp[-1] and tp[-1].endswith(" rad")
     assert any(re.search(r"TPDO2 281 node 1: Velocity actual value=\S+ rad/s; Torque actual value=\S+ N m", ln)
                for ln in lines)
     assert any(re.search(r"TPDO1 190 node 16: Fx=\S+ N; Fy=\S+ N", ln) for ln in lines)
     assert any(re.search(r"TPDO1 191 node 17: Distance=\S+ mm", ln) for ln in lines)
+    # what it could not see, it says: the kernel's count on SocketCAN, the hub's on primo
+    drops = [re.match(r"^-- (\d+) frames dropped by the (kernel|hub) \(receive buffer \d+ bytes\)", ln)
+             for ln in lines if ln.startswith("-- ") and "dropped by the" in ln]
+    assert drops and all(drops), [ln for ln in lines if "dropped" in ln]
+    assert {m.group(2) for m in drops} == {"kernel" if ON_VCAN else "hub"}
+    dropped = int(drops[-1].group(1))
+    assert ON_VCAN or dropped == 0, lines[-20:]  # the host's hub waits for a reader that keeps up
     sdo = [ln for ln in lines if " SDO " in ln and " node 1 " in ln]
-    if ON_VCAN:
-        # under TCG the monitor falls behind bursts and the kernel drops frames of its
-        # socket: here only that SDO traffic is decoded (the host checks every frame)
+    if dropped:
+        # on vcan under TCG, if the kernel did drop frames, they are reported and the
+        # figures are marked as lower bounds; what was decoded is still right
+        assert "the figures count only the frames seen" in lines[-1], lines[-12:]
+        assert any(re.search(r"bus load at least \d+\.\d % over 1 s", ln) for ln in lines)
         assert any("0x1008:00 Manufacturer device name" in ln for ln in sdo), sdo
     else:
         assert any("SDO   601 node 1 <- read 0x1008:00 Manufacturer device name" in ln for ln in lines), sdo
@@ -323,14 +333,59 @@ def test_monitor_plain_decodes_the_bus(rig, tmp_path):
                for ln in lines), lines[-20:]
     load = [ln for ln in lines if ln.startswith("-- load per ID:")]
     assert load and re.search(r"18[1-6] \d+\.\d %", "".join(load))
-    assert any(re.search(r"bus load \d+\.\d % over 1 s", ln) for ln in lines)
-    assert ON_VCAN or "last EMCY 0x8210" in out
+    assert any(re.search(r"bus load (at least )?\d+\.\d % over 1 s", ln) for ln in lines)
+    assert dropped or "last EMCY 0x8210" in out
+
+
+@pytest.mark.skipif(not ON_VCAN, reason="the kernel's drop counter (SO_RXQ_OVFL): SocketCAN, the VM run")
+def test_monitor_reports_kernel_drops(rig, tmp_path):
+    """A monitor that cannot keep up (stopped, with a tiny receive buffer) loses
+    frames in the kernel; it says how many, and marks its figures as lower bounds."""
+    out_path = tmp_path / "monitor.txt"
+    outf = open(out_path, "w")
+    proc = subprocess.Popen([str(PRIMO), "monitor", *rig.can, "--layout", "eds", "--plain",
+                             "--interval", "0", "--show", "other", "--rcvbuf", "4096"],
+                            stdout=outf, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
+    sent = 1000
+    try:
+        deadline = time.monotonic() + 120
+        while not out_path.read_text().startswith("-- monitoring"):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGSTOP)  # it reads nothing: the kernel's queue fills
+        with rig.bus() as b:
+            for i in range(sent):
+                b.send(can.Message(arbitration_id=0x7E1, data=i.to_bytes(2, "little"),
+                                   is_extended_id=False), timeout=1)
+        proc.send_signal(signal.SIGCONT)
+        time.sleep(5)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        outf.close()
+    assert proc.returncode == 0 and "Traceback" not in err, err
+    lines = out_path.read_text().splitlines()
+    seen = sum(1 for ln in lines if re.match(r"^\S+ \?\?\s+7E1 ", ln))
+    m = [re.match(r"^-- (\d+) frames dropped by the kernel \(receive buffer (\d+) bytes\)", ln)
+         for ln in lines if "dropped by the kernel" in ln]
+    assert m and m[-1], lines[-12:]
+    dropped, rcvbuf = int(m[-1].group(1)), int(m[-1].group(2))
+    assert rcvbuf < 64 * 1024  # --rcvbuf was applied (the kernel doubles it, with a floor)
+    assert 0 < seen < sent and dropped > 0, (seen, dropped)
+    assert seen + dropped >= sent  # every frame sent is either shown or counted (heartbeats too)
+    assert "the figures count only the frames seen" in lines[-1]
+    assert any(re.search(r"bus load at least \d+\.\d %", ln) for ln in lines)
 
 
 def test_monitor_full_screen_on_a_terminal(rig):
     """On a terminal: rich's full-screen view with the nodes, load and events tables."""
     master, slave = pty.openpty()
-    proc = subprocess.Popen([str(PRIMO), "monitor", *rig.can, "--duration", "4"], stdin=slave,
+    # in the VM the EDS layout (the SDO attach alone outlasts the wait under TCG)
+    slow = ["--layout", "eds"] if ON_VCAN else []
+    proc = subprocess.Popen([str(PRIMO), "monitor", *rig.can, *slow, "--duration", "4"], stdin=slave,
                             stdout=slave, stderr=slave, cwd=ROOT,
                             env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1", COLUMNS="160",
                                      LINES="60", TERM="xterm"))
@@ -338,7 +393,7 @@ def test_monitor_full_screen_on_a_terminal(rig):
     buf = b""
     sent = False
     try:
-        t_end = time.monotonic() + 60
+        t_end = time.monotonic() + (240 if ON_VCAN else 60)
         while time.monotonic() < t_end:
             r, _, _ = select.select([master], [], [], 0.3)
             if r:
@@ -363,7 +418,7 @@ def test_monitor_full_screen_on_a_terminal(rig):
     assert proc.returncode == 0, text[-2000:]
     assert "\x1b[?1049h" in text  # the alternate screen
     for needle in ("primo monitor", "nodes", "heartbeat age", "CiA 402 state", "load per ID",
-                   "PDO values", "bus load"):
+                   "PDO values", "bus load", "dropped by the kernel" if ON_VCAN else "dropped by the hub"):
         assert needle in text, needle
     assert "Traceback" not in text
 
@@ -375,6 +430,52 @@ def test_monitor_sigint_ends_cleanly(rig):
     out, err = proc.communicate(timeout=20)
     assert proc.returncode == 0 and "Traceback" not in err, err
     assert "-- t=" in out  # the final summary
+
+
+def test_socketcan_frame_and_drop_counter_parsed():
+    """The reader's parse of a CAN_RAW recvmsg: the frame, python-can's
+    timestamp message and the kernel's SO_RXQ_OVFL count (sent only once not 0)."""
+    import socket
+
+    from can.interfaces.socketcan.socketcan import build_can_frame
+
+    from primo_tools.cli.busreader import SO_RXQ_OVFL, SO_TIMESTAMPNS, parse_socketcan
+
+    cf = build_can_frame(can.Message(arbitration_id=0x181, data=b"\x01\x02\x03", is_extended_id=False))
+    ts = (socket.SOL_SOCKET, SO_TIMESTAMPNS, struct.pack("@ll", 1_700_000_000, 250_000_000))
+    msg, drops = parse_socketcan((cf, [ts], 0, ("vcan0",)), "vcan0")
+    assert (msg.arbitration_id, bytes(msg.data), msg.is_extended_id, drops) == (0x181, b"\x01\x02\x03", False, 0)
+    assert abs(msg.timestamp - 1_700_000_000.25) < 1e-6 and msg.channel == "vcan0"
+    ovfl = (socket.SOL_SOCKET, SO_RXQ_OVFL, struct.pack("=I", 42))
+    cf = build_can_frame(can.Message(arbitration_id=0x1ABCDEF, data=bytes(12), is_fd=True,
+                                     bitrate_switch=True))
+    msg, drops = parse_socketcan((cf, [ts, ovfl], 0, ("vcan0",)), "vcan0")
+    assert drops == 42 and msg.is_extended_id and msg.arbitration_id == 0x1ABCDEF
+    assert msg.is_fd and msg.bitrate_switch and len(msg.data) == 12
+
+
+def test_monitor_says_what_it_cannot_see():
+    """The drop line: counted drops make the figures lower bounds; an interface
+    that counts nothing is said to; a log has no such line."""
+    from primo_tools.cli.decode import Layout
+    from primo_tools.cli.monitor import Traffic
+
+    tr = Traffic(Layout(), 1_000_000, 5_000_000, 1.0)
+    tr.feed(can.Message(timestamp=1.0, arbitration_id=0x701, data=b"\x05", is_extended_id=False))
+    assert not any("dropped" in ln or "drops" in ln for ln in tr.summary_lines())  # a log
+    tr.drop_source, tr.dropped, tr.rcvbuf = "kernel", 0, 425984
+    last = tr.summary_lines()
+    assert last[-1] == "-- 0 frames dropped by the kernel (receive buffer 425984 bytes)"
+    assert " bus load 0." in last[0]
+    tr.dropped, tr.own_drops, tr.waiting = 17, 3, 5
+    last = tr.summary_lines()
+    assert last[-1] == ("-- 17 frames dropped by the kernel (receive buffer 425984 bytes); 3 dropped "
+                        "by the monitor (it fell behind); the figures count only the frames seen; "
+                        "5 frames still to decode")
+    assert " bus load at least " in last[0]
+    tr.drop_source, tr.dropped, tr.own_drops, tr.waiting = "unknown", None, 0, 0
+    assert tr.summary_lines()[-1] == ("-- drops unknown: this interface does not count the "
+                                      "frames it loses")
 
 
 def test_monitor_bad_input(rig, tmp_path):

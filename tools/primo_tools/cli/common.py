@@ -20,6 +20,8 @@ from typing import Any, Optional
 import can
 import can.cli
 
+from .busreader import grow_receive_buffer  # noqa: F401  (monitor, log)
+
 #: the repository's shipped EDS files (tools/primo_tools/cli -> repo root)
 REPO = Path(__file__).resolve().parents[3]
 EDS_DIR = REPO / "plant" / "eds"
@@ -140,35 +142,6 @@ def open_bus(ns: argparse.Namespace, **kwargs: Any) -> tuple[can.BusABC, BusConf
             msg = "this kernel has no SocketCAN (use the primo bus: --can simbus:PATH)"
         raise CliError(f"cannot open {bc.describe()}: {msg}") from None
     return bus, bc
-
-
-def grow_receive_buffer(bus: can.BusABC, size: int = 8 << 20) -> None:
-    """A larger socket receive buffer for the commands that only listen
-    (monitor, log): a burst is not lost, nor is the client dropped by the hub,
-    while the process is busy drawing."""
-    import socket as so
-
-    try:
-        fd = bus.fileno()
-    except Exception:
-        return
-    if not isinstance(fd, int) or fd < 0:
-        return
-    try:
-        s = so.socket(fileno=os.dup(fd))
-    except OSError:
-        return
-    try:
-        for opt in (getattr(so, "SO_RCVBUFFORCE", None), so.SO_RCVBUF):
-            if opt is None:
-                continue
-            try:
-                s.setsockopt(so.SOL_SOCKET, opt, size)
-                break
-            except OSError:
-                continue
-    finally:
-        s.close()
 
 
 def close_network(net) -> None:

@@ -9,13 +9,22 @@ sync), TPDOn/RPDOn (the mapped objects ``name=value unit``), SDO, EMCY,
 TIME or ?? (an ID no layout knows). Every --interval seconds (of the
 frames' time) and at the end, summary lines starting with ``--``: the bus
 load, the SYNC rate and jitter, per node its NMT state, heartbeat age, CiA
-402 state and mode and last EMCY, and the busiest IDs.
+402 state and mode and last EMCY, the busiest IDs, and (on a bus) the frames
+the monitor could not see:
+
+    -- 0 frames dropped by the kernel (receive buffer 16777216 bytes)
+
+The kernel's count comes from SocketCAN (SO_RXQ_OVFL, as ``candump -d``),
+the hub's from the primo interface; an interface that counts nothing is
+said to ("drops unknown"). When frames were dropped, the load and the
+rates count only the frames seen: they are lower bounds, and say so.
+A reader thread drains the bus in batches (busreader.py); the decoding and
+the view (refreshed every 0.5 s, the summaries every --interval) follow.
 """
 
 from __future__ import annotations
 
 import argparse
-import queue
 import statistics
 import sys
 import time
@@ -27,6 +36,7 @@ import can
 
 from . import texts
 from .busload import LoadWindow
+from .busreader import BusReader
 from .common import CliError, bus_bitrate, bus_data_bitrate, eds_map, load_od
 from .decode import Layout, _od_var, eds_getter, format_fields, node_pdos, sdo_getter
 
@@ -52,6 +62,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--count", type=int, default=None, help="stop after N frames")
     p.add_argument("--sdo-timeout", type=float, default=0.3,
                    help="SDO timeout per read of the mapping when attaching, s (default 0.3)")
+    p.add_argument("--rcvbuf", type=int, default=8 << 20, metavar="BYTES",
+                   help="socket receive buffer to ask for, bytes (default 8 MiB; as candump -r); "
+                        "the frames the kernel drops when it is full are counted and shown")
 
 
 @dataclass
@@ -81,6 +94,13 @@ class Traffic:
         self.events: deque = deque(maxlen=200)
         self.sdo_pending: dict[int, tuple] = {}
         self.sdo_buf: dict[int, bytearray] = {}
+        # what the monitor could not see: who counts (None: no input of drops,
+        # e.g. a log; "unknown": the interface counts nothing), how many
+        self.drop_source: Optional[str] = None
+        self.dropped: Optional[int] = None
+        self.own_drops = 0
+        self.waiting = 0
+        self.rcvbuf: Optional[int] = None
 
     def node(self, n: int) -> NodeInfo:
         return self.nodes.setdefault(n, NodeInfo())
@@ -95,10 +115,33 @@ class Traffic:
         mean = sum(d) / len(d)
         return (1.0 / mean if mean > 0 else float("inf"), max(d) - min(d), statistics.pstdev(d))
 
+    def lost(self) -> int:
+        """Frames known to be missing from the figures (kernel, hub and monitor)."""
+        return (self.dropped or 0) + self.own_drops
+
+    def drop_text(self) -> Optional[str]:
+        """The line on what was not seen (None when decoding a log)."""
+        if self.drop_source is None:
+            return None
+        if self.drop_source == "unknown":
+            s = "drops unknown: this interface does not count the frames it loses"
+        else:
+            s = f"{self.dropped} frames dropped by the {self.drop_source}"
+            if self.rcvbuf:
+                s += f" (receive buffer {self.rcvbuf} bytes)"
+        if self.own_drops:
+            s += f"; {self.own_drops} dropped by the monitor (it fell behind)"
+        if self.lost():
+            s += "; the figures count only the frames seen"
+        if self.waiting:
+            s += f"; {self.waiting} frames still to decode"
+        return s
+
     def summary_lines(self, now: Optional[float] = None) -> list[str]:
         now = self.now if now is None else now
         self.load.expire(now)
-        out = [f"-- t={now - (self.t0 or now):.3f} s  frames {self.frames}  bus load "
+        low = " at least" if self.lost() else ""
+        out = [f"-- t={now - (self.t0 or now):.3f} s  frames {self.frames}  bus load{low} "
                f"{100 * self.load.load():.1f} % over {self.window:g} s "
                f"({self.load.bitrate // 1000} kbit/s)"]
         st = self.sync_stats()
@@ -123,6 +166,9 @@ class Traffic:
         if top:
             out.append("-- load per ID: " + ", ".join(
                 f"{k & 0x1FFFFFFF:03X} {100 * v:.1f} % ({c})" for k, v, c in top))
+        drops = self.drop_text()
+        if drops:
+            out.append("-- " + drops)
         return out
 
     # --- decoding ---
@@ -311,18 +357,6 @@ def build_layout(ns, net=None) -> Layout:
     return lay
 
 
-class _Queue(can.Listener):
-    def __init__(self) -> None:
-        self.q: "queue.Queue[can.Message]" = queue.Queue()
-        self.error: Optional[Exception] = None
-
-    def on_message_received(self, msg: can.Message) -> None:
-        self.q.put(msg)
-
-    def on_error(self, exc: Exception) -> None:
-        self.error = exc
-
-
 def cmd_monitor(ns: argparse.Namespace) -> int:
     show = {k.strip() for k in ns.show.split(",") if k.strip()}
     bad = show - set(KINDS)
@@ -342,27 +376,39 @@ def cmd_monitor(ns: argparse.Namespace) -> int:
         return _run_log(ns, tr, read_log(ns.input), show, plain)
     import canopen
 
-    from .common import close_network, grow_receive_buffer, open_bus
+    from .common import close_network, open_bus
+    if ns.rcvbuf <= 0:
+        raise CliError("--rcvbuf must be > 0", 2)
     bus, bc = open_bus(ns, receive_own_messages=False)
-    grow_receive_buffer(bus)
     net = canopen.Network(bus)
-    listener = _Queue()
     net.connect()
     tr = None
+    reader = None
     try:
         lay = build_layout(ns, net if ns.layout in (None, "sdo") else None)
-        net.notifier.add_listener(listener)  # from here on: the attach's own SDO reads stay out
+        # from here on the monitor only listens: canopen's receive thread
+        # stops (the attach's own SDO reads stay out) and the reader drains
+        net.notifier.stop()
+        reader = BusReader(bus, ns.rcvbuf)
+        reader.start()
         tr = Traffic(lay, bus_bitrate(bus, bc), bus_data_bitrate(bus, bc), ns.window)
+        tr.drop_source = reader.source or "unknown"
+        tr.rcvbuf = reader.rcvbuf
+        tr.dropped = reader.dropped()
         if plain:
             srcs = ", ".join(f"{n}:{s}" for n, s in sorted(lay.source.items()))
             print(f"-- monitoring {bc.describe()}; PDO layout per node {srcs}", flush=True)
-            return _run_live_plain(ns, tr, listener, show)
-        return _run_live_rich(ns, tr, listener, bc.describe())
+            return _run_live_plain(ns, tr, reader, show)
+        return _run_live_rich(ns, tr, reader, bc.describe())
     except KeyboardInterrupt:  # Ctrl-C is how a monitor ends, whenever it comes
         if tr is not None:
+            if reader is not None:
+                _account(tr, reader)
             print("\n".join(tr.summary_lines()), flush=True)
         return 0
     finally:
+        if reader is not None:
+            reader.stop()
         close_network(net)
 
 
@@ -395,28 +441,42 @@ def _run_log(ns, tr: Traffic, msgs, show, plain) -> int:
     return 0
 
 
-def _run_live_plain(ns, tr: Traffic, listener: _Queue, show) -> int:
+def _account(tr: Traffic, reader: BusReader) -> None:
+    """The reader's counts of what was not seen, into the figures."""
+    tr.dropped = reader.dropped()
+    tr.own_drops = reader.monitor_drops
+    tr.waiting = reader.waiting
+
+
+def _feed_batch(ns, tr: Traffic, reader: BusReader, show, out) -> None:
+    """Decodes one batch from the reader (plain lines to out when given)."""
+    if reader.error is not None:
+        raise CliError(f"the bus failed: {reader.error}")
+    for msg in reader.get(0.05):
+        ev = tr.feed(msg)
+        if out is not None:
+            for kind, line in ev:
+                if kind in show:
+                    out.write(line + "\n")
+        if ns.count is not None and tr.frames >= ns.count:
+            break
+    _account(tr, reader)
+
+
+def _run_live_plain(ns, tr: Traffic, reader: BusReader, show) -> int:
     t_start = time.monotonic()
     next_sum = time.monotonic() + ns.interval if ns.interval > 0 else None
     out = sys.stdout
     try:
         while not _stop_check(ns, tr, t_start):
-            if listener.error is not None:
-                raise CliError(f"the bus failed: {listener.error}")
-            try:
-                msg = listener.q.get(timeout=0.1)
-            except queue.Empty:
-                msg = None
-            if msg is not None:
-                for kind, line in tr.feed(msg):
-                    if kind in show:
-                        out.write(line + "\n")
+            _feed_batch(ns, tr, reader, show, out)
             if next_sum is not None and time.monotonic() >= next_sum:
                 out.write("\n".join(tr.summary_lines()) + "\n")
                 out.flush()
-                next_sum += ns.interval
+                next_sum = max(next_sum + ns.interval, time.monotonic())
     except KeyboardInterrupt:
         pass  # Ctrl-C is how a monitor ends
+    _account(tr, reader)
     out.write("\n".join(tr.summary_lines()) + "\n")
     out.flush()
     return 0
@@ -433,6 +493,9 @@ def _render(tr: Traffic, source: str):
                 f"{100 * tr.load.load():5.1f} % ({tr.window:g} s window)   ", style="bold")
     head.append(f"SYNC {st[0]:.1f} Hz, jitter {1e6 * st[1]:.1f} us p-p / {1e6 * st[2]:.1f} us std"
                 if st else "SYNC none", style="cyan")
+    drops = tr.drop_text()
+    if drops:
+        head.append("\n" + drops, style="bold red" if tr.lost() else "dim")
     nodes = Table(title="nodes", expand=True)
     for c in ("node", "NMT", "heartbeat age", "CiA 402 state", "mode", "last EMCY"):
         nodes.add_column(c)
@@ -463,7 +526,7 @@ def _render(tr: Traffic, source: str):
     return Group(head, nodes, vals, load, ev)
 
 
-def _run_live_rich(ns, tr: Traffic, listener: _Queue, source: str) -> int:
+def _run_live_rich(ns, tr: Traffic, reader: BusReader, source: str) -> int:
     from rich.live import Live
 
     t_start = time.monotonic()
@@ -471,18 +534,12 @@ def _run_live_rich(ns, tr: Traffic, listener: _Queue, source: str) -> int:
     try:
         with Live(_render(tr, source), refresh_per_second=2, screen=True) as live:
             while not _stop_check(ns, tr, t_start):
-                if listener.error is not None:
-                    raise CliError(f"the bus failed: {listener.error}")
-                deadline = time.monotonic() + 0.05
-                while time.monotonic() < deadline:
-                    try:
-                        tr.feed(listener.q.get(timeout=0.02))
-                    except queue.Empty:
-                        break
-                if time.monotonic() - last_draw > 0.5:
+                _feed_batch(ns, tr, reader, (), None)
+                if time.monotonic() - last_draw >= 0.5:  # the view at its own pace
                     live.update(_render(tr, source))
                     last_draw = time.monotonic()
     except KeyboardInterrupt:
         pass
+    _account(tr, reader)
     print("\n".join(tr.summary_lines()))
     return 0
