@@ -313,6 +313,8 @@ def test_monitor_plain_decodes_the_bus(rig, tmp_path):
              for ln in lines if ln.startswith("-- ") and "dropped by the" in ln]
     assert drops and all(drops), [ln for ln in lines if "dropped" in ln]
     assert {m.group(2) for m in drops} == {"kernel" if ON_VCAN else "hub"}
+    if ON_VCAN:  # root in the VM: SO_RCVBUFFORCE gets the 8 MiB asked for (the kernel shows 16)
+        assert int(re.search(r"receive buffer (\d+)", drops[-1].group(0)).group(1)) >= 8 << 20
     dropped = int(drops[-1].group(1))
     assert ON_VCAN or dropped == 0, lines[-20:]  # the host's hub waits for a reader that keeps up
     sdo = [ln for ln in lines if " SDO " in ln and " node 1 " in ln]
@@ -374,8 +376,9 @@ def test_monitor_reports_kernel_drops(rig, tmp_path):
     assert m and m[-1], lines[-12:]
     dropped, rcvbuf = int(m[-1].group(1)), int(m[-1].group(2))
     assert rcvbuf < 64 * 1024  # --rcvbuf was applied (the kernel doubles it, with a floor)
-    assert 0 < seen < sent and dropped > 0, (seen, dropped)
-    assert seen + dropped >= sent  # every frame sent is either shown or counted (heartbeats too)
+    # the plant's frames fill the few places first, so maybe none of ours is seen;
+    # every frame sent is either shown or counted (the drops count the plant's too)
+    assert dropped > 0 and seen < sent and seen + dropped >= sent, (seen, dropped)
     assert "the figures count only the frames seen" in lines[-1]
     assert any(re.search(r"bus load at least \d+\.\d %", ln) for ln in lines)
 

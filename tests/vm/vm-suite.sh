@@ -2,7 +2,8 @@
 # The SocketCAN tests, run INSIDE the VM by tests/suites/40-vm.sh (one boot
 # for all of them): the environment check, the can-utils self-test, the HAL
 # contract suite on socketcan:vcan0, the python-can / can-utils
-# interoperability test, and (when present) the primo-bus SocketCAN bridge test.
+# interoperability test, the primo command line's tests, and (when present)
+# the primo-bus SocketCAN bridge test and primo-ctrl over vcan0.
 # Exits non-zero when any of them fails or is missing.
 set -uo pipefail
 cd "${ROOT:?}"
@@ -42,6 +43,13 @@ else
 fi
 # The primo command line (tests/py/test_cli_primo.py) against primo-plant on
 # vcan0, with the can-bcm module loaded (periodic sends, canopen's SYNC producer).
+# Every test of the file runs here but test_help and test_top_level_help
+# (argparse only, no bus: the same on the host); the monitor tests included,
+# with test_monitor_reports_kernel_drops (SO_RXQ_OVFL, VM only). The file skips
+# test_lockstep_plant_answers_sdo here itself (a primo-bus hub in lockstep).
+# tests/py/test_cli_logs.py stays on the host: log files, plots and DBCs, and
+# the bus-load model checked against a primo-bus hub (no SocketCAN in it).
+# Under TCG the file takes about 11 minutes (63 s the slowest test).
 cli=tests/py/test_cli_primo.py
 note "pytest $cli (PRIMO_TEST_CAN=socketcan:vcan0)"
 if [ ! -f "$cli" ]; then
@@ -51,13 +59,8 @@ elif [ ! -x "$py" ]; then
 	echo "vm: FAILED: $py missing (make setup creates the venv)"
 	rc=1
 else
-	# the tests that use the bus (help, plot and argument checks run on the host only;
-	# the plain monitor falls behind bursts under TCG: host only too;
-	# under TCG every one costs seconds)
-	sel="sdo_read or scan_lists or nmt_commands or drive_operations"
-	sel="$sel or log_formats or replay_with or dbc_from or can_bcm"
 	PYTHONDONTWRITEBYTECODE=1 PRIMO_TEST_CAN=socketcan:vcan0 "$py" -m pytest -rfEs -p no:cacheprovider \
-		-k "$sel" "$cli" ||
+		-k "not test_help and not test_top_level_help" "$cli" ||
 		{ echo "vm: primo CLI test FAILED"; rc=1; }
 fi
 # The fieldbus_sim worker's SocketCAN bridge check (primo-bus --bridge

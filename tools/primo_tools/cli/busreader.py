@@ -12,6 +12,10 @@ Other interfaces are read through ``bus.recv``; the primo interface counts
 the frames its hub could not deliver (``bus.rx_dropped``). An interface
 with no such counter is reported as one: its drops are unknown.
 
+The counts start when the reader does: what the socket holds then (frames
+of the time before, e.g. of the attach) is read and dropped, and the kernel
+counter it carries is the zero; the hub's count likewise.
+
 The frames waiting between the thread and the decoder are bounded
 (``backlog`` frames); what does not fit is counted as dropped by the
 monitor itself.
@@ -31,6 +35,8 @@ import can
 
 #: Linux's SO_RXQ_OVFL (include/uapi/asm-generic/socket.h); Python has no name for it
 SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40)
+#: SO_RCVBUFFORCE (Linux, CAP_NET_ADMIN: above net.core.rmem_max); Python has no name for it
+SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
 #: SO_TIMESTAMPNS (python-can turns it on for every SocketCAN socket)
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 CANFD_MTU = 72
@@ -49,9 +55,7 @@ def set_receive_buffer(sock: socket.socket, size: int) -> Optional[int]:
     else SO_RCVBUF, which net.core.rmem_max caps); returns what the kernel
     granted (its figure, which counts its own overhead: about twice the
     request), or None when the socket has no such option."""
-    for opt in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
-        if opt is None:
-            continue
+    for opt in (SO_RCVBUFFORCE, socket.SO_RCVBUF):
         try:
             sock.setsockopt(socket.SOL_SOCKET, opt, size)
             break
@@ -111,6 +115,8 @@ class BusReader:
         self.source: Optional[str] = None
         self.rcvbuf: Optional[int] = None
         self.kernel_drops = 0
+        self.kernel_base = 0
+        self.hub_base = 0
         self.monitor_drops = 0
         self._waiting = 0  # frames in the queue (both threads update it: under the lock)
         self._lock = threading.Lock()
@@ -137,7 +143,24 @@ class BusReader:
 
     # --- the reader thread ---
     def start(self) -> None:
+        """Drops what the bus holds from before (counting from here), then reads."""
+        if self._raw:
+            self._discard_socket()
+        elif self.source == "hub":
+            self.hub_base = int(self.bus.rx_dropped)
         self._thread.start()
+
+    def _discard_socket(self) -> None:
+        sock = self._sock
+        most = max(1, (self.rcvbuf or 1 << 20) // 256)  # more than the buffer can hold
+        for _ in range(most):
+            try:
+                raw = sock.recvmsg(CANFD_MTU, _ANC_SIZE, socket.MSG_DONTWAIT)
+            except BlockingIOError:
+                break
+            _, drops = parse_socketcan(raw, None)
+            self.kernel_base = max(self.kernel_base, drops)
+        self.kernel_drops = self.kernel_base
 
     def _run(self, target) -> None:
         try:
@@ -213,9 +236,9 @@ class BusReader:
         """Frames lost before the decoder: by the kernel or the hub (None when
         the interface does not count them), not counting the monitor's own."""
         if self.source == "kernel":
-            return self.kernel_drops
+            return self.kernel_drops - self.kernel_base
         if self.source == "hub":
-            return int(self.bus.rx_dropped)
+            return int(self.bus.rx_dropped) - self.hub_base
         return None
 
     def stop(self) -> None:

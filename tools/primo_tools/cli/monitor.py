@@ -379,16 +379,20 @@ def cmd_monitor(ns: argparse.Namespace) -> int:
     from .common import close_network, open_bus
     if ns.rcvbuf <= 0:
         raise CliError("--rcvbuf must be > 0", 2)
+    over_sdo = ns.layout in (None, "sdo")
+    # the EDS layout first, without a bus: nothing to read (and lose) meanwhile
+    lay = None if over_sdo else build_layout(ns)
     bus, bc = open_bus(ns, receive_own_messages=False)
     net = canopen.Network(bus)
-    net.connect()
     tr = None
     reader = None
     try:
-        lay = build_layout(ns, net if ns.layout in (None, "sdo") else None)
-        # from here on the monitor only listens: canopen's receive thread
-        # stops (the attach's own SDO reads stay out) and the reader drains
-        net.notifier.stop()
+        if over_sdo:
+            net.connect()
+            lay = build_layout(ns, net)
+            # from here on the monitor only listens: canopen's receive thread
+            # stops (the attach's own SDO reads stay out) and the reader drains
+            net.notifier.stop()
         reader = BusReader(bus, ns.rcvbuf)
         reader.start()
         tr = Traffic(lay, bus_bitrate(bus, bc), bus_data_bitrate(bus, bc), ns.window)
