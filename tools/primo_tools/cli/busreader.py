@@ -28,6 +28,7 @@ import queue
 import select
 import socket
 import struct
+import sys
 import threading
 from typing import Optional
 
@@ -36,7 +37,7 @@ import can
 #: Linux's SO_RXQ_OVFL (include/uapi/asm-generic/socket.h); Python has no name for it
 SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40)
 #: SO_RCVBUFFORCE (Linux, CAP_NET_ADMIN: above net.core.rmem_max); Python has no name for it
-SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
+SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33 if sys.platform.startswith("linux") else None)
 #: SO_TIMESTAMPNS (python-can turns it on for every SocketCAN socket)
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 CANFD_MTU = 72
@@ -56,6 +57,8 @@ def set_receive_buffer(sock: socket.socket, size: int) -> Optional[int]:
     granted (its figure, which counts its own overhead: about twice the
     request), or None when the socket has no such option."""
     for opt in (SO_RCVBUFFORCE, socket.SO_RCVBUF):
+        if opt is None:
+            continue
         try:
             sock.setsockopt(socket.SOL_SOCKET, opt, size)
             break
