@@ -2,9 +2,12 @@
 # SocketCAN tests in a qemu VM with vcan0 (the host kernel has no CAN):
 # one boot runs tests/vm/vm-suite.sh, i.e. an environment check, the
 # can-utils self-test, the HAL
-# contract suite ($BUILD/tests/contract/test_can_contract socketcan:vcan0) and
-# tests/py/test_interop.py with PRIMO_TEST_CAN=socketcan:vcan0, and
-# tests/fieldbus_sim/bridge-vm.sh when it exists.
+# contract suite ($BUILD/tests/contract/test_can_contract socketcan:vcan0),
+# tests/py/test_interop.py and the primo command line's tests that use the
+# bus (tests/py/test_cli_primo.py, the monitor's included) with
+# PRIMO_TEST_CAN=socketcan:vcan0, tests/fieldbus_sim/bridge-vm.sh and
+# tests/ctrl/ctrl-vm.sh (primo-ctrl driving primo-plant over vcan0). About
+# 13 minutes under TCG on the shared 2-core machine.
 # Fails when the VM does not boot, or a test fails or is missing.
 # PRIMO_VM_TIMEOUT (seconds, default 1800) bounds the whole VM run;
 # PRIMO_VM_PYTHON (default .venv/bin/python) is the Python that runs pytest.
