@@ -58,6 +58,7 @@ void mpc_cfg_default(mpc_cfg_t *cfg, double cycle_s)
 	cfg->ef_amax = 0.5;
 	cfg->ef_jmax = 2.0;
 	cfg->naive = false;
+	cfg->trace_base_motion = true;
 }
 
 static int check_cfg(const mpc_cfg_t *c)
@@ -835,7 +836,12 @@ static void base_motion(const mpc_t *c, mpc_trace_t *t)
 static void fill_trace(mpc_t *c)
 {
 	mpc_trace_t *t = &c->trace;
-	base_motion(c, t);
+	if (c->cfg.trace_base_motion) {
+		base_motion(c, t);
+	} else {
+		for (int i = 0; i < 6; i++)
+			t->bv[i] = t->ba[i] = (double)NAN;
+	}
 	t->mp = c->end ? c->end : c->st.active;
 	t->joint = c->joint;
 	for (int k = 0; k < 6; k++) {

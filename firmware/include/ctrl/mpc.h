@@ -85,6 +85,9 @@ typedef struct mpc_cfg {
 	double ef_vmax, ef_amax, ef_jmax;
 	bool naive; /* SWITCHING=naive: a new controller restarts from the measured
 	               state with zero acceleration (for comparison only) */
+	bool trace_base_motion; /* the trace's bv and ba (the commanded TCP motion in the
+	                           base frame: three poses, ~2 900 instructions a cycle on
+	                           the Cortex-M7); default true; false leaves them NaN */
 } mpc_cfg_t;
 
 /* the cell's defaults: the joint and task limits given, the rest for
