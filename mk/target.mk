@@ -137,6 +137,59 @@ ifneq ($(strip $(APP_SRC)),)
 $(eval $(call cm_program,ctrl_m7,tests/target/ctrl_m7.c,-Wl$(comma)--defsym=CM_RAM_LENGTH=128K$(comma)--defsym=CM_STACK_MIN=32K))
 endif
 
+# ---- the MP controller: firmware/app running an MP net, in the 64 KiB RAM
+# budget. The net is parsed at build time on the host by the firmware's own
+# parser (hal/cortex-m/mp_flash) and linked into flash as a const mp_net_t:
+# no RAM for the net (30 KB with the parser's pools) nor for its text, no
+# recursive parser on the target. Its objects are built apart ($(TDIR)/obj-ctrl)
+# with the sizes of a 6-axis controller: the OTG's DOFs (OTG_MAX_DOF 6: the
+# OTG's work area on the stack and every trajectory a quarter smaller) and
+# the run-time pools of lambda's filters (CM7_MP_AVG_POOL avg samples,
+# CM7_MP_MAX_FILTERS filters); mp_flash refuses a net that needs more, with
+# its line and column. One image per net: $(TDIR)/ctrl_m7_NET.elf for
+# each NET.mp of CM7_MP_NETS.
+ifneq ($(strip $(APP_SRC) $(CTRL_SRC) $(MP_SRC)),)
+CM7_MP_NETS ?= tools/mp/three_switches.mp tools/mp/conveyor.mp
+CM7_MP_AVG_POOL ?= 256
+CM7_MP_MAX_FILTERS ?= 16
+CM7_CTRL_DEFS := -DOTG_MAX_DOF=6 -DMP_AVG_POOL=$(CM7_MP_AVG_POOL) -DMP_MAX_FILTERS=$(CM7_MP_MAX_FILTERS) -DCM7_MP_NET
+TCOBJ := $(TDIR)/obj-ctrl
+$(TCOBJ)/%.o: %.c
+	$(say) CC $@
+	@mkdir -p $(@D)
+	$(Q)$(TCC) $(TCPPFLAGS) -Itests/target $(CM7_CTRL_DEFS) $(TCFLAGS) -c $< -o $@
+tcobjs = $(patsubst %.c,$(TCOBJ)/%.o,$(1))
+$(call tcobjs,$(TARGET_FW_SRC)): | $(KIN_TABLE) $(FW_GENERATED)
+
+$(TDIR)/host/mp_flash: hal/cortex-m/mp_flash.c hal/cortex-m/cm_mp_net.h $(MP_SRC) $(MP_TEXT_SRC) $(FW_COMMON_SRC)
+	$(say) HOSTCC $@
+	@mkdir -p $(@D)
+	$(Q)$(CC) -std=c99 $(WARN) -O2 -Ifirmware/include -Ihal/cortex-m -DCM_MP_AVG_POOL=$(CM7_MP_AVG_POOL) \
+		-DCM_MP_MAX_FILTERS=$(CM7_MP_MAX_FILTERS) $(filter %.c,$^) -o $@ -lm
+TARGET_OUT += $(TDIR)/host/mp_flash
+
+# $(eval $(call cm_mp_image,NET,FILE.mp))
+define cm_mp_image
+$(TDIR)/mp/$(1).c: $(2) $(TDIR)/host/mp_flash
+	$$(say) MPNET $$@
+	@mkdir -p $$(@D)
+	$$(Q)$(TDIR)/host/mp_flash $(2) $$@
+$(TCOBJ)/mp/$(1).o: $(TDIR)/mp/$(1).c
+	$$(say) CC $$@
+	@mkdir -p $$(@D)
+	$$(Q)$$(TCC) $$(TCPPFLAGS) $$(CM7_CTRL_DEFS) $$(TCFLAGS) -c $$< -o $$@
+$(TDIR)/ctrl_m7_$(1).elf: $(call tcobjs,tests/target/ctrl_m7.c $(BOARD_CM_SRC) $(TARGET_FW_SRC)) $(TCOBJ)/mp/$(1).o $(CM_LDSCRIPT)
+	$$(say) LD $$@
+	$$(Q)$$(TCC) $$(CM_LDFLAGS) -Wl,--defsym=CM_STACK_MIN=$(CM7_CTRL_STACK) -Wl,-Map=$$(@:.elf=.map) \
+		$$(filter %.o,$$^) $$(CM_LIBS) -o $$@
+TARGET_OUT += $(TDIR)/ctrl_m7_$(1).elf
+endef
+# the stack the linker must leave at least (the static bound of
+# tests/target/ctrl_m7.c:main in obj-ctrl, stack_depth.py, rounded up)
+CM7_CTRL_STACK ?= 20K
+$(foreach f,$(CM7_MP_NETS),$(eval $(call cm_mp_image,$(basename $(notdir $(f))),$(f))))
+endif
+
 else
 # ---- aarch64 Linux: static programs, run with qemu-aarch64-static
 # the HAL's Linux backends, the vector runner, primo-can, and primo-ctrl

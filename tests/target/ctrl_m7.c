@@ -5,8 +5,13 @@
  * host) — classic CAN only, so the classic profile.
  *
  *   run-m7.sh --uart-socket PATH ctrl_m7.elf MOVES_FILE CYCLE_US
+ *   run-m7.sh --uart-socket PATH ctrl_m7_NET.elf MP_FILE CYCLE_US
  *
- * The moves file is read from the host (semihosting). Time passed to the
+ * The moves file is read from the host (semihosting). Built with CM7_MP_NET
+ * (mk/target.mk: ctrl_m7_NET.elf for tools/mp/NET.mp), the image runs the MP
+ * net in its flash instead (hal/cortex-m/cm_mp_net.h: parsed at build time);
+ * the MP file named is read only to check that it is the one the image
+ * holds (its length and hash), so a stale image is refused. Time passed to the
  * firmware: during boot 1 us per step, plus 20 ms when no frame came for a
  * long wait (so that the boot's timeouts fire, as primo-ctrl does on the
  * wall clock); then exactly one cycle per SYNC: deterministic, so that its
@@ -22,6 +27,9 @@
 
 #include "app/app.h"
 #include "cm_board.h"
+#ifdef CM7_MP_NET
+#include "cm_mp_net.h"
+#endif
 
 #define MOVES_MAX 2048u /* the moves program, read whole (demo.moves: 963 bytes) */
 #define CMDLINE_MAX 256u
@@ -34,13 +42,17 @@
 
 static app_t g_app;
 static kin_model_t g_km;
+#ifdef CM7_MP_NET
+static mpc_t g_mpc;
+#else
 static app_program_t g_prog;
+static char g_moves[MOVES_MAX];
+#endif
 static app_cfg_t g_cfg;
 static cm_uart_t g_uart;
 static cm_can_t g_can;
 static co_frame_t g_rx[RX_MAX];
 static co_txq_t g_tx;
-static char g_moves[MOVES_MAX];
 
 static void say(const char *s)
 {
@@ -134,15 +146,78 @@ static int args(char *cmd, const char **moves, uint32_t *cycle_us)
 	return 0;
 }
 
+#ifdef CM7_MP_NET
+/* the MP file's length and hash against the net in flash; 0 when they match */
+static int check_net(int fd)
+{
+	char buf[256];
+	uint32_t h = CM_FNV_BASIS, len = 0;
+	for (uint32_t k = 0; k <= cm_mp_net_len / sizeof buf; k++) {
+		const long n = cm_host_read(fd, buf, sizeof buf);
+		if (n < 0) {
+			return -1;
+		}
+		for (long i = 0; i < n; i++) {
+			h = (h ^ (uint8_t)buf[i]) * CM_FNV_PRIME;
+		}
+		len += (uint32_t)n;
+		if ((size_t)n < sizeof buf) {
+			break;
+		}
+	}
+	return len == cm_mp_net_len && h == cm_mp_net_hash ? 0 : 1;
+}
+#endif
+
 static int load(void)
 {
 	static char cmd[CMDLINE_MAX];
 	const char *path;
 	uint32_t cycle_us;
 	if (cm_host_cmdline(cmd, sizeof cmd) != 0 || args(cmd, &path, &cycle_us) != 0) {
+#ifdef CM7_MP_NET
+		say("ctrl_m7: usage: ctrl_m7_NET MP_FILE CYCLE_US (semihosting arguments)\n");
+#else
 		say("ctrl_m7: usage: ctrl_m7 MOVES_FILE CYCLE_US (semihosting arguments)\n");
+#endif
 		return -1;
 	}
+#ifdef CM7_MP_NET
+	const int fd = cm_host_open(path, "rb");
+	if (fd < 0) {
+		say("ctrl_m7: cannot open the MP file\n");
+		return -1;
+	}
+	const int same = check_net(fd);
+	(void)cm_host_close(fd);
+	if (same != 0) {
+		say("ctrl_m7: the MP file is not the net in this image (");
+		say(cm_mp_net_source);
+		say(same < 0 ? "): read error\n" : "): rebuild with make TARGET=cortex-m7\n");
+		return -1;
+	}
+	if (kin_model_init(&g_km) != 0) {
+		say("ctrl_m7: the kinematic model does not initialise\n");
+		return -1;
+	}
+	app_cfg_default(&g_cfg, &g_km, CO_PROFILE_CLASSIC, cycle_us);
+	g_cfg.bus.sync_first = true; /* lockstep, as the host primo-ctrl */
+	/* as the host primo-ctrl --mp: a silent or faulty sensor makes its
+	 * controller unavailable, it does not stop the arm; the tool's I/O and
+	 * the conveyor's encoder join the bus (not required either) */
+	for (int i = 0; i < g_cfg.bus.n_nodes; i++) {
+		if (g_cfg.bus.node[i].kind != CO_NODE_DRIVE) {
+			g_cfg.bus.node[i].required = false;
+		}
+	}
+	co_master_cfg_add_cell_io(&g_cfg.bus);
+	g_cfg.mpc.trace_base_motion = false; /* no trace is written here */
+	if (app_init_mp(&g_app, &g_cfg, &g_km, &cm_mp_net, &g_mpc) != 0) {
+		say("ctrl_m7: bad configuration\n");
+		return -1;
+	}
+	return 0;
+#else
 	const int fd = cm_host_open(path, "rb");
 	if (fd < 0) {
 		say("ctrl_m7: cannot open the moves file\n");
@@ -167,6 +242,7 @@ static int load(void)
 		return -1;
 	}
 	return 0;
+#endif
 }
 
 int main(void)

@@ -31,9 +31,17 @@ extern "C" {
 #define MP_MAX_EXPR_NODES 96   /* nodes of one condition */
 #define MP_MAX_DEPTH 64        /* nesting of one expression (parentheses, operators) */
 #define MP_STACK 32            /* evaluation stack of one expression */
+/* The run-time state's pools (mp_state_t) may be set per target (-D, see
+ * mk/target.mk: the Cortex-M7 controller's 64 KiB RAM budget); the parser's
+ * messages name the defaults, so a board that overrides them checks a
+ * parsed net against its own sizes (hal/cortex-m/mp_flash.c). */
+#ifndef MP_MAX_FILTERS
 #define MP_MAX_FILTERS 32      /* distinct filters of a net (identical ones are shared) */
+#endif
 #define MP_AVG_MAX_N 1000      /* window of one avg() filter, cycles */
+#ifndef MP_AVG_POOL
 #define MP_AVG_POOL 2048       /* samples of all avg() windows (a force/velocity one takes 3n) */
+#endif
 #define MP_NAME_MAX 24         /* characters of an MP name, NUL included */
 #define MP_MAX_OUTPUTS 8       /* digital outputs do1..do8 */
 #define MP_MAX_INPUTS 8        /* digital inputs din1..din8 */
