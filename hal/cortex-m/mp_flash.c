@@ -103,17 +103,22 @@ static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 		(unsigned)n->n_prims, (unsigned)n->n_trans, (unsigned)n->n_sp, (unsigned)n->n_nodes,
 		(unsigned)n->n_filters, (unsigned)n->n_ring);
 	fprintf(f, "\t.start = %d,\n", (int)n->start);
-	fprintf(f, "\t.prim = {\n");
+	/* an empty pool is left out: C99 has no empty initializer braces */
+	if (n->n_prims) {
+		fprintf(f, "\t.prim = {\n");
+	}
 	for (unsigned i = 0; i < n->n_prims; i++) {
 		write_prim(f, &n->prim[i]);
 	}
-	fprintf(f, "\t},\n\t.trans = {\n");
+	fprintf(f, "%s", n->n_prims ? "\t},\n" : "");
+	fprintf(f, "%s", n->n_trans ? "\t.trans = {\n" : "");
 	for (unsigned i = 0; i < n->n_trans; i++) {
 		const mp_transition_t *t = &n->trans[i];
 		fprintf(f, "\t\t{ .prog = %uu, .prog_len = %uu, .next = %d, .line = %uu },\n", (unsigned)t->prog,
 			(unsigned)t->prog_len, (int)t->next, (unsigned)t->line);
 	}
-	fprintf(f, "\t},\n\t.sp = {\n");
+	fprintf(f, "%s", n->n_trans ? "\t},\n" : "");
+	fprintf(f, "%s", n->n_sp ? "\t.sp = {\n" : "");
 	for (unsigned i = 0; i < n->n_sp; i++) {
 		const mp_setpoint_t *s = &n->sp[i];
 		fprintf(f, "\t\t{ .ctrl = (mp_ctrl_t)%d, .hold = %s, .target = ", (int)s->ctrl, s->hold ? "true" : "false");
@@ -128,7 +133,8 @@ static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 		num(f, s->gain);
 		fputs(" },\n", f);
 	}
-	fprintf(f, "\t},\n\t.node = {\n");
+	fprintf(f, "%s", n->n_sp ? "\t},\n" : "");
+	fprintf(f, "%s", n->n_nodes ? "\t.node = {\n" : "");
 	for (unsigned i = 0; i < n->n_nodes; i++) {
 		const mp_node_t *d = &n->node[i];
 		fprintf(f, "\t\t{ .op = %uu, .arg = %uu, .idx = %uu, .k = ", (unsigned)d->op, (unsigned)d->arg,
@@ -136,7 +142,8 @@ static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 		num(f, d->k);
 		fputs(" },\n", f);
 	}
-	fprintf(f, "\t},\n\t.filter = {\n");
+	fprintf(f, "%s", n->n_nodes ? "\t},\n" : "");
+	fprintf(f, "%s", n->n_filters ? "\t.filter = {\n" : "");
 	for (unsigned i = 0; i < n->n_filters; i++) {
 		const mp_filter_t *d = &n->filter[i];
 		fprintf(f, "\t\t{ .kind = (mp_filter_kind_t)%d, .group = %uu, .comp = %uu, .prog = %uu, .prog_len = %uu, "
@@ -146,7 +153,7 @@ static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 		fprintf(f, ", .ring = %uu, .n = %uu, .line = %uu, .col = %uu },\n", (unsigned)d->ring, (unsigned)d->n,
 			(unsigned)d->line, (unsigned)d->col);
 	}
-	fprintf(f, "\t},\n};\n");
+	fprintf(f, "%s};\n", n->n_filters ? "\t},\n" : "");
 }
 
 /* the board's pools: the first filter that does not fit, or 0 */
