@@ -16,12 +16,12 @@ stack=
 if [ "${1:-}" = --stack ]; then stack=$2; shift 2; fi
 [ $# -ge 1 ] || { echo "usage: size-report.sh [--stack BYTES] ELF..." >&2; exit 2; }
 rc=0
-printf '%-16s %8s %7s %7s %8s %14s %14s\n' program .text .data .bss stack "flash/256K" "RAM/64K"
+printf '%-24s %8s %7s %7s %8s %14s %14s\n' program .text .data .bss stack "flash/256K" "RAM/64K"
 for elf in "$@"; do
 	read -r text data bss _ < <("$SIZE" -B "$elf" | awk 'NR == 2 {print $1, $2, $3}')
 	s=${stack:-$((64 * 1024 - data - bss))}
 	flash=$((text + data)) ram=$((data + bss + s))
-	printf '%-16s %8d %7d %7d %8d %7d (%3d%%) %7d (%3d%%)\n' "$(basename "$elf" .elf)" "$text" "$data" "$bss" "$s" \
+	printf '%-24s %8d %7d %7d %8d %7d (%3d%%) %7d (%3d%%)\n' "$(basename "$elf" .elf)" "$text" "$data" "$bss" "$s" \
 		"$flash" $((100 * flash / FLASH_BUDGET)) "$ram" $((100 * ram / RAM_BUDGET))
 	if [ "$flash" -gt "$FLASH_BUDGET" ] || [ "$ram" -gt "$RAM_BUDGET" ]; then
 		echo "size: $elf exceeds a budget"

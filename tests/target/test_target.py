@@ -197,8 +197,8 @@ def test_no_heap_check_catches_malloc(tmp):
     assert r.returncode != 0 and "sbrk" in r.stderr, r.stderr
 
 
-def stack_bound(root: str) -> int:
-    r = run([sys.executable, ROOT / "tests/target/stack_depth.py", build_dir() / "cortex-m7/obj", root])
+def stack_bound(root: str, objdir: str = "obj") -> int:
+    r = run([sys.executable, ROOT / "tests/target/stack_depth.py", build_dir() / "cortex-m7" / objdir, root])
     print(r.stdout)
     assert r.returncode == 0, r.stdout + r.stderr
     return int(r.stdout.split()[1])
@@ -216,6 +216,18 @@ def test_stack_bound_and_budgets(m7_run):
     r = run([ROOT / "tests/target/size-report.sh", "--stack", fw_bound, m7("primo-fw.elf")])
     print(r.stdout)
     assert r.returncode == 0, r.stdout
+    # the MP controller (firmware/app running a net of up to 32 MPs from
+    # flash, tests/target/ctrl_m7.c built apart in obj-ctrl): its control
+    # cycle's whole chain (mpc_step > the OTG) is bounded, and the image
+    # with that stack fits the 64 KiB RAM budget
+    mp_bound = stack_bound("tests/target/ctrl_m7.c:main", "obj-ctrl")
+    assert mp_bound > 10000
+    nets = [m7(f"ctrl_m7_{n}.elf") for n in ("three_switches", "conveyor")]
+    r = run([ROOT / "tests/target/size-report.sh", "--stack", mp_bound, *nets])
+    print(r.stdout)
+    assert r.returncode == 0, r.stdout
+    r = run([ROOT / "tests/target/check-no-heap.sh", *nets])
+    assert r.returncode == 0 and r.stdout.count(": ok (") == len(nets), r.stdout
 
 
 def test_firmware_image_runs_the_cycle():
@@ -457,3 +469,147 @@ def test_m7_drives_the_plant(tmp):
         assert abs(vx - vy) <= 1, (x, y)
     print(f"M7 vs host: {len(ref)} RPDOs, {differ} differ by one count")
     assert differ <= len(ref) // 1000
+
+
+def bus_rpdos_all(out: Path) -> list[str]:
+    """Every RPDO (0x201..0x57F: the drives' set-points, the tool's outputs)
+    on the bus, in order, from the hub's log."""
+    return [f[2] for f in (line.split() for line in (out / "bus.log").read_text().splitlines())
+            if len(f) == 3 and re.match(r"[2-5][0-7][0-9A-F]#", f[2]) and f[2][1:3] != "00"]
+
+
+def m7_cell(tmp: Path, name: str, program: list[str], icount=False) -> tuple[str, Path]:
+    """tools/cell.sh with the M7 (tests/target/ctrl-m7.sh) as the controller
+    (name "m7") or the host's primo-ctrl (name "host"), classic profile."""
+    host_bin = host("primo-ctrl").parent
+    for b in ("primo-bus", "primo-plant", "primo-can", "primo-slcan"):
+        host(b)
+    bindir = host_bin
+    if name.startswith("m7"):
+        bindir = tmp / name / "bin"
+        bindir.mkdir(parents=True)
+        for b in ("primo-bus", "primo-plant", "primo-can"):
+            (bindir / b).symlink_to(host_bin / b)
+        (bindir / "primo-ctrl").symlink_to(ROOT / "tests/target/ctrl-m7.sh")
+    env = dict(os.environ, BUILD=str(bindir.parent), PRIMO_TARGET_BUILD=str(build_dir()))
+    if icount:
+        env["PRIMO_M7_ICOUNT"] = "1"
+    out = tmp / f"cell-{name}"
+    r = subprocess.run([str(ROOT / "tools/cell.sh"), *program, "--profile", "classic", "--out", str(out)], env=env,
+                       capture_output=True, text=True, timeout=1800)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return r.stdout + r.stderr, out
+
+
+@pytest.mark.parametrize("net", ["three_switches", "conveyor"])
+def test_m7_runs_the_mp_net(tmp, net):
+    """The MP controller image (ctrl_m7_NET.elf: firmware/app running the MP
+    net of tools/mp/NET.mp, parsed at build time and linked into flash by
+    hal/cortex-m/mp_flash) on the emulated Cortex-M7 drives primo-plant in
+    lockstep over SLCAN through the whole net to its success, and every
+    RPDO it sends equals the host primo-ctrl --mp's for the same net
+    (classic profile) bit for bit, but for one count of a set-point in at
+    most 0.1 % of them (the C libraries' transcendentals may round
+    differently in the last place; measured: three_switches 24 922 RPDOs
+    in 4126 cycles, conveyor 16 581, every one bit-identical)."""
+    m7(f"ctrl_m7_{net}.elf")
+    mp = ["--mp", str(ROOT / f"tools/mp/{net}.mp")]
+    host_out, host_dir = m7_cell(tmp, f"host-{net}", mp)
+    assert "MP net done: success" in host_out, host_out
+    m7_out, m7_dir = m7_cell(tmp, f"m7-{net}", mp)
+    assert re.search(r"ctrl_m7: program done, cycles \d+, incomplete cycles 0, CAN rx \d+ tx \d+ errors 0", m7_out), \
+        m7_out
+    assert "lost 0 / 0, malformed 0, rejected 0" in m7_out, m7_out
+    ref, got = bus_rpdos_all(host_dir), bus_rpdos_all(m7_dir)
+    assert len(ref) > 1000 and len(got) == len(ref), (len(ref), len(got))
+    differ = 0
+    for x, y in zip(ref, got):
+        if x == y:
+            continue
+        differ += 1
+        bx, by = bytes.fromhex(x.split("#")[1]), bytes.fromhex(y.split("#")[1])
+        assert x[:4] == y[:4] and re.match(r"20[1-6]#", x) and len(bx) == len(by) and bx[:2] == by[:2] and \
+            bx[6:] == by[6:], (x, y)
+        vx, vy = (int.from_bytes(b[2:6], "little", signed=True) for b in (bx, by))
+        assert abs(vx - vy) <= 1, (x, y)
+    print(f"M7 vs host, {net}: {len(ref)} RPDOs, {differ} differ by one count")
+    assert differ <= len(ref) // 1000
+
+
+def test_m7_mp_image_refuses_another_net(tmp):
+    """The MP image checks that the file it is given is the net in its flash
+    (length and hash): another file, or the same one edited, is refused
+    before the bus is touched."""
+    elf = m7("ctrl_m7_three_switches.elf")
+    edited = tmp / "three_switches.mp"
+    edited.write_text((ROOT / "tools/mp/three_switches.mp").read_text().replace("q2 pose 30", "q2 pose 31", 1))
+    for f in (ROOT / "tools/mp/conveyor.mp", edited):
+        r = run(run_m7(elf, f, "4000", timeout=60), timeout=90)
+        assert r.returncode == 1 and "the MP file is not the net in this image (three_switches.mp)" in r.stderr, \
+            r.stderr
+    r = run(run_m7(elf, tmp / "missing.mp", "4000", timeout=60), timeout=90)
+    assert r.returncode == 1 and "cannot open the MP file" in r.stderr, r.stderr
+
+
+def test_mp_flash_checks_the_target_pools(tmp):
+    """The build-time parser (hal/cortex-m/mp_flash) reports the parser's
+    errors with file, line and column, and the target's own pools (avg
+    samples, filters: smaller than the host's) precisely; the net it writes
+    holds the parser's doubles exactly (hexadecimal constants)."""
+    tool = need(build_dir() / "cortex-m7/host/mp_flash", "make TARGET=cortex-m7")
+    base = (ROOT / "tools/mp/three_switches.mp").read_text()
+    bad = tmp / "pool.mp"
+    # 90 cycles of a force average take 270 samples: more than the M7's 256
+    bad.write_text(base.replace("when debounce(Fy > 8, 0.3) -> slide", "when avg(Fy, 90) > 8 -> slide"))
+    r = run([tool, bad, tmp / "pool.c"])
+    assert r.returncode == 1 and not (tmp / "pool.c").exists(), r.stderr
+    assert re.search(r"pool\.mp:\d+:\d+: avg windows too long in total for this target \(at most 256 samples, "
+                     r"270 asked", r.stderr), r.stderr
+    ok = tmp / "pool_ok.mp"
+    ok.write_text(base.replace("when debounce(Fy > 8, 0.3) -> slide", "when avg(Fy, 85) > 8 -> slide"))
+    r = run([tool, ok, tmp / "ok.c"])
+    assert r.returncode == 0, r.stderr
+    assert ".n_ring = 255u" in (tmp / "ok.c").read_text()
+    many = tmp / "filters.mp"
+    conds = " or ".join(f"lowpass(Fy, 0.{i + 1:02d}) > 8" for i in range(17))
+    many.write_text(base.replace("when debounce(Fy > 8, 0.3) -> slide", f"when {conds} -> slide"))
+    r = run([tool, many, tmp / "f.c"])
+    assert r.returncode == 1 and re.search(r"filters\.mp:\d+:\d+: too many filters for this target \(at most 16 "
+                                           r"distinct; the net has \d+\)", r.stderr), r.stderr
+    syn = tmp / "syntax.mp"
+    syn.write_text(base.replace("when reached -> above", "when reached -> nowhere"))
+    r = run([tool, syn, tmp / "s.c"])
+    assert r.returncode == 1 and re.search(r"syntax\.mp:\d+:\d+: ", r.stderr), r.stderr
+    out = (build_dir() / "cortex-m7/mp/three_switches.c").read_text()
+    assert "0x1.999999999999ap-2" in out  # 400 mm: 0.4 exactly as the host's double
+
+
+def test_mp_flash_net_of_32_mps_takes_no_ram(tmp):
+    """A net of 32 MPs (MP_MAX_PRIMS, the issue's budget) goes through
+    mp_flash, and the net it writes compiles for the M7 into read-only data
+    only: the MP image's RAM is the same for every net (its lambda pools
+    aside), the net takes flash."""
+    tool = need(build_dir() / "cortex-m7/host/mp_flash", "make TARGET=cortex-m7")
+    lines = ["start m0"]
+    for i in range(32):
+        nxt = f"m{i + 1}" if i < 31 else "success"
+        lines += [f"mp m{i} joint", f"  q1 pose {i}", f"  q2 pose 30", f"  when reached -> {nxt}",
+                  "  when t > 10 -> error", ""]
+    src = tmp / "net32.mp"
+    src.write_text("\n".join(lines))
+    r = run([tool, src, tmp / "net32.c"])
+    assert r.returncode == 0, r.stderr
+    assert ".n_prims = 32u" in (tmp / "net32.c").read_text()
+    obj = tmp / "net32.o"
+    r = run(["arm-none-eabi-gcc", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-mthumb", "-std=c99",
+             "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wconversion", "-I", ROOT / "firmware/include",
+             "-I", ROOT / "hal/cortex-m", "-DOTG_MAX_DOF=6", "-DMP_AVG_POOL=256", "-DMP_MAX_FILTERS=16", "-c",
+             tmp / "net32.c", "-o", obj])
+    assert r.returncode == 0, r.stderr
+    text, data, bss = map(int, run(["arm-none-eabi-size", "-B", obj]).stdout.splitlines()[1].split()[:3])
+    assert data == 0 and bss == 0 and text > 20000, (text, data, bss)
+    # one more MP is the parser's error, with its place
+    src.write_text("\n".join(lines).replace("when reached -> success", "when reached -> m32") +
+                   "\nmp m32 joint\n  q1 pose 0\n  when reached -> success\n")
+    r = run([tool, src, tmp / "net33.c"])
+    assert r.returncode == 1 and re.search(r"net32\.mp:\d+:\d+: too many MPs \(at most 32\)", r.stderr), r.stderr
