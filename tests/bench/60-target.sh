@@ -14,7 +14,11 @@
 #    the measured high-water mark, the no-heap check; the same for the
 #    controller image (ctrl_m7.elf: firmware/app over the SLCAN link), and
 #    its worst and mean cycle in instructions while it drives primo-plant
-#    through tests/target/m7.moves (tools/cell.sh; about 2.5 minutes).
+#    through tests/target/m7.moves (tools/cell.sh; about 2.5 minutes);
+#  - the MP controller (ctrl_m7_NET.elf, the net in flash) running
+#    tools/mp/$M7_BENCH_NET.mp (default three_switches) against the plant:
+#    its worst and mean cycle in instructions, µs at 480 MHz and the spare
+#    share of a 1 kHz cycle; its stack bound, sizes and budgets.
 # Instruction counts are exact and reproducible (not wall-clock time); a
 # tick is 40 instructions, so a single call's count is +-40.
 set -u
@@ -84,6 +88,46 @@ if [ -f "$BUILD/cortex-m7/ctrl_m7.elf" ] && [ -x "$BUILD/bin/primo-plant" ]; the
 		tail -5 "$tmp/cell.log"
 		rc=1
 	fi
+fi
+mp_net=${M7_BENCH_NET:-three_switches}
+mp_elf="$BUILD/cortex-m7/ctrl_m7_$mp_net.elf"
+if [ -f "$mp_elf" ] && [ -x "$BUILD/bin/primo-plant" ]; then
+	# the MP controller on the M7 running the net against the plant
+	# (instruction-counted): the cycle's work with mpc_step, and the budgets
+	mkdir -p "$tmp/m7mp/bin"
+	for b in primo-bus primo-plant primo-can; do ln -s "$root/$BUILD/bin/$b" "$tmp/m7mp/bin/$b"; done
+	ln -s "$root/tests/target/ctrl-m7.sh" "$tmp/m7mp/bin/primo-ctrl"
+	if PRIMO_M7_ICOUNT=1 PRIMO_TARGET_BUILD="$root/$BUILD" BUILD="$tmp/m7mp" tools/cell.sh --mp "tools/mp/$mp_net.mp" \
+		--profile classic --out "$tmp/cellmp" >"$tmp/cellmp.log" 2>&1; then
+		cl=$(grep '^ctrl_m7: worst cycle' "$tmp/cellmp.log")
+		w=$(sed -n 's/.*worst cycle ticks \([0-9]*\).*/\1/p' <<<"$cl")
+		wc_=$(sed -n 's/.*(cycle \([0-9]*\)).*/\1/p' <<<"$cl")
+		m=$(sed -n 's/.*mean \([0-9]*\).*/\1/p' <<<"$cl")
+		read -r ki kt < <(sed -n 's/.*calibration insns \([0-9]*\) ticks \([0-9]*\).*/\1 \2/p' <<<"$cl")
+		n=$(sed -n 's/^ctrl_m7: program done, cycles \([0-9]*\).*/\1/p' "$tmp/cellmp.log")
+		su=$(sed -n 's/^ctrl_m7: program done.*stack used \([0-9]*\).*/\1/p' "$tmp/cellmp.log")
+		awk -v w="$w" -v wc="$wc_" -v m="$m" -v i="$ki" -v t="$kt" -v n="$n" -v net="$mp_net" 'BEGIN {
+			wi = w * i / t; mi = m * i / t;
+			printf "the MP controller on the M7 running tools/mp/%s.mp against primo-plant (firmware/app + mpc over SLCAN, %d cycles, to success):\n", net, n
+			printf "  cycle work (app_rx of its frames + app_step with mpc_step): worst %.0f (cycle %d), mean %.0f instructions\n", wi, wc, mi
+			printf "  worst at 480 MHz (1 instr/clock): %.1f us: %.1f %% of a 1 ms cycle spare (goal >= 70 %%); mean %.1f us: %.1f %% spare\n", wi / 480.0, 100.0 * (1000.0 - wi / 480.0) / 1000.0, mi / 480.0, 100.0 * (1000.0 - mi / 480.0) / 1000.0 }'
+		echo "  measured stack high-water mark: $su bytes"
+	else
+		echo "60-target: the MP controller on the M7 did not complete the net:"
+		tail -5 "$tmp/cellmp.log"
+		rc=1
+	fi
+fi
+if [ -f "$mp_elf" ]; then
+	mbound=$(.venv/bin/python tests/target/stack_depth.py --path "$BUILD/cortex-m7/obj-ctrl" tests/target/ctrl_m7.c:main) || rc=1
+	mstack=$(printf '%s\n' "$mbound" | awk 'NR == 1 {print $2}')
+	echo "the MP controller images (the net in flash, hal/cortex-m/mp_flash; objects of obj-ctrl: OTG_MAX_DOF 6, lambda's pools per mk/target.mk):"
+	echo "  worst-case stack: $(printf '%s\n' "$mbound" | head -1)"
+	tests/target/size-report.sh --stack "${mstack:-0}" "$BUILD"/cortex-m7/ctrl_m7_*.elf | sed 's/^/  /' || rc=1
+	echo "  largest RAM objects:"
+	arm-none-eabi-nm -S --size-sort "$mp_elf" | awk '$3 ~ /^[bBdD]$/' | tail -5 |
+		while read -r _ size _ name; do printf '    %-16s %6d bytes\n' "$name" "$((16#$size))"; done
+	tests/target/check-no-heap.sh "$BUILD"/cortex-m7/ctrl_m7_*.elf | sed 's/^/  /' || rc=1
 fi
 if [ -f "$BUILD/cortex-m7/ctrl_m7.elf" ]; then
 	# the controller (firmware/app + kin + fieldbus + otg) with its board main:
