@@ -167,6 +167,32 @@ static int check_net(int fd)
 	}
 	return len == cm_mp_net_len && h == cm_mp_net_hash ? 0 : 1;
 }
+
+/* as the host primo-ctrl: every joint MP's pose targets within the joints'
+ * limits, else the first that is not, with its MP and line; 0 when all are */
+static int net_targets_ok(const mp_net_t *net, const app_cfg_t *cfg)
+{
+	for (uint16_t k = 0; k < net->n_prims && k < MP_MAX_PRIMS; k++) {
+		const mp_prim_t *p = &net->prim[k];
+		for (int i = 0; p->space == MP_SPACE_JOINT && i < PRIMO_MAX_AXES; i++) {
+			const mp_dof_t *d = &p->dof[i];
+			for (uint8_t l = 0; l < d->n && l < MP_MAX_LEVELS; l++) {
+				const mp_setpoint_t *sp = &net->sp[d->first + l];
+				if (sp->ctrl != MP_CTRL_POSE || sp->hold ||
+				    (sp->target >= cfg->q_min_rad[i] && sp->target <= cfg->q_max_rad[i])) {
+					continue;
+				}
+				say("ctrl_m7: MP '");
+				say(p->name);
+				say_u32("' (line ", p->line);
+				say_u32("): q", (uint32_t)i + 1u);
+				say(" target outside its limits\n");
+				return -1;
+			}
+		}
+	}
+	return 0;
+}
 #endif
 
 static int load(void)
@@ -212,6 +238,9 @@ static int load(void)
 	}
 	co_master_cfg_add_cell_io(&g_cfg.bus);
 	g_cfg.mpc.trace_base_motion = false; /* no trace is written here */
+	if (net_targets_ok(&cm_mp_net, &g_cfg) != 0) {
+		return -1;
+	}
 	if (app_init_mp(&g_app, &g_cfg, &g_km, &cm_mp_net, &g_mpc) != 0) {
 		say("ctrl_m7: bad configuration\n");
 		return -1;

@@ -613,3 +613,23 @@ def test_mp_flash_net_of_32_mps_takes_no_ram(tmp):
                    "\nmp m32 joint\n  q1 pose 0\n  when reached -> success\n")
     r = run([tool, src, tmp / "net33.c"])
     assert r.returncode == 1 and re.search(r"net32\.mp:\d+:\d+: too many MPs \(at most 32\)", r.stderr), r.stderr
+
+
+def test_m7_mp_image_checks_the_joint_targets(tmp):
+    """As the host primo-ctrl --mp refuses a net whose joint MP has a pose
+    target beyond a joint's limits, so does the M7 image before the bus is
+    touched (an image built for such a net: CM7_MP_NETS)."""
+    net = tmp / "far_q3.mp"
+    net.write_text((ROOT / "tools/mp/three_switches.mp").read_text().replace("q3 pose 60", "q3 pose 200", 1))
+    r = run(["make", "-s", "-C", ROOT, f"BUILD={build_dir()}", "TARGET=cortex-m7", f"CM7_MP_NETS={net}",
+             str(build_dir() / "cortex-m7/ctrl_m7_far_q3.elf")], timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    elf = build_dir() / "cortex-m7/ctrl_m7_far_q3.elf"
+    try:
+        r = run(run_m7(elf, net, "4000", timeout=60), timeout=90)
+        assert r.returncode == 1 and "ctrl_m7: MP 'home' (line 9): q3 target outside its limits" in r.stderr, r.stderr
+        r = run([host("primo-ctrl"), "--can", "loopback:0", "--mp", net])
+        assert r.returncode == 1 and "MP 'home': q3 target" in r.stderr, r.stderr
+    finally:
+        for f in build_dir().glob("cortex-m7/**/*far_q3*"):
+            f.unlink()
