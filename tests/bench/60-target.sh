@@ -111,6 +111,13 @@ if [ -f "$mp_elf" ] && [ -x "$BUILD/bin/primo-plant" ]; then
 			printf "the MP controller on the M7 running tools/mp/%s.mp against primo-plant (firmware/app + mpc over SLCAN, %d cycles, to success):\n", net, n
 			printf "  cycle work (app_rx of its frames + app_step with mpc_step): worst %.0f (cycle %d), mean %.0f instructions\n", wi, wc, mi
 			printf "  worst at 480 MHz (1 instr/clock): %.1f us: %.1f %% of a 1 ms cycle spare (goal >= 70 %%); mean %.1f us: %.1f %% spare\n", wi / 480.0, 100.0 * (1000.0 - wi / 480.0) / 1000.0, mi / 480.0, 100.0 * (1000.0 - mi / 480.0) / 1000.0 }'
+		sl=$(grep '^ctrl_m7: start and switch cycles' "$tmp/cellmp.log")
+		ns=$(sed -n 's/.*controller) \([0-9]*\).*/\1/p' <<<"$sl")
+		ws=$(sed -n 's/.*without one ticks \([0-9]*\).*/\1/p' <<<"$sl")
+		wsc=$(sed -n 's/.*(cycle \([0-9]*\)).*/\1/p' <<<"$sl")
+		[ -n "$ws" ] && awk -v w="$ws" -v c="$wsc" -v ns="$ns" -v i="$ki" -v t="$kt" 'BEGIN {
+			wi = w * i / t;
+			printf "  worst of the cycles that sample their plans (%d cycles of the start or a switch of MP or controller left out): %.0f instructions (cycle %d) = %.1f us: %.1f %% of 1 ms spare\n", ns, wi, c, wi / 480.0, 100.0 * (1000.0 - wi / 480.0) / 1000.0 }'
 		echo "  measured stack high-water mark: $su bytes"
 	else
 		echo "60-target: the MP controller on the M7 did not complete the net:"

@@ -297,6 +297,8 @@ int main(void)
 	__asm__ volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(calib_n) : : "cc");
 	const uint32_t calib = cm_cycles_since(c0);
 	uint32_t work = 0, worst = 0, worst_cycle = 0;
+	uint32_t worst_steady = 0, worst_steady_cycle = 0, switches = 0; /* cycles without a switch */
+	bool net_started = false;
 	uint64_t work_sum = 0;
 	uint64_t now = 0, t_boot_end = 0;
 	uint32_t lock_cycles = 0, cycles = 0, finish = 0, missing_waits = 0;
@@ -314,6 +316,16 @@ int main(void)
 			if (work > worst) {
 				worst = work;
 				worst_cycle = cycles;
+			}
+			const mpc_trace_t *mt = app_mp_trace(&g_app);
+			/* the net's start, an MP switch or a DOF's change of controller:
+			 * the OTG plans anew */
+			const bool switched = mt != (const mpc_trace_t *)0 && (mt->sw >= 0 || !net_started);
+			net_started = mt != (const mpc_trace_t *)0;
+			switches += switched ? 1u : 0u;
+			if (!switched && work > worst_steady) {
+				worst_steady = work;
+				worst_steady_cycle = cycles;
 			}
 		}
 		work = 0;
@@ -378,5 +390,16 @@ int main(void)
 	say_u32(", calibration insns ", 2u * CALIB_ITERS);
 	say_u32(" ticks ", calib);
 	say("\n");
+#ifdef CM7_MP_NET
+	say("ctrl_m7: start and switch cycles (MP or controller) ");
+	say_u32("", switches);
+	say_u32(", worst cycle without one ticks ", worst_steady);
+	say_u32(" (cycle ", worst_steady_cycle);
+	say(")\n");
+#else
+	(void)switches;
+	(void)worst_steady_cycle;
+	(void)net_started;
+#endif
 	return status;
 }
