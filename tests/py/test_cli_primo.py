@@ -501,6 +501,8 @@ def test_log_formats_read_back(rig, tmp_path, suffix):
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err
     assert re.search(r"primo log: 600 frames, \d+\.\d{3} s of bus time, \d+ frames/s -> ", err), err
+    # what the interface lost is said, never left out (the hub's or the kernel's count)
+    assert re.search(r"-> \S+; 0 frames dropped by the (hub|kernel)$", err.strip().splitlines()[-1]), err
     got = list(can.LogReader(str(out_file)))
     assert len(got) == 600
     ids = {m.arbitration_id for m in got}

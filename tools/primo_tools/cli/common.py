@@ -20,7 +20,6 @@ from typing import Any, Optional
 import can
 import can.cli
 
-from .busreader import grow_receive_buffer  # noqa: F401  (monitor, log)
 
 #: the repository's shipped EDS files (tools/primo_tools/cli -> repo root)
 REPO = Path(__file__).resolve().parents[3]

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import can
 
-from .common import CliError, grow_receive_buffer, open_bus, parse_can_spec
+from .busreader import BusReader
+from .common import CliError, open_bus, parse_can_spec
 
 WRITE_SUFFIXES = (".log", ".asc", ".blf", ".trc", ".csv", ".db", ".txt", ".mf4")
 
@@ -38,7 +39,7 @@ def cmd_log(ns: argparse.Namespace) -> int:
     if not path.parent.exists():
         raise CliError(f"no such directory: {path.parent}")
     bus, bc = open_bus(ns, receive_own_messages=False)
-    grow_receive_buffer(bus)
+    reader = None
     try:
         try:
             writer = can.Logger(str(path), append=ns.append) if ns.append else can.Logger(str(path))
@@ -47,29 +48,39 @@ def cmd_log(ns: argparse.Namespace) -> int:
         # the interface column: a primo hub's socket path is no interface name; "simbus" is
         # what primo-bus --log writes
         iface_name = "simbus" if bc.interface == "primo" else None
+        # a thread drains the bus (the socket's 8 MiB buffer, the kernel's or the hub's drop
+        # counter: busreader), the writer works here; what was lost is said at the end
+        reader = BusReader(bus)
         n = 0
         first = last = None
         t0 = time.monotonic()
         next_print = t0 + 0.5
         tty = sys.stderr.isatty()
         interrupted = False
-        try:
-            while True:
+
+        def write(batch: list) -> bool:
+            """Writes the batch up to --count; False once the count is reached."""
+            nonlocal n, first, last
+            for msg in batch:
                 if ns.count is not None and n >= ns.count:
-                    break
+                    return False
+                if iface_name is not None:
+                    msg.channel = iface_name
+                writer.on_message_received(msg)
+                n += 1
+                first = msg.timestamp if first is None else first
+                last = msg.timestamp
+            return ns.count is None or n < ns.count
+
+        try:
+            reader.start()
+            while ns.count is None or n < ns.count:
                 if ns.duration is not None and time.monotonic() - t0 >= ns.duration:
                     break
-                try:
-                    msg = bus.recv(0.1)
-                except can.CanError as exc:
-                    raise CliError(f"the bus failed after {n} frames: {exc}") from None
-                if msg is not None:
-                    if iface_name is not None:
-                        msg.channel = iface_name
-                    writer.on_message_received(msg)
-                    n += 1
-                    first = msg.timestamp if first is None else first
-                    last = msg.timestamp
+                if reader.error is not None:
+                    raise CliError(f"the bus failed after {n} frames: {reader.error}") from None
+                if not write(reader.get(0.1)):
+                    break
                 now = time.monotonic()
                 if not ns.quiet and now >= next_print:
                     line = _progress(n, first, last, now - t0)
@@ -79,12 +90,30 @@ def cmd_log(ns: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             interrupted = True
         finally:
+            reader.stop()
+            try:  # what the reader had taken off the bus goes into the file too
+                while write(reader.get(0)) and reader.waiting:
+                    pass
+            except KeyboardInterrupt:
+                interrupted = True
             writer.stop()
+        lost = reader.dropped()
+        if lost is None:
+            lost_text = "drops unknown: this interface does not count the frames it loses"
+        else:
+            lost_text = f"{lost} frames dropped by the {reader.source}"
+        if reader.monitor_drops:
+            lost_text += f"; {reader.monitor_drops} dropped by primo log (it fell behind)"
         if not ns.quiet:
             sys.stderr.write(_progress(n, first, last, time.monotonic() - t0).strip("\r ")
-                             + f" -> {path}" + (" (interrupted)" if interrupted else "") + "\n")
+                             + f" -> {path}" + (" (interrupted)" if interrupted else "")
+                             + f"; {lost_text}\n")
+        elif lost or reader.monitor_drops:
+            sys.stderr.write(f"primo log: {lost_text}\n")
         return 0
     finally:
+        if reader is not None:
+            reader.stop()
         bus.shutdown()
 
 
