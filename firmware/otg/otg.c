@@ -227,7 +227,13 @@ static double lim_clamp(double x, double b)
 static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, int *dof)
 {
 	*dof = -1;
-	*sc = *in;
+	/* the scalars and the selection; the DOFs' values below (a copy of
+	 * the whole input would cost more than the 1-DOF problem's scaling) */
+	sc->ndof = in->ndof;
+	sc->iface = in->iface;
+	sc->sync = in->sync;
+	for (int i = 0; i < in->ndof; i++)
+		sc->selected[i] = in->selected[i];
 	int err = 0;
 	int et = INT32_MIN / 4;
 	for (int i = 0; i < in->ndof; i++)
@@ -236,15 +242,28 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	if (et == INT32_MIN / 4)
 		et = 0;
 	xf->t = et;
-	sc->min_duration_s = ldexp(in->min_duration_s, -et);
+	sc->min_duration_s = scale2(in->min_duration_s, -et, exp_ok(-et) ? pow2(-et) : 0.0);
 	sc->has_vmin = true;
 	sc->has_amin = true;
 	const bool pos = in->iface == OTG_IFACE_POSITION;
 	for (int i = 0; i < in->ndof; i++) {
 		xf->l[i] = 0;
 		xf->off[i] = 0.0;
-		if (!in->selected[i])
+		if (!in->selected[i]) {
+			/* kept as given (hold_still(), traj_hold() read them) */
+			sc->p0[i] = in->p0[i];
+			sc->v0[i] = in->v0[i];
+			sc->a0[i] = in->a0[i];
+			sc->pt[i] = in->pt[i];
+			sc->vt[i] = in->vt[i];
+			sc->at[i] = in->at[i];
+			sc->vmax[i] = in->vmax[i];
+			sc->amax[i] = in->amax[i];
+			sc->jmax[i] = in->jmax[i];
+			sc->vmin[i] = in->vmin[i];
+			sc->amin[i] = in->amin[i];
 			continue;
+		}
 		otg_lim_t l;
 		dof_limits(in, i, &l);
 		const int el = exp2_of(l.jmax) + 3 * et;
@@ -919,7 +938,7 @@ int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 		return rc;
 	}
 	otg_work_t w;
-	rc = calculate(&sc, out, &w, ldexp(OTG_MAX_DURATION_S, -xf.t));
+	rc = calculate(&sc, out, &w, scale2(OTG_MAX_DURATION_S, -xf.t, exp_ok(-xf.t) ? pow2(-xf.t) : 0.0));
 	if (rc == PRIMO_EINFEASIBLE) {
 		hold_still(&sc, out);
 	} else if (rc != 0 && !(out->flags & OTG_FLAG_FALLBACK)) {
