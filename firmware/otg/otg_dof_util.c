@@ -112,28 +112,31 @@ bool otg_pulse_make(double as, double ae, double dv, const otg_lim_t *l, pulse_t
 	return found;
 }
 
-/* One pulse variant as -> ap -> ae: jerk sign k (0: +j), root r (0: ap =
- * +sqrt, 1: -sqrt), plateau at the limit where |ap| would exceed it. */
-bool otg_pulse_variant(double as, double ae, double dv, const otg_lim_t *l, int k, int r, double dvtol,
-			  pulse_t *out)
+/* The squared peak X = J dv + m of a pulse with jerk J (m = (as^2 +
+ * ae^2) / 2): false where it is negative beyond rounding; a value at the
+ * rounding level of its terms is 0 (see otg_pulse_make()). */
+static bool pulse_peak2(double J, double dv, double m, double *X)
 {
-	const double m = 0.5 * (as * as + ae * ae);
-	const double j = l->jmax;
-	const double J = k == 0 ? j : -j;
-	const double alim = k == 0 ? l->amax : l->amin;
-	double X = J * dv + m;
-	if (X < 0.0) {
-		if (X < -1e-13 * (m + fabs(J * dv)))
+	double x = J * dv + m;
+	if (x < 0.0) {
+		if (x < -1e-13 * (m + fabs(J * dv)))
 			return false;
-		X = 0.0;
+		x = 0.0;
 	}
-	if (X < 1e-9 * (m + fabs(J * dv)))
-		X = 0.0; /* see otg_pulse_make() */
-	if (r == 1 && X == 0.0)
-		return false;
-	double ap = r == 0 ? sqrt(X) : -sqrt(X);
+	if (x < 1e-9 * (m + fabs(J * dv)))
+		x = 0.0;
+	*X = x;
+	return true;
+}
+
+/* The pulse of peak ap (+-sqrt(X)) and jerk J (limit alim on that side),
+ * plateau at the limit where |ap| exceeds it; sdx = sqrt(j dvtol), the
+ * peak's share of the state's velocity error dvtol. */
+static bool pulse_at_peak(double as, double ae, double dv, double m, double j, double J, double alim,
+			  double ap, double dvtol, double sdx, pulse_t *out)
+{
 	double t2 = 0.0;
-	if (k == 0 ? ap > alim : ap < alim) {
+	if (J > 0.0 ? ap > alim : ap < alim) {
 		ap = alim;
 		t2 = (dv - (ap * ap - m) / J) / ap;
 	}
@@ -142,7 +145,7 @@ bool otg_pulse_variant(double as, double ae, double dv, const otg_lim_t *l, int 
 	/* plus what a velocity error dvtol of the state does to ap = sqrt(X) */
 	const double dX = j * dvtol;
 	const double tolt = (1e-12 * (fabs(ap) + fabs(as) + fabs(ae)) +
-			     dmin(dX / dmax(2.0 * fabs(ap), 1e-300), sqrt(dX))) / j;
+			     dmin(dX / dmax(2.0 * fabs(ap), 1e-300), sdx)) / j;
 	if (t1 < -tolt || t3 < -tolt || t2 < -tolt * 4.0)
 		return false;
 	double t1c = t1, t3c = t3;
@@ -156,15 +159,42 @@ bool otg_pulse_variant(double as, double ae, double dv, const otg_lim_t *l, int 
 	return true;
 }
 
+/* One pulse variant as -> ap -> ae: jerk sign k (0: +j), root r (0: ap =
+ * +sqrt, 1: -sqrt), plateau at the limit where |ap| would exceed it. */
+bool otg_pulse_variant(double as, double ae, double dv, const otg_lim_t *l, int k, int r, double dvtol,
+			  pulse_t *out)
+{
+	const double m = 0.5 * (as * as + ae * ae);
+	const double j = l->jmax;
+	const double J = k == 0 ? j : -j;
+	double X;
+	if (!pulse_peak2(J, dv, m, &X) || (r == 1 && X == 0.0))
+		return false;
+	const double ap = r == 0 ? sqrt(X) : -sqrt(X);
+	return pulse_at_peak(as, ae, dv, m, j, J, k == 0 ? l->amax : l->amin, ap, dvtol, sqrt(j * dvtol), out);
+}
+
 /* Every pulse as -> ap -> ae (jerk J, 0 at a limit, -J) with velocity
- * change dv: J = +-j and both roots of the peak; up to 4. */
+ * change dv: J = +-j and both roots of the peak; up to 4, in the order
+ * of otg_pulse_variant()'s (k, r). The square roots once per jerk sign. */
 int otg_pulse_all(double as, double ae, double dv, const otg_lim_t *l, double dvtol, pulse_t *out)
 {
+	const double m = 0.5 * (as * as + ae * ae);
+	const double j = l->jmax;
+	const double sdx = sqrt(j * dvtol);
 	int n = 0;
-	for (int k = 0; k < 2; k++)
-		for (int r = 0; r < 2; r++)
-			if (otg_pulse_variant(as, ae, dv, l, k, r, dvtol, &out[n]))
-				n++;
+	for (int k = 0; k < 2; k++) {
+		const double J = k == 0 ? j : -j;
+		const double alim = k == 0 ? l->amax : l->amin;
+		double X;
+		if (!pulse_peak2(J, dv, m, &X))
+			continue;
+		const double s = sqrt(X);
+		if (pulse_at_peak(as, ae, dv, m, j, J, alim, s, dvtol, sdx, &out[n]))
+			n++;
+		if (X != 0.0 && pulse_at_peak(as, ae, dv, m, j, J, alim, -s, dvtol, sdx, &out[n]))
+			n++;
+	}
 	return n;
 }
 
