@@ -348,55 +348,6 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	return err;
 }
 
-/* The trajectory of the scaled problem in the input's units; unselected
- * DOFs as the input holds them. */
-static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
-{
-	const int et = xf->t;
-	const double ft = exp_ok(et) ? pow2(et) : 0.0;
-	tr->duration_s = scale2(tr->duration_s, et, ft);
-	for (int i = 0; i < in->ndof; i++) {
-		otg_dof_traj_t *d = &tr->dof[i];
-		tr->dof_min_duration_s[i] = scale2(tr->dof_min_duration_s[i], et, ft);
-		if (!in->selected[i]) {
-			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
-			continue;
-		}
-		const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
-		const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
-		const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
-		const double off = xf->off[i];
-		if (exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && off == 0.0) {
-			/* the common case: scale2() is the multiplication throughout */
-			for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
-				otg_segment_t *s = &d->seg[k];
-				s->t0_s *= ft;
-				s->p *= fp;
-				s->v *= fv;
-				s->a *= fa;
-				s->j *= fj;
-			}
-			d->end_s *= ft;
-			d->p_end *= fp;
-			d->v_end *= fv;
-			d->a_end *= fa;
-			continue;
-		}
-		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
-			otg_segment_t *s = &d->seg[k];
-			s->t0_s = scale2(s->t0_s, et, ft);
-			s->p = off != 0.0 ? off + scale2(s->p, el, fp) : scale2(s->p, el, fp);
-			s->v = scale2(s->v, ev, fv);
-			s->a = scale2(s->a, ea, fa);
-			s->j = scale2(s->j, ej, fj);
-		}
-		d->end_s = scale2(d->end_s, et, ft);
-		d->p_end = off != 0.0 ? off + scale2(d->p_end, el, fp) : scale2(d->p_end, el, fp);
-		d->v_end = scale2(d->v_end, ev, fv);
-		d->a_end = scale2(d->a_end, ea, fa);
-	}
-}
-
 /* Every value finite: x - x is 0 for a finite x and NaN for an infinite
  * or NaN one, so the sum of them is 0 exactly when all are finite. */
 static bool dof_finite(const otg_dof_traj_t *d)
@@ -407,6 +358,84 @@ static bool dof_finite(const otg_dof_traj_t *d)
 		z += (s->t0_s - s->t0_s) + (s->p - s->p) + (s->v - s->v) + (s->a - s->a) + (s->j - s->j);
 	}
 	return z == 0.0;
+}
+
+/* DOF i's trajectory in the input's units; returns dof_finite() of it. */
+static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
+{
+	const int et = xf->t;
+	const double ft = exp_ok(et) ? pow2(et) : 0.0;
+	const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
+	const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
+	const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
+	const double off = xf->off[i];
+	if (exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && off == 0.0) {
+		/* the common case: scale2() is the multiplication throughout,
+		 * and dof_finite()'s sum in the same pass */
+		double z = 0.0;
+		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+			otg_segment_t *s = &d->seg[k];
+			const double t0 = s->t0_s * ft, p = s->p * fp, v = s->v * fv, a = s->a * fa, j = s->j * fj;
+			s->t0_s = t0;
+			s->p = p;
+			s->v = v;
+			s->a = a;
+			s->j = j;
+			z += (t0 - t0) + (p - p) + (v - v) + (a - a) + (j - j);
+		}
+		const double te = d->end_s * ft, pe = d->p_end * fp, ve = d->v_end * fv, ae = d->a_end * fa;
+		d->end_s = te;
+		d->p_end = pe;
+		d->v_end = ve;
+		d->a_end = ae;
+		return z + (te - te) + (pe - pe) + (ve - ve) + (ae - ae) == 0.0;
+	}
+	for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+		otg_segment_t *s = &d->seg[k];
+		s->t0_s = scale2(s->t0_s, et, ft);
+		s->p = off != 0.0 ? off + scale2(s->p, el, fp) : scale2(s->p, el, fp);
+		s->v = scale2(s->v, ev, fv);
+		s->a = scale2(s->a, ea, fa);
+		s->j = scale2(s->j, ej, fj);
+	}
+	d->end_s = scale2(d->end_s, et, ft);
+	d->p_end = off != 0.0 ? off + scale2(d->p_end, el, fp) : scale2(d->p_end, el, fp);
+	d->v_end = scale2(d->v_end, ev, fv);
+	d->a_end = scale2(d->a_end, ea, fa);
+	return dof_finite(d);
+}
+
+/* The trajectory of the scaled problem in the input's units; unselected
+ * DOFs as the input holds them. Sanitized as traj_sanitize() does it, in
+ * the same pass; returns false where a value was not finite. */
+static bool traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
+{
+	const int et = xf->t;
+	const double ft = exp_ok(et) ? pow2(et) : 0.0;
+	tr->duration_s = scale2(tr->duration_s, et, ft);
+	bool ok = fin(tr->duration_s);
+	if (!ok)
+		tr->duration_s = 0.0;
+	for (int i = 0; i < in->ndof; i++) {
+		otg_dof_traj_t *d = &tr->dof[i];
+		tr->dof_min_duration_s[i] = scale2(tr->dof_min_duration_s[i], et, ft);
+		if (!fin(tr->dof_min_duration_s[i])) {
+			tr->dof_min_duration_s[i] = 0.0;
+			ok = false;
+		}
+		bool f;
+		if (!in->selected[i]) {
+			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
+			f = dof_finite(d);
+		} else {
+			f = dof_unscale(xf, i, d);
+		}
+		if (!f) {
+			traj_hold(fin(in->p0[i]) ? in->p0[i] : 0.0, 0.0, 0.0, d);
+			ok = false;
+		}
+	}
+	return ok;
 }
 
 /* A DOF whose trajectory holds a value that is not finite keeps its start
@@ -933,8 +962,7 @@ int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 	rc = scale_input(in, &sc, &xf, &dof);
 	if (rc != 0) {
 		hold_still(&sc, out);
-		traj_unscale(in, &xf, out);
-		(void)traj_sanitize(in, out);
+		(void)traj_unscale(in, &xf, out);
 		return rc;
 	}
 	otg_work_t w;
@@ -948,8 +976,7 @@ int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 		out->flags = fl | OTG_FLAG_FALLBACK;
 		out->sync_used = OTG_SYNC_NONE;
 	}
-	traj_unscale(in, &xf, out);
-	if (!traj_sanitize(in, out)) {
+	if (!traj_unscale(in, &xf, out)) {
 		out->flags |= OTG_FLAG_FALLBACK;
 		rc = PRIMO_EINTERNAL;
 	}
