@@ -42,6 +42,12 @@ static double dmax_(double a, double b)
 	return a > b ? a : b;
 }
 
+/* fmax(1.0, x) without the library call: 1.0 for a NaN x too */
+static double max1(double x)
+{
+	return x > 1.0 ? x : 1.0;
+}
+
 static int imax_(int a, int b)
 {
 	return a > b ? a : b;
@@ -614,7 +620,7 @@ static void hold_still(const otg_input_t *in, otg_traj_t *out)
  * an edge has its new edge a rounding error below the remaining duration. */
 static double snap_tol(double T)
 {
-	return 1e-10 * fmax(1.0, T);
+	return 1e-10 * max1(T);
 }
 
 /* Width above a blocked interval's lower edge where step 2 is asked
@@ -624,7 +630,7 @@ static double snap_tol(double T)
  * the remaining duration; step 2 still meets that duration). */
 static double soft_tol(double T)
 {
-	return 1e-7 * fmax(1.0, T);
+	return 1e-7 * max1(T);
 }
 
 /* Is T in a blocked interval of DOF i (step 2 asked near a lower edge)? */
@@ -797,7 +803,7 @@ static int nearest_cand(const otg_step1_t *s1, double T)
 
 static bool synced_ok(const otg_work_t *w, int i, double T)
 {
-	return fabs(w->prof[i].T - T) <= 1e-9 * fmax(1.0, T);
+	return fabs(w->prof[i].T - T) <= 1e-9 * max1(T);
 }
 
 /*
@@ -818,7 +824,7 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T)
 			w->prof[i] = s1->prof[c];
 		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) != 0) {
 			w->prof[i] = s1->prof[c];
-			if (gap > 1e-8 * fmax(1.0, T) && bad < 0)
+			if (gap > 1e-8 * max1(T) && bad < 0)
 				bad = i;
 		}
 	}
@@ -909,7 +915,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 			if (!found)
 				lo = hi;
 		}
-		for (int k = 0; k < 48 && found && hi - lo > 1e-11 * fmax(1.0, hi); k++) {
+		for (int k = 0; k < 48 && found && hi - lo > 1e-11 * max1(hi); k++) {
 			const double mid = 0.5 * (lo + hi);
 			if (otg_dof_step2(&w->pr[bad], mid, &w->prof[bad]) == 0)
 				hi = mid;
