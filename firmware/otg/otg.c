@@ -510,6 +510,21 @@ int otg_input_check(const otg_input_t *in, int *dof_out)
  * segment over (t_end - t0) must not overshoot its end acceleration (which
  * may be a limit): move t_end down by an ulp or two where it would.
  */
+/* nextafter(t, -INFINITY), from the IEEE 754 bits for t > 0 (a finite
+ * or infinite positive double is one step above its bits minus one). */
+static double next_down(double t)
+{
+	if (!(t > 0.0))
+		return nextafter(t, -INFINITY);
+	union {
+		double x;
+		uint64_t b;
+	} u;
+	u.x = t;
+	u.b -= 1u;
+	return u.x;
+}
+
 static double seg_end_time(const otg_segment_t *s, double t_end, double a_end)
 {
 	double t = t_end;
@@ -517,7 +532,7 @@ static double seg_end_time(const otg_segment_t *s, double t_end, double a_end)
 		const double ax = s->a + s->j * (t - s->t0_s);
 		if (!((ax - a_end) * s->j > 0.0) || !(t > s->t0_s))
 			break;
-		t = nextafter(t, -INFINITY);
+		t = next_down(t);
 	}
 	return t;
 }
