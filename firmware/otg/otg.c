@@ -702,27 +702,22 @@ static bool dof_synced(const otg_input_t *in, int i)
 	return true;
 }
 
-/* The vectors over the selected DOFs that must be collinear. */
+/* The vectors over the selected DOFs that must be collinear: pt - p0
+ * (position interface), v0, a0, vt, at. */
 static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF])
 {
-	const bool pos = in->iface == OTG_IFACE_POSITION;
+	const int n = in->ndof;
 	int nv = 0;
-	for (int k = 0; k < 5; k++) {
-		if (k == 0 && !pos)
-			continue;
-		for (int i = 0; i < in->ndof; i++) {
-			double x = 0.0;
-			if (in->selected[i]) {
-				switch (k) {
-				case 0: x = in->pt[i] - in->p0[i]; break;
-				case 1: x = in->v0[i]; break;
-				case 2: x = in->a0[i]; break;
-				case 3: x = in->vt[i]; break;
-				default: x = in->at[i]; break;
-				}
-			}
-			vec[nv][i] = x;
-		}
+	if (in->iface == OTG_IFACE_POSITION) {
+		for (int i = 0; i < n; i++)
+			vec[nv][i] = in->selected[i] ? in->pt[i] - in->p0[i] : 0.0;
+		nv++;
+	}
+	const double *const src[4] = {in->v0, in->a0, in->vt, in->at};
+	for (int k = 0; k < 4; k++) {
+		const double *x = src[k];
+		for (int i = 0; i < n; i++)
+			vec[nv][i] = in->selected[i] ? x[i] : 0.0;
 		nv++;
 	}
 	return nv;
