@@ -664,29 +664,32 @@ static bool in_block(otg_work_t *w, int i, double T)
 	return false;
 }
 
-/* Smallest T >= lower bound that is in no DOF's blocked interval. */
+/* Is the duration c in no selected DOF's blocked interval? */
+static bool sync_free(const otg_input_t *in, otg_work_t *w, double c)
+{
+	for (int k = 0; k < in->ndof; k++)
+		if (in->selected[k] && in_block(w, k, c))
+			return false;
+	return true;
+}
+
+/* Smallest T >= lower bound that is in no DOF's blocked interval: the
+ * lower bound, else the upper edges of the blocked intervals (in that
+ * order: DOF by DOF, interval by interval). */
 static double sync_duration(const otg_input_t *in, otg_work_t *w, double lower)
 {
 	double best = INFINITY;
-	for (int i = -1; i < in->ndof; i++) {
-		for (int b = -1; b < 2; b++) {
-			double c;
-			if (i < 0) {
-				if (b >= 0)
-					continue;
-				c = lower;
-			} else {
-				if (!in->selected[i] || b < 0 || b >= w->s1[i].nblock)
-					continue;
-				c = w->s1[i].block_hi[b];
-			}
+	if (!(lower >= best) && sync_free(in, w, lower))
+		best = lower;
+	for (int i = 0; i < in->ndof; i++) {
+		if (!in->selected[i])
+			continue;
+		const otg_step1_t *s1 = &w->s1[i];
+		for (int b = 0; b < 2 && b < s1->nblock; b++) {
+			const double c = s1->block_hi[b];
 			if (c < lower || c >= best)
 				continue;
-			bool ok = true;
-			for (int k = 0; k < in->ndof && ok; k++)
-				if (in->selected[k] && in_block(w, k, c))
-					ok = false;
-			if (ok)
+			if (sync_free(in, w, c))
 				best = c;
 		}
 	}
