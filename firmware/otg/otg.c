@@ -822,9 +822,10 @@ static bool synced_ok(const otg_work_t *w, int i, double T)
 /*
  * Every synchronized DOF gets a profile of duration T: its extremal profile
  * within 1e-10 s (step 2 is ill-conditioned there), else step 2.
- * Returns the first DOF for which T is infeasible, or -1.
+ * Returns the first DOF for which T is infeasible, or -1. fresh: every
+ * selected DOF's profile is still its step-1 minimum (s1->prof[0]).
  */
-static int sync_all(const otg_input_t *in, otg_work_t *w, double T)
+static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 {
 	int bad = -1;
 	for (int i = 0; i < in->ndof; i++) {
@@ -834,7 +835,8 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T)
 		const int c = nearest_cand(s1, T);
 		const double gap = fabs(s1->T[c] - T);
 		if (gap <= snap_tol(T)) {
-			w->prof[i] = s1->prof[c];
+			if (!fresh || c != 0)
+				w->prof[i] = s1->prof[c];
 		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) != 0) {
 			w->prof[i] = s1->prof[c];
 			if (gap > 1e-8 * max1(T) && bad < 0)
@@ -913,7 +915,9 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 				if (in->selected[i])
 					w->prof[i] = w->s1[i].prof[0];
 	}
-	int bad = phased ? -1 : sync_all(in, w, T);
+	/* (w->prof holds the step-1 minima here: phase_sync() writes only
+	 * where it succeeds, and they are restored where it was not used) */
+	int bad = phased ? -1 : sync_all(in, w, T, true);
 	if (bad >= 0) {
 		/* a duration infeasible for DOF bad: most likely a blocked
 		 * interval that step 1 missed. Its end is the smallest
@@ -937,7 +941,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 		}
 		if (found) {
 			T = hi;
-			bad = sync_all(in, w, T);
+			bad = sync_all(in, w, T, false);
 		}
 	}
 	int rc = 0;
