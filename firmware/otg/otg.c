@@ -233,13 +233,11 @@ static double lim_clamp(double x, double b)
 static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, int *dof)
 {
 	*dof = -1;
-	/* the scalars and the selection; the DOFs' values below (a copy of
+	/* the scalars; the selection and the DOFs' values below (a copy of
 	 * the whole input would cost more than the 1-DOF problem's scaling) */
 	sc->ndof = in->ndof;
 	sc->iface = in->iface;
 	sc->sync = in->sync;
-	for (int i = 0; i < in->ndof; i++)
-		sc->selected[i] = in->selected[i];
 	int err = 0;
 	int et = INT32_MIN / 4;
 	for (int i = 0; i < in->ndof; i++)
@@ -255,6 +253,7 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	for (int i = 0; i < in->ndof; i++) {
 		xf->l[i] = 0;
 		xf->off[i] = 0.0;
+		sc->selected[i] = in->selected[i];
 		if (!in->selected[i]) {
 			/* kept as given (hold_still(), traj_hold() read them) */
 			sc->p0[i] = in->p0[i];
