@@ -42,6 +42,12 @@ static double dmax_(double a, double b)
 	return a > b ? a : b;
 }
 
+/* fmax(1.0, x) without the library call: 1.0 for a NaN x too */
+static double max1(double x)
+{
+	return x > 1.0 ? x : 1.0;
+}
+
 static int imax_(int a, int b)
 {
 	return a > b ? a : b;
@@ -227,7 +233,11 @@ static double lim_clamp(double x, double b)
 static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, int *dof)
 {
 	*dof = -1;
-	*sc = *in;
+	/* the scalars; the selection and the DOFs' values below (a copy of
+	 * the whole input would cost more than the 1-DOF problem's scaling) */
+	sc->ndof = in->ndof;
+	sc->iface = in->iface;
+	sc->sync = in->sync;
 	int err = 0;
 	int et = INT32_MIN / 4;
 	for (int i = 0; i < in->ndof; i++)
@@ -236,15 +246,29 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	if (et == INT32_MIN / 4)
 		et = 0;
 	xf->t = et;
-	sc->min_duration_s = ldexp(in->min_duration_s, -et);
+	sc->min_duration_s = scale2(in->min_duration_s, -et, exp_ok(-et) ? pow2(-et) : 0.0);
 	sc->has_vmin = true;
 	sc->has_amin = true;
 	const bool pos = in->iface == OTG_IFACE_POSITION;
 	for (int i = 0; i < in->ndof; i++) {
 		xf->l[i] = 0;
 		xf->off[i] = 0.0;
-		if (!in->selected[i])
+		sc->selected[i] = in->selected[i];
+		if (!in->selected[i]) {
+			/* kept as given (hold_still(), traj_hold() read them) */
+			sc->p0[i] = in->p0[i];
+			sc->v0[i] = in->v0[i];
+			sc->a0[i] = in->a0[i];
+			sc->pt[i] = in->pt[i];
+			sc->vt[i] = in->vt[i];
+			sc->at[i] = in->at[i];
+			sc->vmax[i] = in->vmax[i];
+			sc->amax[i] = in->amax[i];
+			sc->jmax[i] = in->jmax[i];
+			sc->vmin[i] = in->vmin[i];
+			sc->amin[i] = in->amin[i];
 			continue;
+		}
 		otg_lim_t l;
 		dof_limits(in, i, &l);
 		const int el = exp2_of(l.jmax) + 3 * et;
@@ -329,55 +353,6 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	return err;
 }
 
-/* The trajectory of the scaled problem in the input's units; unselected
- * DOFs as the input holds them. */
-static void traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
-{
-	const int et = xf->t;
-	const double ft = exp_ok(et) ? pow2(et) : 0.0;
-	tr->duration_s = scale2(tr->duration_s, et, ft);
-	for (int i = 0; i < in->ndof; i++) {
-		otg_dof_traj_t *d = &tr->dof[i];
-		tr->dof_min_duration_s[i] = scale2(tr->dof_min_duration_s[i], et, ft);
-		if (!in->selected[i]) {
-			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
-			continue;
-		}
-		const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
-		const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
-		const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
-		const double off = xf->off[i];
-		if (exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && off == 0.0) {
-			/* the common case: scale2() is the multiplication throughout */
-			for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
-				otg_segment_t *s = &d->seg[k];
-				s->t0_s *= ft;
-				s->p *= fp;
-				s->v *= fv;
-				s->a *= fa;
-				s->j *= fj;
-			}
-			d->end_s *= ft;
-			d->p_end *= fp;
-			d->v_end *= fv;
-			d->a_end *= fa;
-			continue;
-		}
-		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
-			otg_segment_t *s = &d->seg[k];
-			s->t0_s = scale2(s->t0_s, et, ft);
-			s->p = off != 0.0 ? off + scale2(s->p, el, fp) : scale2(s->p, el, fp);
-			s->v = scale2(s->v, ev, fv);
-			s->a = scale2(s->a, ea, fa);
-			s->j = scale2(s->j, ej, fj);
-		}
-		d->end_s = scale2(d->end_s, et, ft);
-		d->p_end = off != 0.0 ? off + scale2(d->p_end, el, fp) : scale2(d->p_end, el, fp);
-		d->v_end = scale2(d->v_end, ev, fv);
-		d->a_end = scale2(d->a_end, ea, fa);
-	}
-}
-
 /* Every value finite: x - x is 0 for a finite x and NaN for an infinite
  * or NaN one, so the sum of them is 0 exactly when all are finite. */
 static bool dof_finite(const otg_dof_traj_t *d)
@@ -388,6 +363,84 @@ static bool dof_finite(const otg_dof_traj_t *d)
 		z += (s->t0_s - s->t0_s) + (s->p - s->p) + (s->v - s->v) + (s->a - s->a) + (s->j - s->j);
 	}
 	return z == 0.0;
+}
+
+/* DOF i's trajectory in the input's units; returns dof_finite() of it. */
+static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
+{
+	const int et = xf->t;
+	const double ft = exp_ok(et) ? pow2(et) : 0.0;
+	const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
+	const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
+	const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
+	const double off = xf->off[i];
+	if (exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && off == 0.0) {
+		/* the common case: scale2() is the multiplication throughout,
+		 * and dof_finite()'s sum in the same pass */
+		double z = 0.0;
+		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+			otg_segment_t *s = &d->seg[k];
+			const double t0 = s->t0_s * ft, p = s->p * fp, v = s->v * fv, a = s->a * fa, j = s->j * fj;
+			s->t0_s = t0;
+			s->p = p;
+			s->v = v;
+			s->a = a;
+			s->j = j;
+			z += (t0 - t0) + (p - p) + (v - v) + (a - a) + (j - j);
+		}
+		const double te = d->end_s * ft, pe = d->p_end * fp, ve = d->v_end * fv, ae = d->a_end * fa;
+		d->end_s = te;
+		d->p_end = pe;
+		d->v_end = ve;
+		d->a_end = ae;
+		return z + (te - te) + (pe - pe) + (ve - ve) + (ae - ae) == 0.0;
+	}
+	for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
+		otg_segment_t *s = &d->seg[k];
+		s->t0_s = scale2(s->t0_s, et, ft);
+		s->p = off != 0.0 ? off + scale2(s->p, el, fp) : scale2(s->p, el, fp);
+		s->v = scale2(s->v, ev, fv);
+		s->a = scale2(s->a, ea, fa);
+		s->j = scale2(s->j, ej, fj);
+	}
+	d->end_s = scale2(d->end_s, et, ft);
+	d->p_end = off != 0.0 ? off + scale2(d->p_end, el, fp) : scale2(d->p_end, el, fp);
+	d->v_end = scale2(d->v_end, ev, fv);
+	d->a_end = scale2(d->a_end, ea, fa);
+	return dof_finite(d);
+}
+
+/* The trajectory of the scaled problem in the input's units; unselected
+ * DOFs as the input holds them. Sanitized as traj_sanitize() does it, in
+ * the same pass; returns false where a value was not finite. */
+static bool traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
+{
+	const int et = xf->t;
+	const double ft = exp_ok(et) ? pow2(et) : 0.0;
+	tr->duration_s = scale2(tr->duration_s, et, ft);
+	bool ok = fin(tr->duration_s);
+	if (!ok)
+		tr->duration_s = 0.0;
+	for (int i = 0; i < in->ndof; i++) {
+		otg_dof_traj_t *d = &tr->dof[i];
+		tr->dof_min_duration_s[i] = scale2(tr->dof_min_duration_s[i], et, ft);
+		if (!fin(tr->dof_min_duration_s[i])) {
+			tr->dof_min_duration_s[i] = 0.0;
+			ok = false;
+		}
+		bool f;
+		if (!in->selected[i]) {
+			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
+			f = dof_finite(d);
+		} else {
+			f = dof_unscale(xf, i, d);
+		}
+		if (!f) {
+			traj_hold(fin(in->p0[i]) ? in->p0[i] : 0.0, 0.0, 0.0, d);
+			ok = false;
+		}
+	}
+	return ok;
 }
 
 /* A DOF whose trajectory holds a value that is not finite keeps its start
@@ -456,6 +509,21 @@ int otg_input_check(const otg_input_t *in, int *dof_out)
  * segment over (t_end - t0) must not overshoot its end acceleration (which
  * may be a limit): move t_end down by an ulp or two where it would.
  */
+/* nextafter(t, -INFINITY), from the IEEE 754 bits for t > 0 (a finite
+ * or infinite positive double is one step above its bits minus one). */
+static double next_down(double t)
+{
+	if (!(t > 0.0))
+		return nextafter(t, -INFINITY);
+	union {
+		double x;
+		uint64_t b;
+	} u;
+	u.x = t;
+	u.b -= 1u;
+	return u.x;
+}
+
 static double seg_end_time(const otg_segment_t *s, double t_end, double a_end)
 {
 	double t = t_end;
@@ -463,7 +531,7 @@ static double seg_end_time(const otg_segment_t *s, double t_end, double a_end)
 		const double ax = s->a + s->j * (t - s->t0_s);
 		if (!((ax - a_end) * s->j > 0.0) || !(t > s->t0_s))
 			break;
-		t = nextafter(t, -INFINITY);
+		t = next_down(t);
 	}
 	return t;
 }
@@ -566,7 +634,7 @@ static void hold_still(const otg_input_t *in, otg_traj_t *out)
  * an edge has its new edge a rounding error below the remaining duration. */
 static double snap_tol(double T)
 {
-	return 1e-10 * fmax(1.0, T);
+	return 1e-10 * max1(T);
 }
 
 /* Width above a blocked interval's lower edge where step 2 is asked
@@ -576,7 +644,7 @@ static double snap_tol(double T)
  * the remaining duration; step 2 still meets that duration). */
 static double soft_tol(double T)
 {
-	return 1e-7 * fmax(1.0, T);
+	return 1e-7 * max1(T);
 }
 
 /* Is T in a blocked interval of DOF i (step 2 asked near a lower edge)? */
@@ -595,29 +663,32 @@ static bool in_block(otg_work_t *w, int i, double T)
 	return false;
 }
 
-/* Smallest T >= lower bound that is in no DOF's blocked interval. */
+/* Is the duration c in no selected DOF's blocked interval? */
+static bool sync_free(const otg_input_t *in, otg_work_t *w, double c)
+{
+	for (int k = 0; k < in->ndof; k++)
+		if (in->selected[k] && in_block(w, k, c))
+			return false;
+	return true;
+}
+
+/* Smallest T >= lower bound that is in no DOF's blocked interval: the
+ * lower bound, else the upper edges of the blocked intervals (in that
+ * order: DOF by DOF, interval by interval). */
 static double sync_duration(const otg_input_t *in, otg_work_t *w, double lower)
 {
 	double best = INFINITY;
-	for (int i = -1; i < in->ndof; i++) {
-		for (int b = -1; b < 2; b++) {
-			double c;
-			if (i < 0) {
-				if (b >= 0)
-					continue;
-				c = lower;
-			} else {
-				if (!in->selected[i] || b < 0 || b >= w->s1[i].nblock)
-					continue;
-				c = w->s1[i].block_hi[b];
-			}
+	if (!(lower >= best) && sync_free(in, w, lower))
+		best = lower;
+	for (int i = 0; i < in->ndof; i++) {
+		if (!in->selected[i])
+			continue;
+		const otg_step1_t *s1 = &w->s1[i];
+		for (int b = 0; b < 2 && b < s1->nblock; b++) {
+			const double c = s1->block_hi[b];
 			if (c < lower || c >= best)
 				continue;
-			bool ok = true;
-			for (int k = 0; k < in->ndof && ok; k++)
-				if (in->selected[k] && in_block(w, k, c))
-					ok = false;
-			if (ok)
+			if (sync_free(in, w, c))
 				best = c;
 		}
 	}
@@ -633,27 +704,22 @@ static bool dof_synced(const otg_input_t *in, int i)
 	return true;
 }
 
-/* The vectors over the selected DOFs that must be collinear. */
+/* The vectors over the selected DOFs that must be collinear: pt - p0
+ * (position interface), v0, a0, vt, at. */
 static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF])
 {
-	const bool pos = in->iface == OTG_IFACE_POSITION;
+	const int n = in->ndof;
 	int nv = 0;
-	for (int k = 0; k < 5; k++) {
-		if (k == 0 && !pos)
-			continue;
-		for (int i = 0; i < in->ndof; i++) {
-			double x = 0.0;
-			if (in->selected[i]) {
-				switch (k) {
-				case 0: x = in->pt[i] - in->p0[i]; break;
-				case 1: x = in->v0[i]; break;
-				case 2: x = in->a0[i]; break;
-				case 3: x = in->vt[i]; break;
-				default: x = in->at[i]; break;
-				}
-			}
-			vec[nv][i] = x;
-		}
+	if (in->iface == OTG_IFACE_POSITION) {
+		for (int i = 0; i < n; i++)
+			vec[nv][i] = in->selected[i] ? in->pt[i] - in->p0[i] : 0.0;
+		nv++;
+	}
+	const double *const src[4] = {in->v0, in->a0, in->vt, in->at};
+	for (int k = 0; k < 4; k++) {
+		const double *x = src[k];
+		for (int i = 0; i < n; i++)
+			vec[nv][i] = in->selected[i] ? x[i] : 0.0;
 		nv++;
 	}
 	return nv;
@@ -749,15 +815,16 @@ static int nearest_cand(const otg_step1_t *s1, double T)
 
 static bool synced_ok(const otg_work_t *w, int i, double T)
 {
-	return fabs(w->prof[i].T - T) <= 1e-9 * fmax(1.0, T);
+	return fabs(w->prof[i].T - T) <= 1e-9 * max1(T);
 }
 
 /*
  * Every synchronized DOF gets a profile of duration T: its extremal profile
  * within 1e-10 s (step 2 is ill-conditioned there), else step 2.
- * Returns the first DOF for which T is infeasible, or -1.
+ * Returns the first DOF for which T is infeasible, or -1. fresh: every
+ * selected DOF's profile is still its step-1 minimum (s1->prof[0]).
  */
-static int sync_all(const otg_input_t *in, otg_work_t *w, double T)
+static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 {
 	int bad = -1;
 	for (int i = 0; i < in->ndof; i++) {
@@ -767,10 +834,11 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T)
 		const int c = nearest_cand(s1, T);
 		const double gap = fabs(s1->T[c] - T);
 		if (gap <= snap_tol(T)) {
-			w->prof[i] = s1->prof[c];
+			if (!fresh || c != 0)
+				w->prof[i] = s1->prof[c];
 		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) != 0) {
 			w->prof[i] = s1->prof[c];
-			if (gap > 1e-8 * fmax(1.0, T) && bad < 0)
+			if (gap > 1e-8 * max1(T) && bad < 0)
 				bad = i;
 		}
 	}
@@ -846,7 +914,9 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 				if (in->selected[i])
 					w->prof[i] = w->s1[i].prof[0];
 	}
-	int bad = phased ? -1 : sync_all(in, w, T);
+	/* (w->prof holds the step-1 minima here: phase_sync() writes only
+	 * where it succeeds, and they are restored where it was not used) */
+	int bad = phased ? -1 : sync_all(in, w, T, true);
 	if (bad >= 0) {
 		/* a duration infeasible for DOF bad: most likely a blocked
 		 * interval that step 1 missed. Its end is the smallest
@@ -861,7 +931,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 			if (!found)
 				lo = hi;
 		}
-		for (int k = 0; k < 48 && found && hi - lo > 1e-11 * fmax(1.0, hi); k++) {
+		for (int k = 0; k < 48 && found && hi - lo > 1e-11 * max1(hi); k++) {
 			const double mid = 0.5 * (lo + hi);
 			if (otg_dof_step2(&w->pr[bad], mid, &w->prof[bad]) == 0)
 				hi = mid;
@@ -870,7 +940,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 		}
 		if (found) {
 			T = hi;
-			bad = sync_all(in, w, T);
+			bad = sync_all(in, w, T, false);
 		}
 	}
 	int rc = 0;
@@ -914,12 +984,11 @@ int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 	rc = scale_input(in, &sc, &xf, &dof);
 	if (rc != 0) {
 		hold_still(&sc, out);
-		traj_unscale(in, &xf, out);
-		(void)traj_sanitize(in, out);
+		(void)traj_unscale(in, &xf, out);
 		return rc;
 	}
 	otg_work_t w;
-	rc = calculate(&sc, out, &w, ldexp(OTG_MAX_DURATION_S, -xf.t));
+	rc = calculate(&sc, out, &w, scale2(OTG_MAX_DURATION_S, -xf.t, exp_ok(-xf.t) ? pow2(-xf.t) : 0.0));
 	if (rc == PRIMO_EINFEASIBLE) {
 		hold_still(&sc, out);
 	} else if (rc != 0 && !(out->flags & OTG_FLAG_FALLBACK)) {
@@ -929,8 +998,7 @@ int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 		out->flags = fl | OTG_FLAG_FALLBACK;
 		out->sync_used = OTG_SYNC_NONE;
 	}
-	traj_unscale(in, &xf, out);
-	if (!traj_sanitize(in, out)) {
+	if (!traj_unscale(in, &xf, out)) {
 		out->flags |= OTG_FLAG_FALLBACK;
 		rc = PRIMO_EINTERNAL;
 	}
