@@ -95,6 +95,22 @@ static bool step2bc_at(const otg_dof_problem_t *pr, double vp, double arg, otg_p
 	const double d = otg_pulse_disp(&p1, pr->vb, pr->ab) + otg_pulse_disp(&p2, vp, 0.0);
 	if (fabs(d - dp) > 1e-9 * (fabs(dp) + fabs(d)) + 10.0 * otg_dist_tol(pr))
 		return false;
+	if (fam == 2) {
+		/* The stretched pulse ramps from ab to its plateau pc: as
+		 * integrated, pc carries the rounding of ab (eps |ab|, far more
+		 * than eps |pc| where |pc| << |ab|), and over a plateau of
+		 * 1000 s that moves the velocity by 1e-12 of vmax; the final
+		 * pulse starts from the velocity p1 really reaches, so that it
+		 * ends on vt (a limit itself, often) to rounding. */
+		otg_prof_t pf;
+		otg_prof_start(pr, &pf);
+		otg_prof_pulse(&pf, &p1);
+		double pe, ve, ae, je;
+		otg_prof_at(&pf, pf.T, &pe, &ve, &ae, &je);
+		if (!otg_pulse_make(0.0, pr->at, pr->vt - ve, &pr->lim, &p2))
+			return false;
+		vp = ve;
+	}
 	return otg_build(pr, &p1, vp, 0.0, &p2, out) && otg_prof_reaches(pr, out, pr->nbrake);
 }
 
