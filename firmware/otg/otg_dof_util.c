@@ -214,6 +214,13 @@ bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_li
 				continue;
 			pulse_snap_ends(as, ae, J, &ap, &t1, &t3);
 			t2 = dmax(tau - t1 - t3, 0.0);
+			/* a ramp within the time tolerance of 0 (1e-12 tau) but
+			 * negative is the other jerk sign where dv is tiny
+			 * (|ap| = |dv| / tau): snapped, it would drop dv, an end
+			 * velocity miss a fed-back state never loses */
+			const double dvs = (ap * ap - as * as) / (2.0 * J) + ap * t2 + (ap * ap - ae * ae) / (2.0 * J);
+			if (fabs(dvs - dv) > 1e-9 * fabs(dv) + 1e-12 * tau * (fabs(as) + fabs(ae) + fabs(ap)) + 1e-300)
+				continue;
 			if (found && fabs(ap) >= best)
 				continue;
 			best = fabs(ap);
