@@ -23,14 +23,21 @@ static double prof_miss(const otg_dof_problem_t *pr, const otg_prof_t *pf)
  * same extremal profile found twice (two families meet there): the one
  * that ends closer to the target stays. Keeping the first one found
  * instead could keep a root with a residual far above rounding, which
- * every state fed back from it then inherits.
+ * every state fed back from it then inherits. Within 1e-8 s, where one
+ * of the two misses the target beyond rounding and 1e3 times more than
+ * the other, they are also one: near a double root a family's root with
+ * an arc dropped (5.8e-9 off in position) otherwise stood beside the exact
+ * one as a blocked interval's lower edge.
  */
 static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_prof_t *pf)
 {
 	const double T = pf->T;
+	const double miss = prof_miss(pr, pf);
 	for (int i = 0; i < s1->ncand; i++) {
-		if (fabs(s1->T[i] - T) <= 1e-11 * dmax(1.0, T)) {
-			if (prof_miss(pr, pf) < prof_miss(pr, &s1->prof[i])) {
+		const double gap = fabs(s1->T[i] - T), mi = prof_miss(pr, &s1->prof[i]);
+		if (gap <= 1e-11 * dmax(1.0, T) ||
+		    (gap <= 1e-8 * dmax(1.0, T) && dmax(miss, mi) > 1e3 * dmin(miss, mi) + otg_dist_tol(pr))) {
+			if (miss < mi) {
 				/* same slot: the order by duration stays within 1e-11 */
 				s1->T[i] = T;
 				s1->prof[i] = *pf;
