@@ -720,7 +720,13 @@ static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 			otg_prof_start(pr, &pf);
 			const uint8_t first = pf.n;
 			otg_prof_add(&pf, (pr->at - pr->ab) / J, J);
-			if (otg_prof_valid(&pf, first, l) && otg_prof_reaches(pr, &pf, first))
+			/* the position as well to what step 2 accepts (10
+			 * otg_dist_tol(): the fed-back state carries that), not
+			 * only to 1e-7 of the ramp's own small motion */
+			double pe, ve, ae, je;
+			otg_prof_at(&pf, pf.T, &pe, &ve, &ae, &je);
+			if (otg_prof_valid(&pf, first, l) &&
+			    (otg_prof_reaches(pr, &pf, first) || fabs(pe - pr->pt) <= 10.0 * otg_dist_tol(pr)))
 				cand_add(pr, s1, &pf);
 		}
 	}
