@@ -712,11 +712,17 @@ static int step1(const otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	/* the rest of the motion is one jerk ramp to the target (a state fed
 	 * back in the last period of a motion): taken as such when the
 	 * velocity it needs matches to 1e-9, since the 3-arc families'
-	 * arcs of -1e-11 s (the state's rounding) fail their tolerance */
+	 * arcs of -1e-11 s (the state's rounding) fail their tolerance; or
+	 * to 1e-6 of the velocities and 1e-12 of the DOF's velocity range
+	 * (a state fed back near rest keeps the error of the motion it came
+	 * from: 1.8e-14 at vmax 0.03, 3.7e-9 of its 4.8e-6; a miss of the
+	 * ramp's whole velocity change stays out) */
 	if (!pr->velocity && pr->at != pr->ab) {
 		const double J = pr->at > pr->ab ? l->jmax : -l->jmax;
 		const double dvr = (pr->at * pr->at - pr->ab * pr->ab) / (2.0 * J);
-		if (fabs(pr->vb + dvr - pr->vt) <= 1e-9 * (fabs(pr->vb) + fabs(pr->vt) + fabs(dvr)) + 1e-15 * (l->vmax - l->vmin)) {
+		const double dvm = fabs(pr->vb + dvr - pr->vt), vsum = fabs(pr->vb) + fabs(pr->vt) + fabs(dvr);
+		if (dvm <= 1e-9 * vsum + 1e-15 * (l->vmax - l->vmin) ||
+		    (dvm <= 1e-6 * vsum && dvm <= 1e-12 * (l->vmax - l->vmin))) {
 			otg_prof_start(pr, &pf);
 			const uint8_t first = pf.n;
 			otg_prof_add(&pf, (pr->at - pr->ab) / J, J);
