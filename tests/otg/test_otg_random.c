@@ -533,8 +533,11 @@ static bool check_dof(checker_t *c, int i)
 			Mp += fabs(v) * dt + fabs(a) * dt * dt / 2.0 + fabs(j) * dt * dt * dt / 6.0;
 			Mv += fabs(a) * dt + fabs(j) * dt * dt / 2.0;
 			Ma += fabs(j) * dt;
-			Mp += 1e6 * u * (fabs(v) + fabs(a) * dt + fabs(j) * dt * dt / 2.0);
-			Mv += 1e6 * u * (fabs(a) + fabs(j) * dt);
+			/* (dt + u: a segment shorter than u, e.g. a 2e-16 s pulse
+			 * at t = 5.8 s, is dt = 0 here, and still changes v by
+			 * up to j u^2 / 2) */
+			Mp += 1e6 * u * (fabs(v) + fabs(a) * (dt + u) + fabs(j) * (dt + u) * (dt + u) / 2.0);
+			Mv += 1e6 * u * (fabs(a) + fabs(j) * (dt + u));
 			Ma += 1e6 * u * fabs(j);
 			/* and the rounding of this integration itself: the error of
 			 * a (a few eps of the accelerations summed so far) grows
@@ -1248,6 +1251,24 @@ static const struct {
 	{ 583425382u ^ 0xC1C1Eu, 316u, false },
 	{ 583425382u ^ 0xC1C1Eu, 316u, true },
 	{ 3125397421u ^ 0xC1C1Eu, 2111u, true },
+	/* seed 583425379 #1760: at step 128 the duration jumped from 11.68 s
+	 * to 11.76 s (a 3-arc root with an arc dropped, 5.8e-9 off, stood as
+	 * a blocked interval's lower edge beside the exact one; Ruckig gives
+	 * 11.6789 s); one period before the end, a DOF whose rest is one jerk
+	 * ramp refused it by the fed-back state's rounding (position 1e-7 of
+	 * the ramp's motion, velocity 4e-9 of its velocities) and took 3 arcs
+	 * beyond the period, which the other DOFs' single ramps cannot meet:
+	 * seeds 3125397415 #2218 (8.79 s instead of 0.079 s), 3125397424
+	 * #3488 and 2048110749 #1678 (-m32: PRIMO_EINTERNAL), 2048110743
+	 * #1685 (0.98 s instead of 0.021 s); seed 2048110743 #105 (targets at
+	 * rest): a pulse of 2e-16 s at t = 5.8 s, dt = 0 in absolute time, the
+	 * check's own rounding (see check_dof) */
+	{ 583425379u ^ 0xC1C1Eu, 1760u, false },
+	{ 3125397415u ^ 0xC1C1Eu, 2218u, false },
+	{ 3125397424u ^ 0xC1C1Eu, 3488u, false },
+	{ 2048110749u ^ 0xC1C1Eu, 1678u, false },
+	{ 2048110743u ^ 0xC1C1Eu, 1685u, false },
+	{ 2048110743u ^ 0xC1C1Eu, 105u, true },
 };
 
 static void test_cycle_closed_loop(void **state)
