@@ -24,10 +24,12 @@ static double prof_miss(const otg_dof_problem_t *pr, const otg_prof_t *pf)
  * that ends closer to the target stays. Keeping the first one found
  * instead could keep a root with a residual far above rounding, which
  * every state fed back from it then inherits. Within 1e-8 s, where one
- * of the two misses the target beyond rounding and 1e3 times more than
- * the other, they are also one: near a double root a family's root with
- * an arc dropped (5.8e-9 off in position) otherwise stood beside the exact
- * one as a blocked interval's lower edge.
+ * of the two misses the target by more than 100 otg_dist_tol() and 1e3
+ * times more than the other, they are also one: near a double root a
+ * family's root with an arc dropped (5.8e-9 off in position, 290
+ * otg_dist_tol) otherwise stood beside the exact one as a blocked
+ * interval's lower edge. (A miss of 1.5 otg_dist_tol is a fed-back
+ * state's own: such a pair is two profiles.)
  */
 static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_prof_t *pf)
 {
@@ -36,7 +38,7 @@ static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_pro
 	for (int i = 0; i < s1->ncand; i++) {
 		const double gap = fabs(s1->T[i] - T), mi = prof_miss(pr, &s1->prof[i]);
 		if (gap <= 1e-11 * dmax(1.0, T) ||
-		    (gap <= 1e-8 * dmax(1.0, T) && dmax(miss, mi) > 1e3 * dmin(miss, mi) + otg_dist_tol(pr))) {
+		    (gap <= 1e-8 * dmax(1.0, T) && dmax(miss, mi) > 1e3 * dmin(miss, mi) + 100.0 * otg_dist_tol(pr))) {
 			if (miss < mi) {
 				/* same slot: the order by duration stays within 1e-11 */
 				s1->T[i] = T;
