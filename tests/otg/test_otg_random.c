@@ -1269,6 +1269,16 @@ static const struct {
 	{ 2048110749u ^ 0xC1C1Eu, 1678u, false },
 	{ 2048110743u ^ 0xC1C1Eu, 1685u, false },
 	{ 2048110743u ^ 0xC1C1Eu, 105u, true },
+	/* the soak after a first, looser merge of near-duplicate step-1
+	 * candidates (see cand_add()): a DOF's minimum moved to the longer of
+	 * two candidates 1.5 otg_dist_tol apart, beyond another DOF's single
+	 * ramp that cannot stretch (seeds 202816249 #316, 202816255 #1662,
+	 * 202816273 #624, 202816276 #1432, 202816287 #1028) */
+	{ 202816249u ^ 0xC1C1Eu, 316u, false },
+	{ 202816255u ^ 0xC1C1Eu, 1662u, false },
+	{ 202816273u ^ 0xC1C1Eu, 624u, false },
+	{ 202816276u ^ 0xC1C1Eu, 1432u, false },
+	{ 202816287u ^ 0xC1C1Eu, 1028u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
