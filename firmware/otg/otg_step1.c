@@ -34,11 +34,12 @@ static double prof_miss(const otg_dof_problem_t *pr, const otg_prof_t *pf)
 static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_prof_t *pf)
 {
 	const double T = pf->T;
-	const double miss = prof_miss(pr, pf);
 	for (int i = 0; i < s1->ncand; i++) {
-		const double gap = fabs(s1->T[i] - T), mi = prof_miss(pr, &s1->prof[i]);
-		if (gap <= 1e-11 * dmax(1.0, T) ||
-		    (gap <= 1e-8 * dmax(1.0, T) && dmax(miss, mi) > 1e3 * dmin(miss, mi) + 100.0 * otg_dist_tol(pr))) {
+		const double gap = fabs(s1->T[i] - T);
+		if (gap > 1e-8 * dmax(1.0, T))
+			continue;
+		const double miss = prof_miss(pr, pf), mi = prof_miss(pr, &s1->prof[i]);
+		if (gap <= 1e-11 * dmax(1.0, T) || dmax(miss, mi) > 1e3 * dmin(miss, mi) + 100.0 * otg_dist_tol(pr)) {
 			if (miss < mi) {
 				/* same slot: the order by duration stays within 1e-11 */
 				s1->T[i] = T;
