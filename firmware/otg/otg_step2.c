@@ -101,15 +101,18 @@ static bool step2bc_at(const otg_dof_problem_t *pr, double vp, double arg, otg_p
 		 * than eps |pc| where |pc| << |ab|), and over a plateau of
 		 * 1000 s that moves the velocity by 1e-12 of vmax; the final
 		 * pulse starts from the velocity p1 really reaches, so that it
-		 * ends on vt (a limit itself, often) to rounding. */
+		 * ends on vt (a limit itself, often) to rounding; where that
+		 * pulse does not build, the nominal one (a stretched pulse
+		 * that ends a rounding past vt, e.g.). */
 		otg_prof_t pf;
 		otg_prof_start(pr, &pf);
 		otg_prof_pulse(&pf, &p1);
 		double pe, ve, ae, je;
 		otg_prof_at(&pf, pf.T, &pe, &ve, &ae, &je);
-		if (!otg_pulse_make(0.0, pr->at, pr->vt - ve, &pr->lim, &p2))
-			return false;
-		vp = ve;
+		pulse_t q2;
+		if (otg_pulse_make(0.0, pr->at, pr->vt - ve, &pr->lim, &q2) && otg_build(pr, &p1, ve, 0.0, &q2, out) &&
+		    otg_prof_reaches(pr, out, pr->nbrake))
+			return true;
 	}
 	return otg_build(pr, &p1, vp, 0.0, &p2, out) && otg_prof_reaches(pr, out, pr->nbrake);
 }
