@@ -1279,6 +1279,10 @@ static const struct {
 	{ 202816273u ^ 0xC1C1Eu, 624u, false },
 	{ 202816276u ^ 0xC1C1Eu, 1432u, false },
 	{ 202816287u ^ 0xC1C1Eu, 1028u, false },
+	/* soak, seed 3159693881 #1427: at step 120 the duration jumped from
+	 * 4.78 s to 34.89 s (vt = vmin, at = 0: the last pulse of family C
+	 * made from the real velocity did not build; see step2bc_at()) */
+	{ 3159693881u ^ 0xC1C1Eu, 1427u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
