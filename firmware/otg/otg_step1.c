@@ -23,14 +23,24 @@ static double prof_miss(const otg_dof_problem_t *pr, const otg_prof_t *pf)
  * same extremal profile found twice (two families meet there): the one
  * that ends closer to the target stays. Keeping the first one found
  * instead could keep a root with a residual far above rounding, which
- * every state fed back from it then inherits.
+ * every state fed back from it then inherits. Within 1e-8 s, where one
+ * of the two misses the target by more than 100 otg_dist_tol() and 1e3
+ * times more than the other, they are also one: near a double root a
+ * family's root with an arc dropped (5.8e-9 off in position, 290
+ * otg_dist_tol) otherwise stood beside the exact one as a blocked
+ * interval's lower edge. (A miss of 1.5 otg_dist_tol is a fed-back
+ * state's own: such a pair is two profiles.)
  */
 static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_prof_t *pf)
 {
 	const double T = pf->T;
 	for (int i = 0; i < s1->ncand; i++) {
-		if (fabs(s1->T[i] - T) <= 1e-11 * dmax(1.0, T)) {
-			if (prof_miss(pr, pf) < prof_miss(pr, &s1->prof[i])) {
+		const double gap = fabs(s1->T[i] - T);
+		if (gap > 1e-8 * dmax(1.0, T))
+			continue;
+		const double miss = prof_miss(pr, pf), mi = prof_miss(pr, &s1->prof[i]);
+		if (gap <= 1e-11 * dmax(1.0, T) || dmax(miss, mi) > 1e3 * dmin(miss, mi) + 100.0 * otg_dist_tol(pr)) {
+			if (miss < mi) {
 				/* same slot: the order by duration stays within 1e-11 */
 				s1->T[i] = T;
 				s1->prof[i] = *pf;
@@ -777,15 +787,30 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	/* the rest of the motion is one jerk ramp to the target (a state fed
 	 * back in the last period of a motion): taken as such when the
 	 * velocity it needs matches to 1e-9, since the 3-arc families'
-	 * arcs of -1e-11 s (the state's rounding) fail their tolerance */
+	 * arcs of -1e-11 s (the state's rounding) fail their tolerance; or
+	 * to 1e-6 of the velocities and 1e-12 of the DOF's velocity range
+	 * (a state fed back near rest keeps the error of the motion it came
+	 * from: 1.8e-14 at vmax 0.03, 3.7e-9 of its 4.8e-6; a miss of the
+	 * ramp's whole velocity change stays out) */
 	if (!pr->velocity && pr->at != pr->ab) {
 		const double J = pr->at > pr->ab ? l->jmax : -l->jmax;
 		const double dvr = (pr->at * pr->at - pr->ab * pr->ab) / (2.0 * J);
-		if (fabs(pr->vb + dvr - pr->vt) <= 1e-9 * (fabs(pr->vb) + fabs(pr->vt) + fabs(dvr)) + 1e-15 * (l->vmax - l->vmin)) {
+		const double dvm = fabs(pr->vb + dvr - pr->vt), vsum = fabs(pr->vb) + fabs(pr->vt) + fabs(dvr);
+		if (dvm <= 1e-9 * vsum + 1e-15 * (l->vmax - l->vmin) ||
+		    (dvm <= 1e-6 * vsum && dvm <= 1e-12 * (l->vmax - l->vmin))) {
 			otg_prof_start(pr, &pf);
 			const uint8_t first = pf.n;
 			otg_prof_add(&pf, (pr->at - pr->ab) / J, J);
-			if (otg_prof_valid_reaches(pr, &pf, first))
+			/* the position as well to what step 2 accepts (10
+			 * otg_dist_tol(): the fed-back state carries that), not
+			 * only to 1e-7 of the ramp's own small motion */
+			bool ok = otg_prof_valid_reaches(pr, &pf, first);
+			if (!ok && otg_prof_valid(&pf, first, l)) {
+				double pe, ve, ae, je;
+				otg_prof_at(&pf, pf.T, &pe, &ve, &ae, &je);
+				ok = fabs(pe - pr->pt) <= 10.0 * otg_dist_tol(pr);
+			}
+			if (ok)
 				cand_add(pr, s1, &pf);
 		}
 	}
