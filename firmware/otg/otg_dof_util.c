@@ -555,13 +555,15 @@ double otg_root_polish(vp_fn f, const fctx_t *c, double x, double fx, double lo,
 	return best;
 }
 
-/* otg_prof_valid() && otg_prof_reaches() in one pass (the same
- * integration, the same tests). */
-bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first)
+/* The velocity and acceleration limits over the phases from first on (a
+ * start beyond the velocity limit may still be there at the end of the
+ * first phase, moving inwards); with M, also the end position (*p_end)
+ * and the motion's size M (the scale of its rounding) from first on.
+ * Inline: otg_prof_valid() without M keeps no sum. */
+static inline bool prof_scan(const otg_prof_t *pf, uint8_t first, const otg_lim_t *l, double *p_end, double *M)
 {
-	const otg_lim_t *l = &pr->lim;
 	const double tolv = otg_vel_tol(l), tola = 2e-13 * (l->amax - l->amin);
-	double p = pf->p0, v = pf->v0, a = pf->a0, M = 0.0;
+	double p = pf->p0, v = pf->v0, a = pf->a0, m = 0.0;
 	for (uint8_t i = 0; i < pf->n; i++) {
 		const double J = pf->j[i], t = pf->t[i];
 		if (i >= first) {
@@ -573,7 +575,8 @@ bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, u
 						return false;
 				}
 			}
-			M += t * (fabs(v) + t * (0.5 * fabs(a) + t * fabs(J) / 6.0));
+			if (M)
+				m += t * (fabs(v) + t * (0.5 * fabs(a) + t * fabs(J) / 6.0));
 		}
 		const double vs = v;
 		integ_phase(t, J, &p, &v, &a);
@@ -586,40 +589,26 @@ bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, u
 				return false;
 		}
 	}
-	return fabs(p - pr->pt) <= 1e-7 * M + 1.4e-14 * (fabs(pr->pt) + fabs(pr->p0)) + 1e-300;
+	if (M) {
+		*p_end = p;
+		*M = m;
+	}
+	return true;
+}
+
+/* otg_prof_valid() && otg_prof_reaches() in one pass (the same
+ * integration, the same tests). */
+bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first)
+{
+	double p, M;
+	return prof_scan(pf, first, &pr->lim, &p, &M) &&
+	       fabs(p - pr->pt) <= 1e-7 * M + 1.4e-14 * (fabs(pr->pt) + fabs(pr->p0)) + 1e-300;
 }
 
 /* Velocity and acceleration limits over the phases after the brake. */
 bool otg_prof_valid(const otg_prof_t *pf, uint8_t first, const otg_lim_t *l)
 {
-	const double tolv = otg_vel_tol(l), tola = 2e-13 * (l->amax - l->amin);
-	double p = pf->p0, v = pf->v0, a = pf->a0;
-	for (uint8_t i = 0; i < pf->n; i++) {
-		const double J = pf->j[i], t = pf->t[i];
-		if (i >= first) {
-			if (J != 0.0) {
-				const double ts = -a / J;
-				if (ts > 0.0 && ts < t) {
-					const double ve = v - a * a / (2.0 * J);
-					if (ve > l->vmax + tolv || ve < l->vmin - tolv)
-						return false;
-				}
-			}
-		}
-		const double vs = v;
-		integ_phase(t, J, &p, &v, &a);
-		if (i >= first) {
-			/* a start beyond the velocity limit may still be there
-			 * at the end of the first phase (moving inwards) */
-			const double vhi = i == first ? dmax(l->vmax, vs) : l->vmax;
-			const double vlo = i == first ? dmin(l->vmin, vs) : l->vmin;
-			if (v > vhi + tolv || v < vlo - tolv)
-				return false;
-			if (a > l->amax + tola || a < l->amin - tola)
-				return false;
-		}
-	}
-	return true;
+	return prof_scan(pf, first, l, NULL, NULL);
 }
 
 int otg_ins_sorted(double *x, int n, double v, double lo, double hi)
