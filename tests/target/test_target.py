@@ -359,18 +359,21 @@ def test_make_target_errors():
     assert r.returncode == 0 and "no-such-gcc" in r.stdout, r.stdout + r.stderr
 
 
-def cell_rpdos(bindir: Path, out: Path) -> list[str]:
+def cell_rpdos(bindir: Path, out: Path, mp: Path | None = None) -> list[str]:
     """Runs tools/cell.sh (bus + plant + controller, lockstep, fd profile)
-    with the programs of bindir and returns the controller's RPDOs (its
-    ctrl.log's tx frames 0x201..0x27F) after checking the demo net ran
-    through."""
+    with the programs of bindir — the demo moves, or the MP net mp — and
+    returns the controller's RPDOs (its ctrl.log's tx frames 0x201..0x27F)
+    after checking the program ran through (the net: to success)."""
     env = dict(os.environ, BUILD=str(bindir.parent))
-    r = subprocess.run([str(ROOT / "tools/cell.sh"), "--moves", str(ROOT / "tools/moves/demo.moves"), "--out", str(out),
+    prog = ["--mp", str(mp)] if mp is not None else ["--moves", str(ROOT / "tools/moves/demo.moves")]
+    r = subprocess.run([str(ROOT / "tools/cell.sh"), *prog, "--out", str(out),
                         "--ctrl-arg=--rx-timeout-ms", "--ctrl-arg=5000"], env=env, capture_output=True, text=True,
                        timeout=900)
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert re.search(r"program done: \d+ moves, \d+ cycles", r.stdout), r.stdout
-    assert "TPDOs missing 0" in r.stdout, r.stdout
+    said = r.stdout + r.stderr
+    assert r.returncode == 0, said
+    done = r"MP net done: success, \d+ cycles" if mp is not None else r"program done: \d+ moves, \d+ cycles"
+    assert re.search(done, said), said
+    assert "TPDOs missing 0" in said, said
     rpdos = []
     for line in (out / "ctrl.log").read_text().splitlines():
         f = line.split()
@@ -380,26 +383,25 @@ def cell_rpdos(bindir: Path, out: Path) -> list[str]:
     return rpdos
 
 
-def test_aarch64_primo_ctrl_runs_the_demo_net_against_the_host_plant(tmp):
-    """primo-ctrl cross-built for aarch64, under qemu-aarch64-static, drives
-    the host's primo-plant over the userspace bus through the demo net
-    (tools/moves/demo.moves: joint and Cartesian moves with three abrupt
-    switches) to its end; its RPDOs equal the host build's, every one of
-    them, up to one count of a set-point where the C libraries' atan2, pow,
-    cos, ... round differently in the last place (measured: 10 of 54 600
-    RPDOs, position off by one count)."""
+def aarch64_bindir(tmp: Path, name: str) -> tuple[Path, Path]:
+    """(the host's bin folder, a folder whose primo-ctrl is the aarch64 build
+    under qemu-aarch64-static beside the host's bus, plant and primo-can)."""
     host_bin = host("primo-ctrl").parent
     for b in ("primo-bus", "primo-plant", "primo-can"):
         host(b)
-    a64_bin = tmp / "a64" / "bin"
+    a64_bin = tmp / name / "bin"
     a64_bin.mkdir(parents=True)
     for b in ("primo-bus", "primo-plant", "primo-can"):
         (a64_bin / b).symlink_to(host_bin / b)
     wrapper = a64_bin / "primo-ctrl"
     wrapper.write_text(f'#!/bin/sh\nexec qemu-aarch64-static -L {AARCH64_SYSROOT} "{a64("primo-ctrl")}" "$@"\n')
     wrapper.chmod(0o755)
-    ref = cell_rpdos(host_bin, tmp / "cell-host")
-    got = cell_rpdos(a64_bin, tmp / "cell-a64")
+    return host_bin, a64_bin
+
+
+def assert_fd_rpdos_within_one_count(ref: list[str], got: list[str], what: str) -> None:
+    """The same RPDOs (fd profile: 12 bytes), up to one count of the target
+    position or the velocity offset in at most 0.1 % of them."""
     assert len(got) == len(ref)
     differ = 0
     for x, y in zip(ref, got):
@@ -412,8 +414,22 @@ def test_aarch64_primo_ctrl_runs_the_demo_net_against_the_host_plant(tmp):
         for o in (2, 6):  # target position, velocity offset
             vx, vy = (int.from_bytes(b[o:o + 4], "little", signed=True) for b in (bx, by))
             assert abs(vx - vy) <= 1, (x, y)
-    print(f"aarch64 vs host: {len(ref)} RPDOs, {differ} differ by one count")
+    print(f"{what}: {len(ref)} RPDOs, {differ} differ by one count")
     assert differ <= len(ref) // 1000
+
+
+def test_aarch64_primo_ctrl_runs_the_demo_net_against_the_host_plant(tmp):
+    """primo-ctrl cross-built for aarch64, under qemu-aarch64-static, drives
+    the host's primo-plant over the userspace bus through the demo net
+    (tools/moves/demo.moves: joint and Cartesian moves with three abrupt
+    switches) to its end; its RPDOs equal the host build's, every one of
+    them, up to one count of a set-point where the C libraries' atan2, pow,
+    cos, ... round differently in the last place (measured: 10 of 54 600
+    RPDOs, position off by one count)."""
+    host_bin, a64_bin = aarch64_bindir(tmp, "a64")
+    ref = cell_rpdos(host_bin, tmp / "cell-host")
+    got = cell_rpdos(a64_bin, tmp / "cell-a64")
+    assert_fd_rpdos_within_one_count(ref, got, "aarch64 vs host")
 
 
 def bus_rpdos(out: Path) -> list[str]:
@@ -815,25 +831,6 @@ def test_no_heap_in_fw_vectors_link():
     assert r.stdout.count(": ok (") == len(files)
 
 
-def cell_mp_rpdos(bindir: Path, out: Path, mp: Path) -> list[str]:
-    """tools/cell.sh --mp with the programs of bindir: checks that the net
-    ended in success and returns the controller's RPDOs (as cell_rpdos)."""
-    env = dict(os.environ, BUILD=str(bindir.parent))
-    r = subprocess.run([str(ROOT / "tools/cell.sh"), "--mp", str(mp), "--out", str(out),
-                        "--ctrl-arg=--rx-timeout-ms", "--ctrl-arg=5000"], env=env, capture_output=True, text=True,
-                       timeout=900)
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert re.search(r"MP net done: success, \d+ cycles", r.stdout + r.stderr), r.stdout + r.stderr
-    assert "TPDOs missing 0" in r.stdout + r.stderr, r.stdout + r.stderr
-    rpdos = []
-    for line in (out / "ctrl.log").read_text().splitlines():
-        f = line.split()
-        if len(f) == 3 and f[1] == "tx" and re.match(r"2[0-7][0-9A-F]#", f[2]) and f[2][:3] != "200":
-            rpdos.append(f[2])
-    assert len(rpdos) > 1000
-    return rpdos
-
-
 def test_aarch64_primo_ctrl_runs_the_mp_net_against_the_host_plant(tmp):
     """primo-ctrl cross-built for aarch64, under qemu-aarch64-static, runs
     the demo MP net (tools/mp/three_switches.mp: force control, a new task
@@ -841,29 +838,7 @@ def test_aarch64_primo_ctrl_runs_the_mp_net_against_the_host_plant(tmp):
     equal the host build's, up to one count of a set-point in at most 0.1 %
     of them (measured: all 106 588 equal)."""
     mp = ROOT / "tools/mp/three_switches.mp"
-    host_bin = host("primo-ctrl").parent
-    for b in ("primo-bus", "primo-plant", "primo-can"):
-        host(b)
-    a64_bin = tmp / "a64mp" / "bin"
-    a64_bin.mkdir(parents=True)
-    for b in ("primo-bus", "primo-plant", "primo-can"):
-        (a64_bin / b).symlink_to(host_bin / b)
-    wrapper = a64_bin / "primo-ctrl"
-    wrapper.write_text(f'#!/bin/sh\nexec qemu-aarch64-static -L {AARCH64_SYSROOT} "{a64("primo-ctrl")}" "$@"\n')
-    wrapper.chmod(0o755)
-    ref = cell_mp_rpdos(host_bin, tmp / "cell-mp-host", mp)
-    got = cell_mp_rpdos(a64_bin, tmp / "cell-mp-a64", mp)
-    assert len(got) == len(ref)
-    differ = 0
-    for x, y in zip(ref, got):
-        if x == y:
-            continue
-        differ += 1
-        idx, idy = x.split("#")[0], y.split("#")[0]
-        bx, by = bytes.fromhex(x.split("##")[1][1:]), bytes.fromhex(y.split("##")[1][1:])
-        assert idx == idy and len(bx) == len(by) == 12 and bx[:2] == by[:2] and bx[10:] == by[10:], (x, y)
-        for o in (2, 6):  # target position, velocity offset
-            vx, vy = (int.from_bytes(b[o:o + 4], "little", signed=True) for b in (bx, by))
-            assert abs(vx - vy) <= 1, (x, y)
-    print(f"aarch64 vs host, MP net: {len(ref)} RPDOs, {differ} differ by one count")
-    assert differ <= len(ref) // 1000
+    host_bin, a64_bin = aarch64_bindir(tmp, "a64mp")
+    ref = cell_rpdos(host_bin, tmp / "cell-mp-host", mp)
+    got = cell_rpdos(a64_bin, tmp / "cell-mp-a64", mp)
+    assert_fd_rpdos_within_one_count(ref, got, "aarch64 vs host, MP net")
