@@ -269,22 +269,24 @@ static bool arc3_accept(const fctx_t *c, double x, otg_step1_t *s1)
 	return arc3_make(c, x, &r) && arc3_accept_rf(c, &r, arc3_f(c, &r), s1);
 }
 
-/* arc3_try() of a root x whose profile r0 (arc3_make(c0, x)) and its
- * residual f0 are known. */
-static void arc3_try_r(const fctx_t *c0, double x, const arc3_t *r0, double f0, otg_step1_t *s1)
+/* The root x with its peak snapped to a ramp (c.vm1 = 1), accepted when
+ * it meets the target as well. */
+static bool arc3_try_snapped(const fctx_t *c0, double x, otg_step1_t *s1)
 {
-	if (!r0->snappable) {
-		/* (snapping changes nothing: the same profile both ways) */
-		(void)arc3_accept_rf(c0, r0, f0, s1);
-		return;
-	}
 	fctx_t cs = *c0;
 	cs.vm1 = 1.0;
 	bool ok = true;
 	const double f = f_arc3(&cs, x, &ok);
-	if (ok && fabs(f) <= c0->ftol * 1e3 && arc3_accept(&cs, x, s1))
-		return;
-	(void)arc3_accept_rf(c0, r0, f0, s1);
+	return ok && fabs(f) <= c0->ftol * 1e3 && arc3_accept(&cs, x, s1);
+}
+
+/* arc3_try() of a root x whose profile r0 (arc3_make(c0, x)) and its
+ * residual f0 are known. */
+static void arc3_try_r(const fctx_t *c0, double x, const arc3_t *r0, double f0, otg_step1_t *s1)
+{
+	/* (not snappable: snapping changes nothing, the same profile both ways) */
+	if (!r0->snappable || !arc3_try_snapped(c0, x, s1))
+		(void)arc3_accept_rf(c0, r0, f0, s1);
 }
 
 static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
@@ -296,18 +298,9 @@ static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
 	 * drops: a fed-back state one period before the end), the root as
 	 * it is */
 	arc3_t r;
-	if (arc3_make(c0, x, &r) && !r.snappable) {
-		/* (snapping changes nothing: the same profile both ways) */
+	const bool plain = arc3_make(c0, x, &r) && !r.snappable; /* snapping changes nothing */
+	if (plain || !arc3_try_snapped(c0, x, s1))
 		(void)arc3_accept(c0, x, s1);
-		return;
-	}
-	fctx_t cs = *c0;
-	cs.vm1 = 1.0;
-	bool ok = true;
-	const double f = f_arc3(&cs, x, &ok);
-	if (ok && fabs(f) <= c0->ftol * 1e3 && arc3_accept(&cs, x, s1))
-		return;
-	(void)arc3_accept(c0, x, s1);
 }
 
 /* Parameter breakpoints of a 3-arc family: where a1 meets 0, a0, a2 or
