@@ -16,7 +16,9 @@
 # the workpiece and follows it), checked and plotted by primo_tools.mpdemo
 # into $BUILD/demo/: three_switches/, conveyor/ (the runs), summary.md,
 # summary.csv, NAME-task.png, NAME-joint.png, NAME-force.png, NAME-path.png,
-# NAME-switches.png (each switch up close). MP_CELL_TIMEOUT_S (default 120)
+# NAME-switches.png (each switch up close), NAME-events.csv (the switch
+# instants) and NAME-bus.png (primo plot of the run's ctrl.log with those
+# instants, as a user draws a log). MP_CELL_TIMEOUT_S (default 120)
 # bounds each MP cell's wall-clock time.
 #
 # SWITCHING=naive (make demo SWITCHING=naive): the MP nets run twice, with
@@ -159,6 +161,21 @@ if [ ${#naive_runs[@]} -gt 0 ]; then
 fi
 if [ ${#mp_runs[@]} -gt 0 ]; then
 	"$PY" -m primo_tools.mpdemo --out "$out" "${expect[@]}" "${mp_runs[@]}" || rc=1
+	# the bus as an engineer's tool draws it: primo plot of each run's ctrl.log
+	# (set-points and actuals per axis, NMT/402 states, EMCY) with the switch
+	# instants mpdemo wrote (NAME-events.csv), side by side
+	plot_pids=()
+	for run in "${mp_runs[@]}"; do
+		name=$(basename "$run")
+		.venv/bin/primo plot "$run/ctrl.log" -o "$out/$name-bus.png" --events "$out/$name-events.csv" \
+			>"$out/$name-bus.txt" 2>&1 &
+		plot_pids+=("$!")
+	done
+	for k in "${!plot_pids[@]}"; do
+		name=$(basename "${mp_runs[$k]}")
+		wait "${plot_pids[$k]}" || { echo "demo: primo plot of $name failed:"; rc=1; }
+		cat "$out/$name-bus.txt"
+	done
 fi
 if [ -n "$naive_pid" ]; then
 	st=0
@@ -175,6 +192,7 @@ if [ "$naive" = 0 ]; then
 fi
 if [ ${#mp_runs[@]} -gt 0 ]; then
 	echo "demo: MP nets in $out/: ${mp_runs[*]##*/} (runs), summary.md, summary.csv, *-task.png, *-joint.png,"
-	echo "      *-force.png, *-path.png, *-switches.png${naive_runs:+; naive switching in $out/naive/ (*-switches.png: both at the switches)}"
+	echo "      *-force.png, *-path.png, *-switches.png, *-bus.png (primo plot of the run's ctrl.log with"
+	echo "      *-events.csv)${naive_runs:+; naive switching in $out/naive/ (*-switches.png: both at the switches)}"
 fi
 exit $rc

@@ -3,6 +3,7 @@
 primo_tools.mpdemo and primo_tools.demo holds; the checks fail when the run is
 bad; cell.sh refuses bad arguments."""
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -34,6 +35,12 @@ def test_demo_passes_its_checks(tmp_path):
         for kind in ("task", "joint", "force", "path", "switches"):
             assert (demo / f"{net}-{kind}.png").stat().st_size > 10000, (net, kind)
         assert (demo / net / "trace.csv").stat().st_size > 100000
+        # primo plot drew the run's ctrl.log with the switch instants mpdemo wrote
+        assert (demo / f"{net}-bus.png").stat().st_size > 10000, net
+        n_events = len((demo / f"{net}-events.csv").read_text().splitlines()) - 1
+        assert n_events >= 1, net
+        assert re.search(rf"primo plot: \d+ frames, drives 1, 2, 3, 4, 5, 6, \d+ EMCY, {n_events} MP switches -> "
+                         rf"\S+/{net}-bus\.png", out), out
     summary = (demo / "summary.md").read_text()
     for kind in ("ctrl", "new_frame", "to_joint", "to_task"):
         assert f"| {kind} |" in summary, kind

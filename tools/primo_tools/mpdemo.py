@@ -43,7 +43,9 @@ NAME-task.png, NAME-joint.png (position, velocity, acceleration, jerk with the
 switch instants and the controllers shaded), NAME-force.png, NAME-path.png and
 NAME-switches.png (each switch up close), over which a naive run of the same
 name beside the normal one (RUN_DIR/../naive/NAME, or the other way round) is
-drawn dashed. Exit status: 0 when every check holds, 1 when one fails, 2 for
+drawn dashed; and NAME-events.csv, the switch instants in the controller's
+time base (the trace's t_s, which its ctrl.log shares) for
+``primo plot RUN_DIR/ctrl.log --events NAME-events.csv``. Exit status: 0 when every check holds, 1 when one fails, 2 for
 bad input.
 """
 
@@ -553,7 +555,22 @@ def write_summary(out: Path, runs: list[MpRun], items_by_run: dict[str, list[Ite
     with open(p_csv, "w", newline="") as f:
         csv.writer(f).writerows(csv_rows)
     print("\n".join(text))
-    return [p_md, p_csv]
+    return [p_md, p_csv] + write_events(out, runs, items_by_run)
+
+
+def write_events(out: Path, runs: list[MpRun], items_by_run: dict[str, list[Item]]) -> list[Path]:
+    """NAME-events.csv per run (t, label, kind: primo plot --events): every
+    switch, at its trace time, labelled with the MPs it went between."""
+    files = []
+    for run in runs:
+        rows = [["t", "label", "kind"]]
+        rows += [[f"{it.t:.6f}", f"{it.frm} -> {it.to}" if it.frm != it.to else it.to, it.kind]
+                 for it in items_by_run[run.name] if it.what == "switch"]
+        p = out / f"{run.name}-events.csv"
+        with open(p, "w", newline="") as f:
+            csv.writer(f).writerows(rows)
+        files.append(p)
+    return files
 
 
 # ---------- plots ----------
