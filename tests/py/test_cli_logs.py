@@ -155,6 +155,32 @@ def test_cantools_decodes_the_log_as_the_monitor_shows_it(motion_log, tmp_path, 
             assert a == pytest.approx(b, rel=1e-8, abs=1e-12), (hex(id_m), vm, vc)
 
 
+def test_monitor_follows_the_pdo_layout_the_bus_shows(tmp_path):
+    """The PDO layout follows what SDO transfers on the bus show: a master's
+    confirmed downloads to 0x1A00 (node 1's TPDO1 gains the mode of
+    operation) and an upload's answer (node 2's TPDO1 holds one object);
+    a 25-byte PDO in its 32-byte CAN FD frame is no length mismatch."""
+    log = tmp_path / "remap.log"
+    log.write_text("\n".join([
+        "(0.000100) can0 601#2F001A0000000000", "(0.000200) can0 581#60001A0000000000",
+        "(0.000300) can0 601#23001A0308006160", "(0.000400) can0 581#60001A0300000000",
+        "(0.000500) can0 601#2F001A0003000000", "(0.000600) can0 581#60001A0000000000",
+        "(0.001000) can0 181#50020000000008",
+        "(0.002000) can0 602#40001A0000000000", "(0.002100) can0 582#4F001A0001000000",
+        "(0.003000) can0 182#5002",
+    ]) + "\n")
+    _, out, _ = primo("monitor", "--input", log, "--show", "pdo,sdo", "--interval", "0", check=0)
+    lines = out.splitlines()
+    assert sum("(the PDO layout follows)" in ln for ln in lines) == 4, out
+    tp1 = [ln for ln in lines if " TPDO1 181 node 1: " in ln]
+    assert tp1 and re.search(r"Position actual value=0 rad; [^;=]+=8 \[", tp1[0]), tp1
+    tp2 = [ln for ln in lines if " TPDO1 182 node 2: " in ln]
+    assert tp2 and tp2[0].endswith("Statusword=592 [0x0250 SWITCH ON DISABLED]"), tp2
+    assert "mapping says" not in out, out
+    from primo_tools.cli.decode import fd_frame_length
+    assert [fd_frame_length(n) for n in (0, 8, 9, 12, 13, 25, 33, 64)] == [0, 8, 12, 12, 16, 32, 48, 64]
+
+
 def test_dbc_bad_input(tmp_path):
     assert_one_line_error(*primo("dbc", tmp_path / "x.txt", "--from-eds"), ".dbc or .kcd", status=2)
     assert_one_line_error(*primo("dbc", tmp_path / "x.dbc", "--from-eds", "--eds",

@@ -235,12 +235,46 @@ class Layout:
     pdos: dict = field(default_factory=dict)   # cob_id -> Pdo
     ods: dict = field(default_factory=dict)    # node -> ObjectDictionary
     source: dict = field(default_factory=dict)  # node -> "sdo" / "eds"
+    getters: dict = field(default_factory=dict)  # node -> the getter its PDOs came from
+    written: dict = field(default_factory=dict)  # node -> {(index, sub): value} seen on the bus
 
-    def add(self, node: int, od, pdos: list[Pdo], source: str) -> None:
+    def add(self, node: int, od, pdos: list[Pdo], source: str, getter=None) -> None:
         self.ods[node] = od
         self.source[node] = source
+        if getter is not None:
+            self.getters[node] = getter
         for p in pdos:
             self.pdos[p.cob_id] = p
+
+    def pdo_param_seen(self, node: int, index: int, sub: int, value: int) -> bool:
+        """A PDO communication or mapping parameter (0x1400..0x1BFF) whose
+        value an SDO transfer on the bus showed: a confirmed download (the
+        master configuring the node) or an upload's answer (the master
+        reading it back). The node's PDOs are built anew from what was seen
+        over what they came from (the EDS or the node). False when the node
+        or the object is not one the layout knows, or nothing changed."""
+        if not 0x1400 <= index <= 0x1BFF or node not in self.ods or node not in self.getters:
+            return False
+        w = self.written.setdefault(node, {})
+        if w.get((index, sub)) == value:
+            return False
+        w[(index, sub)] = value
+        base = self.getters[node]
+
+        def get(i, s):
+            if (i, s) in w:
+                return w[(i, s)]
+            try:
+                return base(i, s)
+            except LookupError:
+                raise
+            except Exception:  # e.g. a node no longer asked over SDO
+                raise LookupError((i, s)) from None
+        for cob in [c for c, p in self.pdos.items() if p.node == node]:
+            del self.pdos[cob]
+        for p in node_pdos(node, self.ods[node], get):
+            self.pdos[p.cob_id] = p
+        return True
 
 
 def format_number(v: float) -> str:
@@ -268,6 +302,16 @@ def format_fields(pdo: Pdo, data: bytes, raws: Optional[list] = None) -> str:
         elif f.index == 0x603F and raw:
             s += f" [{texts.emcy_text(int(raw))}]"
         parts.append(s)
-    if len(data) != pdo.length:
+    if len(data) != pdo.length and len(data) != fd_frame_length(pdo.length):
         parts.append(f"(length {len(data)}, mapping says {pdo.length})")
     return "; ".join(parts)
+
+
+#: the data lengths a CAN FD frame can have (DLC 0..15)
+FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
+
+
+def fd_frame_length(n: int) -> int:
+    """The length of the CAN FD frame that carries n bytes (the rest padding):
+    a 25-byte PDO goes in a 32-byte frame."""
+    return next((k for k in FD_LENGTHS if k >= n), n)

@@ -278,6 +278,7 @@ class Traffic:
             self.sdo_pending[n] = ("write", index, sub)
             if d[0] & 0x02:
                 size = 4 - ((d[0] >> 2) & 3) if d[0] & 0x01 else 4
+                self.sdo_pending[n] = ("write", index, sub, int.from_bytes(d[4:4 + size], "little"))
                 return f"write {self._objname(n, index, sub)} = {self._value(n, index, sub, d[4:4 + size])}"
             return (f"write {self._objname(n, index, sub)} segmented"
                     + (f", {int.from_bytes(d[4:8], 'little')} bytes" if d[0] & 1 else ""))
@@ -305,11 +306,18 @@ class Traffic:
         if scs == 2:
             if d[0] & 0x02:
                 size = 4 - ((d[0] >> 2) & 3) if d[0] & 0x01 else 4
-                return f"{self._objname(n, index, sub)} = {self._value(n, index, sub, d[4:4 + size])}"
+                said = f"{self._objname(n, index, sub)} = {self._value(n, index, sub, d[4:4 + size])}"
+                if self.layout.pdo_param_seen(n, index, sub, int.from_bytes(d[4:4 + size], "little")):
+                    said += " (the PDO layout follows)"
+                return said
             self.sdo_buf[n] = bytearray()
             return (f"{self._objname(n, index, sub)} segmented"
                     + (f", {int.from_bytes(d[4:8], 'little')} bytes" if d[0] & 1 else ""))
         if scs == 3:
+            pend = self.sdo_pending.get(n)
+            if pend and len(pend) == 4 and pend[1:3] == (index, sub) and \
+                    self.layout.pdo_param_seen(n, index, sub, pend[3]):
+                return f"{self._objname(n, index, sub)} written (the PDO layout follows)"
             return f"{self._objname(n, index, sub)} written"
         if scs == 0:
             size = 7 - ((d[0] >> 1) & 7)
@@ -348,12 +356,14 @@ def build_layout(ns, net=None) -> Layout:
             net.add_node(rn)
             try:
                 rn.sdo.upload(0x1000, 0)
-                pdos = node_pdos(n, od, sdo_getter(rn, od))
-                lay.add(n, od, pdos, "sdo")
+                get = sdo_getter(rn, od)
+                pdos = node_pdos(n, od, get)
+                lay.add(n, od, pdos, "sdo", get)
             except SdoCommunicationError:
                 pdos = None
         if pdos is None:
-            lay.add(n, od, node_pdos(n, od, eds_getter(od)), "eds")
+            get = eds_getter(od)
+            lay.add(n, od, node_pdos(n, od, get), "eds", get)
     return lay
 
 
