@@ -14,8 +14,11 @@
  * classic frame from the channel is written as a frame line; CAN FD and
  * error frames cannot be carried by SLCAN and are counted as such. A frame
  * that could not be passed on is reported on stderr with its text, so none
- * is lost silently. Ends when the serial side closes (status 0), on SIGINT /
- * SIGTERM (0), or when the channel fails (1); prints its counts at the end.
+ * is lost silently. Ends when the serial side closes (status 0: seen as
+ * the end of its data, or as a write that finds no reader — the frames
+ * then on their way to it are reported and counted apart, "for the closed
+ * serial side"), on SIGINT / SIGTERM (0), or when the channel fails or a
+ * frame was lost while both sides were up (1); prints its counts at the end.
  * Exit status 2: bad arguments.
  */
 #include <errno.h>
@@ -52,6 +55,7 @@ static volatile sig_atomic_t stop_requested;
 
 typedef struct stats {
 	uint64_t to_bus, to_serial, lost_to_bus, lost_to_serial, bad_lines, rejected, not_carried;
+	uint64_t after_close; /* frames for the serial side once it had closed (EPIPE, ECONNRESET) */
 } stats_t;
 
 static int usage(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
@@ -198,7 +202,10 @@ static void serial_line(hal_can_chan_t *ch, const char *line, size_t len, stats_
 	s->to_bus++;
 }
 
-/* Frames from the channel to the serial side; 0, or -1 when the channel failed. */
+/* Frames from the channel to the serial side; 0, 1 when the serial side
+ * has closed (a write finds no reader: the device ended, each frame that
+ * finds it so is reported and counted apart), or -1 when the channel or
+ * the write failed. */
 static int channel_to_serial(hal_can_chan_t *ch, int sfd, stats_t *s)
 {
 	for (int k = 0; k < 256; k++) {
@@ -225,6 +232,11 @@ static int channel_to_serial(hal_can_chan_t *ch, int sfd, stats_t *s)
 		if (write_all(sfd, line, (size_t)n) != 0) {
 			char text[64];
 			frame_text(&f, text, sizeof text);
+			if (errno == EPIPE || errno == ECONNRESET) {
+				s->after_close++;
+				fprintf(stderr, "primo-slcan: frame %s not written: the serial side has closed\n", text);
+				return 1;
+			}
 			s->lost_to_serial++;
 			fprintf(stderr, "primo-slcan: frame %s not written to the serial side: %s\n", text,
 				strerror(errno));
@@ -304,7 +316,12 @@ int main(int argc, char **argv)
 			status = 1;
 			break;
 		}
-		if (channel_to_serial(&ch, sfd, &s) != 0) {
+		const int cs = channel_to_serial(&ch, sfd, &s);
+		if (cs > 0) {
+			why = "serial side closed";
+			break;
+		}
+		if (cs < 0) {
 			why = "channel failed";
 			status = 1;
 			break;
@@ -344,13 +361,15 @@ int main(int argc, char **argv)
 			}
 		}
 	}
-	if (status == 0) {
+	if (status == 0 && s.after_close == 0) {
 		(void)channel_to_serial(&ch, sfd, &s); /* what came in meanwhile */
 	}
 	fprintf(stderr,
 		"primo-slcan: %s; serial->bus %" PRIu64 ", bus->serial %" PRIu64 ", lost %" PRIu64 " / %" PRIu64
-		", malformed %" PRIu64 ", rejected %" PRIu64 ", not carried (FD/error) %" PRIu64 "\n",
-		why, s.to_bus, s.to_serial, s.lost_to_bus, s.lost_to_serial, s.bad_lines, s.rejected, s.not_carried);
+		", malformed %" PRIu64 ", rejected %" PRIu64 ", not carried (FD/error) %" PRIu64
+		", for the closed serial side %" PRIu64 "\n",
+		why, s.to_bus, s.to_serial, s.lost_to_bus, s.lost_to_serial, s.bad_lines, s.rejected, s.not_carried,
+		s.after_close);
 	close(sfd);
 	hal_can_close(&ch);
 	return (status != 0 || s.lost_to_bus != 0 || s.lost_to_serial != 0) ? 1 : 0;

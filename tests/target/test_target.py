@@ -326,6 +326,42 @@ def test_slcan_frames_cross_both_ways(cell):
            "not carried (FD/error) 1" in blog, blog
 
 
+def test_slcan_bridge_ends_when_the_serial_side_stops_reading(cell):
+    """A device that ends while frames are on their way to it (the M7's
+    program done, qemu gone): the write finds no reader (EPIPE); the bridge
+    reports that frame and counts it apart, and ends as on the serial
+    side's end of data (status 0, nothing lost while both sides were up)."""
+    import can
+    import socket as so
+
+    cell.start("bus", [host("primo-bus"), "--socket", cell.bus_sock])
+    cell.wait_for(lambda: os.path.exists(cell.bus_sock), "the bus socket")
+    srv = so.socket(so.AF_UNIX, so.SOCK_STREAM)
+    srv.bind(cell.uart_sock)
+    srv.listen(1)
+    srv.settimeout(30)
+    cell.start("bridge", [host("primo-slcan"), "--serial", cell.uart_sock, "--can", f"simbus:{cell.bus_sock}"])
+    conn, _ = srv.accept()
+    try:
+        conn.settimeout(10)
+        opened = b""
+        while not opened.endswith(b"O\r"):
+            opened += conn.recv(64)
+        assert opened == b"C\rS8\rO\r"
+        conn.shutdown(so.SHUT_RD)  # the device reads no more; its side stays open
+        with can.Bus(interface="primo", channel=cell.bus_sock, receive_own_messages=False) as bus:
+            time.sleep(0.2)
+            bus.send(can.Message(arbitration_id=0x181, is_extended_id=False, data=b"\x31\x02"))
+            assert cell.procs["bridge"].wait(20) == 0, cell.log("bridge")
+    finally:
+        conn.close()
+        srv.close()
+    blog = cell.log("bridge")
+    assert "primo-slcan: frame 181#3102 not written: the serial side has closed" in blog, blog
+    assert "serial side closed; serial->bus 0, bus->serial 0, lost 0 / 0, " in blog, blog
+    assert blog.rstrip().endswith("for the closed serial side 1"), blog
+
+
 def test_slcan_bridge_cli(tmp):
     r = run([host("primo-slcan")])
     assert r.returncode == 2 and "--serial and --can are required" in r.stderr
