@@ -46,6 +46,12 @@ void cm_console_puts(const char *s);
 /* Writes n bytes to the host console. */
 void cm_console_write(const void *buf, size_t n);
 
+/* Writes x in decimal to buf (1..10 characters, no NUL); returns how many. */
+size_t cm_fmt_u32(char *buf, uint32_t x);
+
+/* Writes label, then x in decimal, to the host console. */
+void cm_console_u32(const char *label, uint32_t x);
+
 /* Opens a host file: mode "rb" or "wb". Returns a handle >= 0 or -1. */
 int cm_host_open(const char *path, const char *mode);
 

@@ -51,6 +51,29 @@ void cm_console_write(const void *buf, size_t n)
 	}
 }
 
+size_t cm_fmt_u32(char *buf, uint32_t x)
+{
+	char tmp[10];
+	size_t k = 0;
+	do {
+		tmp[k++] = (char)('0' + x % 10u);
+		x /= 10u;
+	} while (x != 0 && k < sizeof tmp);
+	size_t n = 0;
+	while (k > 0) {
+		buf[n++] = tmp[--k];
+	}
+	return n;
+}
+
+void cm_console_u32(const char *label, uint32_t x)
+{
+	char d[11];
+	d[cm_fmt_u32(d, x)] = '\0';
+	cm_console_puts(label);
+	cm_console_puts(d);
+}
+
 static size_t cm_strlen(const char *s)
 {
 	size_t n = 0;

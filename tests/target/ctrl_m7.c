@@ -59,26 +59,6 @@ static void say(const char *s)
 	cm_console_puts(s);
 }
 
-static void say_u32(const char *label, uint32_t x)
-{
-	char buf[64];
-	size_t n = 0;
-	for (const char *s = label; *s != '\0' && n < 40u; s++) {
-		buf[n++] = *s;
-	}
-	char tmp[10];
-	size_t k = 0;
-	do {
-		tmp[k++] = (char)('0' + x % 10u);
-		x /= 10u;
-	} while (x != 0 && k < sizeof tmp);
-	while (k > 0) {
-		buf[n++] = tmp[--k];
-	}
-	buf[n] = '\0';
-	say(buf);
-}
-
 static bool to_co(const hal_can_frame_t *h, co_frame_t *c)
 {
 	if (h->len > CO_FRAME_MAX_DLEN) {
@@ -102,7 +82,7 @@ static int send_all(const co_txq_t *tx)
 		memcpy(h.data, tx->f[i].data, h.len);
 		const int rc = cm_can_send(&g_can, &h);
 		if (rc != 0) {
-			say_u32("ctrl_m7: send failed, id ", h.id);
+			cm_console_u32("ctrl_m7: send failed, id ", h.id);
 			say("\n");
 			return rc;
 		}
@@ -184,8 +164,8 @@ static int net_targets_ok(const mp_net_t *net, const app_cfg_t *cfg)
 				}
 				say("ctrl_m7: MP '");
 				say(p->name);
-				say_u32("' (line ", p->line);
-				say_u32("): q", (uint32_t)i + 1u);
+				cm_console_u32("' (line ", p->line);
+				cm_console_u32("): q", (uint32_t)i + 1u);
 				say(" target outside its limits\n");
 				return -1;
 			}
@@ -260,7 +240,7 @@ static int load(void)
 	}
 	app_parse_err_t pe;
 	if (kin_model_init(&g_km) != 0 || app_moves_parse(g_moves, (size_t)n, &g_prog, &pe) != 0) {
-		say_u32("ctrl_m7: moves file: error in line ", pe.line);
+		cm_console_u32("ctrl_m7: moves file: error in line ", pe.line);
 		say("\n");
 		return -1;
 	}
@@ -377,24 +357,24 @@ int main(void)
 			}
 		}
 	}
-	say_u32(", cycles ", cycles);
-	say_u32(", incomplete cycles ", missing_waits);
-	say_u32(", CAN rx ", g_can.rx_frames);
-	say_u32(" tx ", g_can.tx_frames);
-	say_u32(" errors ", g_can.rx_errors + g_can.tx_errors);
-	say_u32(", stack used ", (uint32_t)(cm_stack_size() - cm_stack_unused()));
+	cm_console_u32(", cycles ", cycles);
+	cm_console_u32(", incomplete cycles ", missing_waits);
+	cm_console_u32(", CAN rx ", g_can.rx_frames);
+	cm_console_u32(" tx ", g_can.tx_frames);
+	cm_console_u32(" errors ", g_can.rx_errors + g_can.tx_errors);
+	cm_console_u32(", stack used ", (uint32_t)(cm_stack_size() - cm_stack_unused()));
 	say("\n");
-	say_u32("ctrl_m7: worst cycle ticks ", worst);
-	say_u32(" (cycle ", worst_cycle);
-	say_u32("), mean ", cycles > 0 ? (uint32_t)(work_sum / cycles) : 0u);
-	say_u32(", calibration insns ", 2u * CALIB_ITERS);
-	say_u32(" ticks ", calib);
+	cm_console_u32("ctrl_m7: worst cycle ticks ", worst);
+	cm_console_u32(" (cycle ", worst_cycle);
+	cm_console_u32("), mean ", cycles > 0 ? (uint32_t)(work_sum / cycles) : 0u);
+	cm_console_u32(", calibration insns ", 2u * CALIB_ITERS);
+	cm_console_u32(" ticks ", calib);
 	say("\n");
 #ifdef CM7_MP_NET
 	say("ctrl_m7: start and switch cycles (MP or controller) ");
-	say_u32("", switches);
-	say_u32(", worst cycle without one ticks ", worst_steady);
-	say_u32(" (cycle ", worst_steady_cycle);
+	cm_console_u32("", switches);
+	cm_console_u32(", worst cycle without one ticks ", worst_steady);
+	cm_console_u32(" (cycle ", worst_steady_cycle);
 	say(")\n");
 #else
 	(void)switches;

@@ -21,26 +21,6 @@
 
 static otg_traj_t traj;
 
-static void put_u32(const char *label, uint32_t x)
-{
-	char buf[64];
-	size_t n = 0;
-	for (const char *s = label; *s != '\0' && n < 40u; s++) {
-		buf[n++] = *s;
-	}
-	char tmp[10];
-	size_t k = 0;
-	do {
-		tmp[k++] = (char)('0' + x % 10u);
-		x /= 10u;
-	} while (x != 0 && k < sizeof tmp);
-	while (k > 0) {
-		buf[n++] = tmp[--k];
-	}
-	buf[n] = '\0';
-	cm_console_puts(buf);
-}
-
 int main(void)
 {
 	static const double vmax[AXES] = { 2.0, 2.0, 2.5, 4.0, 4.0, 5.0 };
@@ -86,12 +66,12 @@ int main(void)
 		cycles++;
 		done = switched && traj.duration_s <= DT_S;
 	}
-	put_u32("primo-fw: cycles ", cycles);
-	put_u32(" errors ", (uint32_t)errors);
-	put_u32(" worst cycle ticks ", worst);
-	put_u32(" calibration insns ", 2u * CALIB_ITERS);
-	put_u32(" ticks ", calib);
-	put_u32(" stack used ", (uint32_t)(cm_stack_size() - cm_stack_unused()));
+	cm_console_u32("primo-fw: cycles ", cycles);
+	cm_console_u32(" errors ", (uint32_t)errors);
+	cm_console_u32(" worst cycle ticks ", worst);
+	cm_console_u32(" calibration insns ", 2u * CALIB_ITERS);
+	cm_console_u32(" ticks ", calib);
+	cm_console_u32(" stack used ", (uint32_t)(cm_stack_size() - cm_stack_unused()));
 	cm_console_puts("\n");
 	return (done && errors == 0) ? 0 : 1;
 }

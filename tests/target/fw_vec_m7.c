@@ -16,19 +16,6 @@
 #define CMDLINE_MAX 256u
 #define MAX_WORDS 4
 
-static void put_dec(char *buf, size_t *n, uint32_t x)
-{
-	char tmp[10];
-	size_t k = 0;
-	do {
-		tmp[k++] = (char)('0' + x % 10u);
-		x /= 10u;
-	} while (x != 0 && k < sizeof tmp);
-	while (k > 0) {
-		buf[(*n)++] = tmp[--k];
-	}
-}
-
 static void put_str(char *buf, size_t *n, const char *s)
 {
 	for (; *s != '\0' && *n < 100u; s++) {
@@ -119,13 +106,13 @@ int main(void)
 	char line[160];
 	size_t n = 0;
 	put_str(line, &n, "fw_vectors: kin ");
-	put_dec(line, &n, out.cases[FW_VEC_KIN]);
+	n += cm_fmt_u32(line + n, out.cases[FW_VEC_KIN]);
 	put_str(line, &n, ", mp ");
-	put_dec(line, &n, out.cases[FW_VEC_MP]);
+	n += cm_fmt_u32(line + n, out.cases[FW_VEC_MP]);
 	put_str(line, &n, ", co ");
-	put_dec(line, &n, out.cases[FW_VEC_CO]);
+	n += cm_fmt_u32(line + n, out.cases[FW_VEC_CO]);
 	put_str(line, &n, " cases; stack used ");
-	put_dec(line, &n, (uint32_t)(cm_stack_size() - cm_stack_unused()));
+	n += cm_fmt_u32(line + n, (uint32_t)(cm_stack_size() - cm_stack_unused()));
 	put_str(line, &n, " bytes\n");
 	line[n] = '\0';
 	cm_console_puts(line);

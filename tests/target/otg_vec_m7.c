@@ -20,19 +20,6 @@
 
 static otg_traj_t traj; /* static: keeps the stack figure the OTG's own */
 
-static void put_dec(char *buf, size_t *n, uint32_t x)
-{
-	char tmp[10];
-	size_t k = 0;
-	do {
-		tmp[k++] = (char)('0' + x % 10u);
-		x /= 10u;
-	} while (x != 0 && k < sizeof tmp);
-	while (k > 0) {
-		buf[(*n)++] = tmp[--k];
-	}
-}
-
 static void say(const char *a, uint32_t x, const char *b, uint32_t y, const char *c)
 {
 	char line[160];
@@ -44,7 +31,7 @@ static void say(const char *a, uint32_t x, const char *b, uint32_t y, const char
 			line[n++] = *s;
 		}
 		if (i < 2u) {
-			put_dec(line, &n, nums[i]);
+			n += cm_fmt_u32(line + n, nums[i]);
 		}
 	}
 	line[n] = '\0';
