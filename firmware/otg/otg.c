@@ -850,6 +850,12 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 	const uint8_t n = in->ndof;
 	traj_clear(out, n);
 	double lower = in->min_duration_s;
+	/* one selected DOF and no min_duration: nothing to synchronize, the
+	 * answer is its time-optimal profile (step 1's minimum alone) */
+	int nsel = 0;
+	for (int i = 0; i < n; i++)
+		nsel += in->selected[i] ? 1 : 0;
+	const bool min_only = nsel == 1 && !(in->min_duration_s > 0.0);
 	for (int i = 0; i < n; i++) {
 		if (!in->selected[i])
 			continue;
@@ -874,7 +880,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 			tlow += fabs(pr->pt - pr->pb) / dmax_(pr->lim.vmax, -pr->lim.vmin);
 		if (!(tlow <= tmax))
 			return PRIMO_EINFEASIBLE;
-		if (otg_dof_step1(pr, &w->s1[i]) != 0)
+		if ((min_only ? otg_dof_step1_min(pr, &w->s1[i]) : otg_dof_step1(pr, &w->s1[i])) != 0)
 			return PRIMO_EINTERNAL;
 		out->dof_min_duration_s[i] = w->s1[i].T[0];
 		w->prof[i] = w->s1[i].prof[0];

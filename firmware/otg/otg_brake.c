@@ -53,17 +53,26 @@ int otg_brk_points(const otg_dof_problem_t *pr, double *x);
  * at velocity limit k (0: vmax, 1: vmin), the vp breakpoints (k = 2). */
 void otg_dof_prepare(otg_dof_problem_t *pr, int k)
 {
-	if (pr->prep & (1u << k))
-		return;
-	pr->prep = (uint8_t)(pr->prep | (1u << k));
 	if (k == 2) {
+		if (pr->prep & 4u)
+			return;
+		pr->prep = (uint8_t)(pr->prep | 4u);
 		pr->nbrk = (uint8_t)otg_brk_points(pr, pr->brk);
 		return;
 	}
 	vpeval_t e;
-	pr->lim_ok[k] = otg_eval_vp(pr, k == 0 ? pr->lim.vmax : pr->lim.vmin, &e);
-	pr->lim_D[k] = pr->lim_ok[k] ? e.D : 0.0;
-	pr->lim_Tp[k] = pr->lim_ok[k] ? e.Tp : 0.0;
+	(void)otg_dof_prepare_vp(pr, k, &e);
+}
+
+bool otg_dof_prepare_vp(otg_dof_problem_t *pr, int k, vpeval_t *e)
+{
+	if (pr->prep & (1u << k))
+		return false;
+	pr->prep = (uint8_t)(pr->prep | (1u << k));
+	pr->lim_ok[k] = otg_eval_vp(pr, k == 0 ? pr->lim.vmax : pr->lim.vmin, e);
+	pr->lim_D[k] = pr->lim_ok[k] ? e->D : 0.0;
+	pr->lim_Tp[k] = pr->lim_ok[k] ? e->Tp : 0.0;
+	return pr->lim_ok[k];
 }
 
 static void prepare(otg_dof_problem_t *pr)

@@ -55,6 +55,9 @@ typedef struct otg_step1 {
 	otg_prof_t prof[OTG_MAX_CAND];
 	uint8_t nblock;             /* blocked open intervals (lo, hi) */
 	double block_lo[2], block_hi[2];
+	/* otg_dof_step1_min(): only the minimum (T[0], prof[0]) is exact; the
+	 * roots far above it were skipped, so no blocked interval */
+	bool min_only;
 } otg_step1_t;
 
 /* Most breakpoints of the cruise-velocity axis (2 ends + 6 pulse switches). */
@@ -90,6 +93,13 @@ void otg_dof_brake(otg_dof_problem_t *pr);
 /* Step 1: all valid extremal profiles, min duration and blocked intervals.
  * @retval 0, PRIMO_EINTERNAL (no valid profile found) */
 int otg_dof_step1(otg_dof_problem_t *pr, otg_step1_t *s1);
+
+/* Step 1 for a DOF whose answer is its time-optimal profile (the only
+ * selected DOF, no min_duration): the same T[0] and prof[0] as
+ * otg_dof_step1(), without the roots whose duration is far above the
+ * shortest found so far; nblock 0.
+ * @retval 0, PRIMO_EINTERNAL */
+int otg_dof_step1_min(otg_dof_problem_t *pr, otg_step1_t *s1);
 
 /* Step 2: a profile of exactly duration T (total, brake included).
  * @retval 0, PRIMO_EINTERNAL */

@@ -110,6 +110,10 @@ bool otg_scan_roots(vp_fn f, const fctx_t *c, const double *xs, int n, root_cb c
 /* otg_brake.c */
 int otg_brk_points(const otg_dof_problem_t *pr, double *x);
 void otg_dof_prepare(otg_dof_problem_t *pr, int k);
+/* otg_dof_prepare() of a velocity limit k (0, 1) that also hands out its
+ * evaluation: true when this call prepared k and e holds otg_eval_vp() at
+ * the limit (false: prepared before, or no pulses there; e undefined) */
+bool otg_dof_prepare_vp(otg_dof_problem_t *pr, int k, vpeval_t *e);
 int otg_sample_points(const otg_dof_problem_t *pr, double *xs);
 
 /* otg_step1.c */

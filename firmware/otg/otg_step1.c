@@ -234,6 +234,24 @@ static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
 	}
 }
 
+/* Does a motion of t after the brake, or the 3-arc profile r (brake
+ * included), last far longer than T0 (by
+ * 1e-4 of it, and 1e-4 s: more than the polish and cand_add()'s merging
+ * of near-equal durations can move a root), so that it can never be the
+ * minimum? */
+static bool t_far(const otg_dof_problem_t *pr, double t, double T0)
+{
+	double T = t;
+	for (uint8_t i = 0; i < pr->nbrake; i++)
+		T += pr->tb[i];
+	return T > T0 + 1e-4 * dmax(1.0, T0);
+}
+
+static bool arc3_far(const otg_dof_problem_t *pr, const arc3_t *r, double T0)
+{
+	return t_far(pr, r->t[0] + r->t[1] + r->t[2] + r->t[3] + r->t[4], T0);
+}
+
 /* One variant of the 3-arc root x (c: snapped peak or not) checked and,
  * if valid and on target, added to s1. */
 /* arc3_accept() of profile r0 whose residual f = arc3_f(c, r0) is known */
@@ -298,7 +316,10 @@ static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
 	 * drops: a fed-back state one period before the end), the root as
 	 * it is */
 	arc3_t r;
-	const bool plain = arc3_make(c0, x, &r) && !r.snappable; /* snapping changes nothing */
+	const bool made = arc3_make(c0, x, &r);
+	if (made && s1->min_only && s1->ncand > 0 && arc3_far(c0->pr, &r, s1->T[0]))
+		return;
+	const bool plain = made && !r.snappable; /* snapping changes nothing */
 	if (plain || !arc3_try_snapped(c0, x, s1))
 		(void)arc3_accept(c0, x, s1);
 }
@@ -417,6 +438,8 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 	const otg_lim_t *l = &pr->lim;
 	arc3_t r;
 	if (!arc3_make(&c, x, &r))
+		return;
+	if (s1->min_only && s1->ncand > 0 && arc3_far(pr, &r, s1->T[0]))
 		return;
 	double f;
 	if (pr->vb <= l->vmax && pr->vb >= l->vmin) {
@@ -670,15 +693,18 @@ static void step1_cruise(otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t
 		const double vl = k == 0 ? l->vmax : l->vmin;
 		if (!(dirs & (1 << k)))
 			continue;
-		otg_dof_prepare(pr, k);
+		vpeval_t e;
+		/* the pulses at the limit: evaluated once when not prepared yet */
+		const bool have = otg_dof_prepare_vp(pr, k, &e);
 		if (!pr->lim_ok[k])
 			continue;
 		double tc = (dp - pr->lim_D[k]) / vl;
 		if (tc < -1e-12 * pr->lim_Tp[k])
 			continue;
 		tc = dmax(tc, 0.0);
-		vpeval_t e;
-		if (!otg_eval_vp(pr, vl, &e))
+		if (s1->min_only && s1->ncand > 0 && t_far(pr, pr->lim_Tp[k] + tc, s1->T[0]))
+			continue;
+		if (!have && !otg_eval_vp(pr, vl, &e))
 			continue;
 		if (otg_build(pr, &e.p1, vl, tc, &e.p2, &pf) && otg_prof_reaches(pr, &pf, pr->nbrake))
 			cand_add(pr, s1, &pf);
@@ -751,8 +777,19 @@ bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
 
 int otg_dof_step1(otg_dof_problem_t *pr, otg_step1_t *s1)
 {
+	s1->min_only = false;
 	const int rc = step1(pr, s1, false);
 	return rc == STEP1_BOTH_DIRECTIONS ? step1(pr, s1, true) : rc;
+}
+
+int otg_dof_step1_min(otg_dof_problem_t *pr, otg_step1_t *s1)
+{
+	s1->min_only = true;
+	int rc = step1(pr, s1, false);
+	if (rc == STEP1_BOTH_DIRECTIONS)
+		rc = step1(pr, s1, true);
+	s1->nblock = 0;
+	return rc;
 }
 
 static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
