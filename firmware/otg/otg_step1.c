@@ -850,7 +850,10 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	 * the closed forms up to the first profile */
 	const int dirs = all ? 3 : rest_direction(pr);
 	const bool first = dirs != 3;
-	if (first && s1->ncand == 0)
+	/* (only the minimum wanted: the cruise first as well, a bound that
+	 * spares the longer 3-arc roots) */
+	const bool cruise_done = (first || s1->min_only) && s1->ncand == 0;
+	if (cruise_done)
 		step1_cruise(pr, dp, dirs, s1);
 	/* the closed forms; the sampled scan where they are degenerate
 	 * (-DOTG_STEP1_SAMPLED: the sampled scan alone, to cross-check the
@@ -865,7 +868,7 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 			arc3_scan(pr, dp, s1);
 			scanned = true;
 		}
-		if (!first)
+		if (!first && !(s1->min_only && cruise_done))
 			step1_cruise(pr, dp, dirs, s1);
 	}
 	/* a direction that gave nothing (a state at the rounding level of
