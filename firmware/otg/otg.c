@@ -731,11 +731,57 @@ static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF])
  * (a straight line in DOF space), if the scaled profiles keep every DOF's
  * limits. Returns false (time synchronization stays) otherwise.
  */
+/* phase_sync() of the one selected DOF i: its own scaled copy (ratio 1)
+ * is its profile, which stays in w->prof[i]; the same arithmetic as
+ * phase_sync() on the one coordinate (the direction, collinearity and
+ * jerk checks) decides */
+static bool phase_sync_one(const otg_input_t *in, const otg_work_t *w, int i)
+{
+	double x[5];
+	int nv = 0;
+	if (in->iface == OTG_IFACE_POSITION)
+		x[nv++] = in->pt[i] - in->p0[i];
+	x[nv++] = in->v0[i];
+	x[nv++] = in->a0[i];
+	x[nv++] = in->vt[i];
+	x[nv++] = in->at[i];
+	double best = 0.0;
+	int kb = -1;
+	for (int k = 0; k < nv; k++)
+		if (x[k] * x[k] > best) {
+			best = x[k] * x[k];
+			kb = k;
+		}
+	if (kb < 0)
+		return false;
+	const double u = x[kb] / sqrt(best);
+	if (u == 0.0)
+		return false;
+	for (int k = 0; k < nv; k++) {
+		const double e = x[k] - x[k] * u * u;
+		if (e * e > 1e-24 * (x[k] * x[k]))
+			return false;
+	}
+	const otg_prof_t *pf = &w->prof[i];
+	for (uint8_t k = 0; k < pf->n; k++)
+		if (fabs(pf->j[k]) > w->pr[i].lim.jmax * (1.0 + 1e-12))
+			return false;
+	return true;
+}
+
 static bool phase_sync(const otg_input_t *in, otg_work_t *w, uint32_t flags)
 {
 	const int n = in->ndof;
 	if (flags & OTG_FLAG_BRAKING)
 		return false;
+	int nsel = 0, one = -1;
+	for (int i = 0; i < n; i++)
+		if (in->selected[i]) {
+			nsel++;
+			one = i;
+		}
+	if (nsel == 1)
+		return phase_sync_one(in, w, one);
 	double vec[5][OTG_MAX_DOF];
 	const int nv = phase_vectors(in, vec);
 	/* the direction: the vector of largest norm */
