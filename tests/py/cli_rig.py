@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import shutil
 import signal
 import struct
@@ -226,3 +227,36 @@ def make_motion_log(tmp: Path) -> Path:
         shutil.rmtree(d, ignore_errors=True)
     assert log.stat().st_size > 0
     return log
+
+
+CANTOOLS = Path(sys.executable).with_name("cantools")
+
+
+def cantools_values(dbc: Path, log: Path) -> list[tuple[int, dict]]:
+    """(COB-ID, {signal: value}) of every frame `cantools decode` decodes."""
+    p = subprocess.run([str(CANTOOLS), "decode", "--single-line", str(dbc)],
+                       stdin=open(log), capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    out = []
+    for ln in p.stdout.splitlines():
+        m = re.match(r"^\(\S+\)\s+\S+\s+([0-9A-F]+)#\S*\s+::\s+(\w+)\((.*)\)\s*$", ln)
+        if not m:
+            continue
+        vals = {}
+        for part in m.group(3).split(", "):
+            k, v = part.split(": ", 1)
+            vals[k] = float(v.split()[0])
+        out.append((int(m.group(1), 16), vals))
+    return out
+
+
+def monitor_values(log: Path) -> list[tuple[int, list[float]]]:
+    """(COB-ID, [values]) of every PDO line of `primo monitor --input`."""
+    _, out, _ = primo("monitor", "--input", log, "--show", "pdo", "--interval", "0", check=0)
+    res = []
+    for ln in out.splitlines():
+        m = re.match(r"^\S+ [TR]PDO\d+\s+([0-9A-F]{3}) node \d+: (.*)$", ln)
+        if m:
+            vals = [float(v) for v in re.findall(r"=(-?[0-9.]+(?:e[-+]?\d+)?)", m.group(2))]
+            res.append((int(m.group(1), 16), vals))
+    return res

@@ -9,17 +9,12 @@ import json
 import math
 import random
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import can
 import pytest
 
-from cli_rig import assert_one_line_error, fx, make_motion_log, primo
-
-CANTOOLS = Path(sys.executable).with_name("cantools")
-
+from cli_rig import assert_one_line_error, cantools_values, fx, make_motion_log, monitor_values, primo
 
 @pytest.fixture(scope="module")
 def motion_log(tmp_path_factory):
@@ -104,34 +99,6 @@ def test_monitor_input_truncated_and_not_a_log(motion_log, tmp_path):
     assert_one_line_error(*primo("monitor", "--input", notlog), "readme.log:1", "not a candump -L log")
 
 
-def _cantools_values(dbc: Path, log: Path) -> list[tuple[int, dict]]:
-    p = subprocess.run([str(CANTOOLS), "decode", "--single-line", str(dbc)],
-                       stdin=open(log), capture_output=True, text=True, timeout=300)
-    assert p.returncode == 0, p.stderr
-    out = []
-    for ln in p.stdout.splitlines():
-        m = re.match(r"^\(\S+\)\s+\S+\s+([0-9A-F]+)#\S*\s+::\s+(\w+)\((.*)\)\s*$", ln)
-        if not m:
-            continue
-        vals = {}
-        for part in m.group(3).split(", "):
-            k, v = part.split(": ", 1)
-            vals[k] = float(v.split()[0])
-        out.append((int(m.group(1), 16), vals))
-    return out
-
-
-def _monitor_values(log: Path) -> list[tuple[int, list[float]]]:
-    _, out, _ = primo("monitor", "--input", log, "--show", "pdo", "--interval", "0", check=0)
-    res = []
-    for ln in out.splitlines():
-        m = re.match(r"^\S+ [TR]PDO\d+\s+([0-9A-F]{3}) node \d+: (.*)$", ln)
-        if m:
-            vals = [float(v) for v in re.findall(r"=(-?[0-9.]+(?:e[-+]?\d+)?)", m.group(2))]
-            res.append((int(m.group(1), 16), vals))
-    return res
-
-
 @pytest.mark.parametrize("fmt", ["dbc", "kcd"])
 def test_cantools_decodes_the_log_as_the_monitor_shows_it(motion_log, tmp_path, fmt):
     db = tmp_path / f"cell.{fmt}"
@@ -145,8 +112,8 @@ def test_cantools_decodes_the_log_as_the_monitor_shows_it(motion_log, tmp_path, 
     assert d.get_message_by_frame_id(0x191).signals[0].unit == "mm"
     if fmt != "dbc":
         return
-    mon = _monitor_values(motion_log)
-    ct = _cantools_values(db, motion_log)
+    mon = monitor_values(motion_log)
+    ct = cantools_values(db, motion_log)
     assert len(mon) == len(ct) > 2000
     for (id_m, vm), (id_c, vc) in zip(mon, ct):
         assert id_m == id_c

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import conftest as fx
+from cli_rig import cantools_values, monitor_values, primo
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -48,6 +49,21 @@ def test_demo_passes_its_checks(tmp_path):
     for prof in ("fd", "classic"):
         log = (demo / prof / "ctrl.log").read_text().splitlines()
         assert any(" tx 080#" in line for line in log) and any(" rx 181" in line for line in log)
+    # cantools, with the DBC primo dbc takes from the demo log (the master's PDO
+    # configuration on the bus), decodes that log to the values primo monitor shows;
+    # the boot and the first second of the three_switches run (every PDO kind)
+    head = tmp_path / "demo-head.log"
+    lines = (demo / "three_switches" / "ctrl.log").read_text().splitlines(keepends=True)
+    head.write_text("".join(lines[:25000]))
+    db = tmp_path / "demo.dbc"
+    _, _, err = primo("dbc", db, "--from-log", head, check=0)
+    assert re.search(r"layout 1:log, 2:log, .*16:log, 17:log, 18:log, 19:log", err), err
+    mon, ct = monitor_values(head), cantools_values(db, head)
+    assert len(mon) == len(ct) > 10000 and {c for c, _ in mon} >= {0x181, 0x201, 0x190, 0x191}
+    for (id_m, vm), (id_c, vc) in zip(mon, ct):
+        assert id_m == id_c and len(vm) == len(vc) > 0, (hex(id_m), vm, vc)
+        for a, b in zip(vm, vc.values()):
+            assert abs(a - b) <= 1e-8 * abs(b) + 1e-12, (hex(id_m), vm, vc)
     # the fd run's log replays bit for bit
     r = subprocess.run([str(fx.binary("primo-ctrl")), "--replay", str(demo / "fd" / "ctrl.log"), "--moves",
                         "tools/moves/demo.moves", "--profile", "fd"], capture_output=True, text=True, cwd=ROOT)

@@ -30,6 +30,8 @@ DEFAULT_EDS = {
     **{n: "primo-drive.eds" for n in range(1, 7)},
     16: "primo-ft.eds",
     17: "primo-dist.eds",
+    18: "primo-io.eds",    # CiA 401 I/O: the gripper, the conveyor's signals
+    19: "primo-enc.eds",   # CiA 406 encoder of the conveyor
 }
 
 
@@ -53,7 +55,7 @@ def add_bus_options(p: argparse.ArgumentParser) -> None:
 def add_eds_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--eds", metavar="[NODE=]FILE", action="append", default=[],
                    help="object dictionary of NODE (or of every node given) from FILE; "
-                        f"default: primo-plant's nodes 1-6, 16, 17 from {EDS_DIR}")
+                        f"default: primo-plant's nodes 1-6, 16-19 from {EDS_DIR}")
 
 
 @dataclass
@@ -197,7 +199,7 @@ def eds_for(ns: argparse.Namespace, node: int) -> Path:
     m = eds_map(ns)
     p = m.get(node) or m.get("*")  # type: ignore[call-overload]
     if p is None:
-        raise CliError(f"unknown node {node}: primo-plant has nodes 1-6, 16, 17; "
+        raise CliError(f"unknown node {node}: primo-plant has nodes 1-6, 16-19; "
                        f"give its EDS with --eds {node}=FILE")
     if not p.is_file():
         raise CliError(f"EDS of node {node} missing: {p}")
