@@ -488,39 +488,12 @@ def test_m7_drives_the_plant(tmp):
     moves = Path(os.environ.get("PRIMO_M7_MOVES", ROOT / "tests/target/m7.moves"))
     if not moves.is_absolute():
         moves = ROOT / moves
-    host_bin = host("primo-ctrl").parent
-    for b in ("primo-bus", "primo-plant", "primo-can", "primo-slcan"):
-        host(b)
     m7("ctrl_m7.elf")
-    m7_bin = tmp / "m7" / "bin"
-    m7_bin.mkdir(parents=True)
-    for b in ("primo-bus", "primo-plant", "primo-can"):
-        (m7_bin / b).symlink_to(host_bin / b)
-    (m7_bin / "primo-ctrl").symlink_to(ROOT / "tests/target/ctrl-m7.sh")
-    runs = {}
-    for name, bindir in (("host", host_bin), ("m7", m7_bin)):
-        env = dict(os.environ, BUILD=str(bindir.parent), PRIMO_TARGET_BUILD=str(build_dir()))
-        out = tmp / f"cell-{name}"
-        r = subprocess.run([str(ROOT / "tools/cell.sh"), "--moves", str(moves), "--profile", "classic", "--out",
-                            str(out)], env=env, capture_output=True, text=True, timeout=1800)
-        assert r.returncode == 0, r.stdout + r.stderr
-        runs[name] = (r.stdout + r.stderr, bus_rpdos(out))
-    m7_out = runs["m7"][0]
-    assert re.search(r"ctrl_m7: program done, cycles \d+, incomplete cycles 0, CAN rx \d+ tx \d+ errors 0", m7_out), m7_out
-    assert "lost 0 / 0, malformed 0, rejected 0" in m7_out, m7_out
-    ref, got = runs["host"][1], runs["m7"][1]
-    assert len(got) == len(ref)
-    differ = 0
-    for x, y in zip(ref, got):
-        if x == y:
-            continue
-        differ += 1
-        bx, by = bytes.fromhex(x.split("#")[1]), bytes.fromhex(y.split("#")[1])
-        assert x[:4] == y[:4] and len(bx) == len(by) and bx[:2] == by[:2] and bx[6:] == by[6:], (x, y)
-        vx, vy = (int.from_bytes(b[2:6], "little", signed=True) for b in (bx, by))
-        assert abs(vx - vy) <= 1, (x, y)
-    print(f"M7 vs host: {len(ref)} RPDOs, {differ} differ by one count")
-    assert differ <= len(ref) // 1000
+    program = ["--moves", str(moves)]
+    _, host_dir = m7_cell(tmp, "host", program)
+    m7_out, m7_dir = m7_cell(tmp, "m7", program)
+    assert_m7_run_clean(m7_out)
+    assert_classic_rpdos_within_one_count(bus_rpdos(host_dir), bus_rpdos(m7_dir), "M7 vs host")
 
 
 def bus_rpdos_all(out: Path) -> list[str]:
@@ -528,6 +501,33 @@ def bus_rpdos_all(out: Path) -> list[str]:
     on the bus, in order, from the hub's log."""
     return [f[2] for f in (line.split() for line in (out / "bus.log").read_text().splitlines())
             if len(f) == 3 and re.match(r"[2-5][0-7][0-9A-F]#", f[2]) and f[2][1:3] != "00"]
+
+
+def assert_m7_run_clean(m7_out: str) -> None:
+    """The M7 controller ran to its end, no cycle incomplete, no CAN error, and
+    the SLCAN bridge lost, mangled or was refused no frame."""
+    assert re.search(r"ctrl_m7: program done, cycles \d+, incomplete cycles 0, CAN rx \d+ tx \d+ errors 0", m7_out), \
+        m7_out
+    assert "lost 0 / 0, malformed 0, rejected 0" in m7_out, m7_out
+
+
+def assert_classic_rpdos_within_one_count(ref: list[str], got: list[str], what: str) -> None:
+    """The same RPDOs (classic profile), where they differ only a drive's
+    set-point (0x201..0x206) by one count of its target position, in at
+    most 0.1 % of them."""
+    assert len(got) == len(ref), (len(ref), len(got))
+    differ = 0
+    for x, y in zip(ref, got):
+        if x == y:
+            continue
+        differ += 1
+        bx, by = bytes.fromhex(x.split("#")[1]), bytes.fromhex(y.split("#")[1])
+        assert x[:4] == y[:4] and re.match(r"20[1-6]#", x) and len(bx) == len(by) and bx[:2] == by[:2] and \
+            bx[6:] == by[6:], (x, y)
+        vx, vy = (int.from_bytes(b[2:6], "little", signed=True) for b in (bx, by))
+        assert abs(vx - vy) <= 1, (x, y)
+    print(f"{what}: {len(ref)} RPDOs, {differ} differ by one count")
+    assert differ <= len(ref) // 1000
 
 
 def m7_cell(tmp: Path, name: str, program: list[str], icount=False) -> tuple[str, Path]:
@@ -569,23 +569,10 @@ def test_m7_runs_the_mp_net(tmp, net):
     host_out, host_dir = m7_cell(tmp, f"host-{net}", mp)
     assert "MP net done: success" in host_out, host_out
     m7_out, m7_dir = m7_cell(tmp, f"m7-{net}", mp)
-    assert re.search(r"ctrl_m7: program done, cycles \d+, incomplete cycles 0, CAN rx \d+ tx \d+ errors 0", m7_out), \
-        m7_out
-    assert "lost 0 / 0, malformed 0, rejected 0" in m7_out, m7_out
+    assert_m7_run_clean(m7_out)
     ref, got = bus_rpdos_all(host_dir), bus_rpdos_all(m7_dir)
-    assert len(ref) > 1000 and len(got) == len(ref), (len(ref), len(got))
-    differ = 0
-    for x, y in zip(ref, got):
-        if x == y:
-            continue
-        differ += 1
-        bx, by = bytes.fromhex(x.split("#")[1]), bytes.fromhex(y.split("#")[1])
-        assert x[:4] == y[:4] and re.match(r"20[1-6]#", x) and len(bx) == len(by) and bx[:2] == by[:2] and \
-            bx[6:] == by[6:], (x, y)
-        vx, vy = (int.from_bytes(b[2:6], "little", signed=True) for b in (bx, by))
-        assert abs(vx - vy) <= 1, (x, y)
-    print(f"M7 vs host, {net}: {len(ref)} RPDOs, {differ} differ by one count")
-    assert differ <= len(ref) // 1000
+    assert len(ref) > 1000
+    assert_classic_rpdos_within_one_count(ref, got, f"M7 vs host, {net}")
 
 
 def test_m7_mp_image_refuses_another_net(tmp):
