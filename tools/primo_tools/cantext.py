@@ -14,10 +14,11 @@ from typing import Optional
 
 import can
 
+from .simbus import FD_LENGTHS
+
 CAN_ERR_FLAG = 0x20000000
 CANFD_BRS = 0x1
 CANFD_ESI = 0x2
-FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 
 _FRAME = re.compile(r"^([0-9A-Fa-f]{3}|[0-9A-Fa-f]{8})#(.*)$")
 _LOG = re.compile(r"^\((\d+)\.(\d+)\)\s+(\S+)\s+(\S+)(?:\s+[RT])?\s*$")

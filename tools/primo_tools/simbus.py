@@ -75,6 +75,12 @@ FLAG_WIRE_MASK = 0x1F
 
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 
+
+def fd_frame_length(n: int) -> int:
+    """The length of the CAN FD frame that carries n bytes (the rest padding):
+    a 25-byte PDO goes in a 32-byte frame."""
+    return next((k for k in FD_LENGTHS if k >= n), n)
+
 # enum hal_can_state
 STATE_ERROR_ACTIVE = 0
 STATE_ERROR_WARNING = 1

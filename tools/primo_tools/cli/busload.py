@@ -19,8 +19,9 @@ from dataclasses import dataclass
 
 import can
 
+from ..simbus import FD_LENGTHS
+
 TAIL_BITS = 13
-FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 
 
 _RUNS = re.compile(r"0+|1+")

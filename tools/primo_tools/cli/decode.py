@@ -26,6 +26,7 @@ from canopen.objectdictionary import ODVariable
 from canopen.objectdictionary import datatypes as dt
 
 from . import texts
+from ..simbus import fd_frame_length
 
 POSITION = {0x6062, 0x6064, 0x607A, 0x60F4}
 VELOCITY = {0x606C, 0x60FF, 0x60B1}
@@ -238,11 +239,10 @@ class Layout:
     getters: dict = field(default_factory=dict)  # node -> the getter its PDOs came from
     written: dict = field(default_factory=dict)  # node -> {(index, sub): value} seen on the bus
 
-    def add(self, node: int, od, pdos: list[Pdo], source: str, getter=None) -> None:
+    def add(self, node: int, od, pdos: list[Pdo], source: str, getter: Callable[[int, int], int]) -> None:
         self.ods[node] = od
         self.source[node] = source
-        if getter is not None:
-            self.getters[node] = getter
+        self.getters[node] = getter
         for p in pdos:
             self.pdos[p.cob_id] = p
 
@@ -253,7 +253,7 @@ class Layout:
         reading it back). The node's PDOs are built anew from what was seen
         over what they came from (the EDS or the node). False when the node
         or the object is not one the layout knows, or nothing changed."""
-        if not 0x1400 <= index <= 0x1BFF or node not in self.ods or node not in self.getters:
+        if not 0x1400 <= index <= 0x1BFF or node not in self.ods:
             return False
         w = self.written.setdefault(node, {})
         if w.get((index, sub)) == value:
@@ -306,12 +306,3 @@ def format_fields(pdo: Pdo, data: bytes, raws: Optional[list] = None) -> str:
         parts.append(f"(length {len(data)}, mapping says {pdo.length})")
     return "; ".join(parts)
 
-
-#: the data lengths a CAN FD frame can have (DLC 0..15)
-FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
-
-
-def fd_frame_length(n: int) -> int:
-    """The length of the CAN FD frame that carries n bytes (the rest padding):
-    a 25-byte PDO goes in a 32-byte frame."""
-    return next((k for k in FD_LENGTHS if k >= n), n)
