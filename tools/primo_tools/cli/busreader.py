@@ -104,6 +104,14 @@ def parse_socketcan(raw: tuple, channel: Optional[str]) -> tuple[can.Message, in
     return msg, drops
 
 
+def drops_said(dropped: Optional[int], source: Optional[str]) -> str:
+    """What an interface lost, said: "N frames dropped by the kernel|hub", or
+    that it counts nothing (dropped None)."""
+    if dropped is None:
+        return "drops unknown: this interface does not count the frames it loses"
+    return f"{dropped} frames dropped by the {source}"
+
+
 class BusReader:
     """Reads a bus in its own thread; ``get`` hands the frames over in batches.
 

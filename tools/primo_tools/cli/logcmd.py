@@ -10,7 +10,7 @@ from pathlib import Path
 
 import can
 
-from .busreader import BusReader
+from .busreader import BusReader, drops_said
 from .common import CliError, open_bus, parse_can_spec
 
 WRITE_SUFFIXES = (".log", ".asc", ".blf", ".trc", ".csv", ".db", ".txt", ".mf4")
@@ -98,10 +98,7 @@ def cmd_log(ns: argparse.Namespace) -> int:
                 interrupted = True
             writer.stop()
         lost = reader.dropped()
-        if lost is None:
-            lost_text = "drops unknown: this interface does not count the frames it loses"
-        else:
-            lost_text = f"{lost} frames dropped by the {reader.source}"
+        lost_text = drops_said(lost, reader.source)
         if reader.monitor_drops:
             lost_text += f"; {reader.monitor_drops} dropped by primo log (it fell behind)"
         if not ns.quiet:

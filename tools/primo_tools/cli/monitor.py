@@ -36,7 +36,7 @@ import can
 
 from . import texts
 from .busload import LoadWindow
-from .busreader import BusReader
+from .busreader import BusReader, drops_said
 from .common import CliError, bus_bitrate, bus_data_bitrate, eds_map, load_od
 from .decode import Layout, _od_var, eds_getter, format_fields, node_pdos, sdo_getter
 
@@ -123,12 +123,10 @@ class Traffic:
         """The line on what was not seen (None when decoding a log)."""
         if self.drop_source is None:
             return None
-        if self.drop_source == "unknown":
-            s = "drops unknown: this interface does not count the frames it loses"
-        else:
-            s = f"{self.dropped} frames dropped by the {self.drop_source}"
-            if self.rcvbuf:
-                s += f" (receive buffer {self.rcvbuf} bytes)"
+        known = self.drop_source != "unknown"
+        s = drops_said(self.dropped if known else None, self.drop_source)
+        if known and self.rcvbuf:
+            s += f" (receive buffer {self.rcvbuf} bytes)"
         if self.own_drops:
             s += f"; {self.own_drops} dropped by the monitor (it fell behind)"
         if self.lost():
