@@ -76,7 +76,10 @@ bool otg_pulse_make(double as, double ae, double dv, const otg_lim_t *l, pulse_t
 		const double J = k == 0 ? j : -j, iJ = k == 0 ? ij : -ij;
 		const double alim = k == 0 ? l->amax : l->amin;
 		double X = J * dv + m;
-		const double tolx = 1e-13 * (m + fabs(J * dv)) + 1e-300;
+		/* relative only: an absolute floor would let the wrong jerk
+		 * sign through as a zero pulse where |J dv| is below it
+		 * (dv = 1e-304 dropped, the start velocity kept to the end) */
+		const double tolx = 1e-13 * (m + fabs(J * dv));
 		if (X < 0.0) {
 			if (X < -tolx)
 				continue;
