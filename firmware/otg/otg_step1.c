@@ -804,8 +804,12 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 		pulse_t pl[4];
 		/* the state's velocity error: relative to v, and to the DOF's
 		 * velocity scale (a fed-back state near rest keeps the error
-		 * of the motion it came from) */
-		const double dvtol = 1e-12 * (fabs(pr->vb) + fabs(pr->vt)) + 2e-14 * (l->vmax - l->vmin);
+		 * of the motion it came from), that share at most 1e-7 of the
+		 * pulse's own velocity scale (a0 = 1.2e-8 to rest is one ramp
+		 * of dv = a0^2 / 2j = 4e-16 within 2e-14 of a 0.05 range: that
+		 * ramp alone would miss vt by all its velocity change) */
+		const double dvs = 0.5 * (pr->ab * pr->ab + pr->at * pr->at) / l->jmax + fabs(pr->vt - pr->vb);
+		const double dvtol = 1e-12 * (fabs(pr->vb) + fabs(pr->vt)) + dmin(2e-14 * (l->vmax - l->vmin), 1e-7 * dvs);
 		const int np = otg_pulse_all(pr->ab, pr->at, pr->vt - pr->vb, l, dvtol, pl);
 		for (int k = 0; k < np; k++) {
 			otg_prof_start(pr, &pf);
