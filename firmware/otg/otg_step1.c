@@ -842,7 +842,17 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 			if (!ok && otg_prof_valid(&pf, first, l)) {
 				double pe, ve, ae, je;
 				otg_prof_at(&pf, pf.T, &pe, &ve, &ae, &je);
-				ok = fabs(pe - pr->pt) <= 10.0 * otg_dist_tol(pr);
+				/* or to what step 2 accepted of the motion the
+				 * state came from (1e-12 of the velocity range
+				 * times the duration, see step2_good()): 6.1e-9
+				 * kept from a 3.8 s plan at vmax 513 is 1.3e-7 of
+				 * the last period's ramp; at most 1e-6 of it */
+				const double t = pf.t[first], m = fabs(pr->vb) * t +
+					t * t * (0.5 * fabs(pr->ab) + t * l->jmax / 6.0);
+				const double tl = (fabs(pr->ab) + fabs(pr->at) + l->amax - l->amin) / l->jmax;
+				const double e = fabs(pe - pr->pt);
+				ok = e <= 10.0 * otg_dist_tol(pr) ||
+				     (e <= 1e-6 * m && e <= 1e-11 * (l->vmax - l->vmin) * tl);
 			}
 			if (ok)
 				cand_add(pr, s1, &pf);

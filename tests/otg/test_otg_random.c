@@ -1288,6 +1288,12 @@ static const struct {
 	 * kept that velocity to the end (see the edge cases) */
 	{ 3830768777u ^ 0xC1C1Eu, 932u, true },
 	{ 3830768789u ^ 0xC1C1Eu, 800u, false },
+	/* soak, seeds 1007118276 #805 and 3137440124 #481 (-m32, native as
+	 * well): the last period planned 15.05 s instead of 0.061 s, and
+	 * PRIMO_EINTERNAL: a one-ramp rest that misses pt by what step 2
+	 * accepted earlier in the motion (see the edge cases) */
+	{ 1007118276u ^ 0xC1C1Eu, 805u, false },
+	{ 3137440124u ^ 0xC1C1Eu, 481u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
@@ -1418,6 +1424,14 @@ static const struct {
 	 * within 2e-14 of the velocity range) ended all its dv off vt; now
 	 * the two-ramp pulse of 1.6167e-7 s that Ruckig gives */
 	{ "{\"p0\":[0.007133543649573378],\"v0\":[0],\"a0\":[1.1881210424506195e-08],\"pt\":[0.006630379422699557],\"vt\":[0],\"at\":[0],\"vmax\":[0.04241929398403864],\"amax\":[0.059017906242976],\"jmax\":[0.177423024025843],\"vmin\":[-0.008824874246655113],\"amin\":[-0.05639890449637765],\"selected\":[true],\"sync\":\"phase\",\"interface\":\"velocity\",\"min_duration\":0}", -1.0 },
+	/* soak, the last periods of seeds 1007118276 #805 (was open-cases.jsonl)
+	 * and 3137440124 #481 (-m32; both native as well): the rest of a DOF
+	 * is one jerk ramp whose end misses pt by 6.1e-9 (3.6e-10), what step
+	 * 2 accepted 100 periods before, 1.3e-7 (1.1e-7) of the ramp's own
+	 * motion; refused, that DOF took 0.06148 s (3 arcs) and another DOF,
+	 * a single ramp as well, 15.05 s; PRIMO_EINTERNAL for #481 */
+	{ "{\"p0\":[257.0084161364052,69.63184338250203,1072.854802870603,-982.3931746311443,1575.5546512863268],\"v0\":[-659.2123455048056,0.3194108871715282,0.48252636784168357,8.906297019206045,6.165439737689493],\"a0\":[-5.767863309693759,-10.4020411306208,-15.714114097189281,20.22496850774565,-127.75866909388078],\"pt\":[216.51687959306003,69.63838204918505,1072.8646806867791,-981.8096208830486,1575.7071033281104],\"vt\":[-659.3894567384272,0,0,9.936775693025961,0],\"at\":[0,0,0,0.9630422864353925,0],\"vmax\":[1484.4151095799411,513.3486115271921,923.762075983025,25.36793496787114,543.2230000305663],\"amax\":[565.650450035666,226.65500945505926,135.329632264409,20.22496850774565,127.75866909388078],\"jmax\":[93.91907695213852,169.37816466007894,255.8755316978871,876.7068508021183,4856.03315012985],\"selected\":[true,true,true,true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", 0.061413117514275153 },
+	{ "{\"p0\":[-254.56163705099576,-21.122002695021752,-127.28379971719254],\"v0\":[0.7753775261291668,-14.82389054333413,-0.03192761355420784],\"a0\":[-18.107961209677455,-7.008887164116198,1.510993684623303],\"pt\":[-254.54518182922436,-21.75471808270377,-127.28424947495259],\"vt\":[0,-15.115173134859006,0],\"at\":[-18.58725071480711,-4.766075395033292,0],\"vmax\":[55.57116446062337,17.40295892078409,94.95465787669768],\"amax\":[176.88400999911102,7.008887164116198,13.691585259040405],\"jmax\":[11.341333331980044,511.62383936242253,35.75434648592144],\"selected\":[true,true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", 0.042260419588942819 },
 };
 
 /* Every edge case passes the property checks (and, where known, has the exact duration). */
