@@ -814,6 +814,101 @@ static bool step2_arcp(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
 	return false;
 }
 
+/* ---- step 2, a pulse, then the ramp back paused at a free acceleration -- */
+
+/*
+ * Phases s (to the peak ap), 0 (plateau at ap), -s (to am), 0 (hold at
+ * am), -s (to at), with at <= am <= ap in the frame of s (fam bit 1:
+ * mirrored, s = -1). fam bit 0: the peak is the acceleration limit and
+ * x = am, the plateau and the hold sharing the time left; else no
+ * plateau and x = ap, am from the velocity. The two ramps after the peak
+ * take (ap - at) / j whatever am, so the duration and the velocity are
+ * met in closed form and the position is a 1-D root in x. (A state fed
+ * back near an acceleration limit, e.g. seed 1007118309 #444 step 158:
+ * 2.3e-6 s above that DOF's minimum, T = 0.488 s, only this shape
+ * exists; Ruckig's profile for it.)
+ */
+static bool rpause_make(const fctx_t *c, double x, double t[5], double jj[5])
+{
+	const otg_dof_problem_t *pr = c->pr;
+	const otg_lim_t *l = &pr->lim;
+	const bool mir = (c->fam & 2) != 0;
+	const double sg = mir ? -1.0 : 1.0, j = l->jmax, T = c->arg;
+	const double a0 = sg * pr->ab, at = sg * pr->at, dv = sg * (pr->vt - pr->vb);
+	const double amax = mir ? -l->amin : l->amax;
+	double ap, am, tp, th;
+	if (c->fam & 1) {
+		ap = amax;
+		am = sg * x;
+		const double S = T - (2.0 * ap - a0 - at) / j;
+		const double W = dv - (2.0 * ap * ap - a0 * a0 - at * at) / (2.0 * j);
+		if (!(ap - am > 0.0))
+			return false;
+		th = (ap * S - W) / (ap - am);
+		tp = S - th;
+	} else {
+		ap = sg * x;
+		tp = 0.0;
+		th = T - (2.0 * ap - a0 - at) / j;
+		if (!(th > 0.0))
+			return false;
+		am = (dv - (2.0 * ap * ap - a0 * a0 - at * at) / (2.0 * j)) / th;
+	}
+	const double tola = 1e-12 * (l->amax - l->amin);
+	if (ap > amax + tola || am > ap + tola || am < at - tola)
+		return false;
+	t[0] = (ap - a0) / j;
+	t[1] = tp;
+	t[2] = (ap - am) / j;
+	t[3] = th;
+	t[4] = (am - at) / j;
+	const double tt = 1e-12 * dmax(1.0, T);
+	for (int k = 0; k < 5; k++) {
+		if (t[k] < -tt)
+			return false;
+		t[k] = dmax(t[k], 0.0);
+	}
+	jj[0] = sg * j;
+	jj[1] = 0.0;
+	jj[2] = -sg * j;
+	jj[3] = 0.0;
+	jj[4] = -sg * j;
+	return true;
+}
+
+static double f_rpause(const fctx_t *c, double x, bool *ok)
+{
+	double t[5], jj[5];
+	if (!rpause_make(c, x, t, jj)) {
+		*ok = false;
+		return 0.0;
+	}
+	return arcs_residual(c, t, jj, 5);
+}
+
+static bool rpause_cb(const fctx_t *c, double x, void *user)
+{
+	double t[5], jj[5];
+	bool ok = true;
+	const double f = f_rpause(c, x, &ok);
+	if (!ok || !rpause_make(c, x, t, jj))
+		return false;
+	return arcs_accept(c, f, t, jj, 5, ((junc_user_t *)user)->out);
+}
+
+static bool step2_rpause(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
+{
+	double xs[SCAN_MAX];
+	const int n = acc_samples(pr, xs);
+	junc_user_t u = {out};
+	for (int fam = 0; fam < 4; fam++) {
+		const fctx_t c = {pr, tau, fam, 0, otg_dist_tol(pr), 0.0, 0.0, true, false};
+		if (otg_scan_roots(f_rpause, &c, xs, n, rpause_cb, &u))
+			return true;
+	}
+	return false;
+}
+
 /* ---- step 2, four arcs s, -s, s, -s through a junction acceleration ---- */
 
 /* fam: bit 1 mirrored (s = -1), bit 0 which peak takes the + root */
@@ -1046,7 +1141,7 @@ int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 		otg_dof_prepare(pr, k);
 	otg_prof_t best;
 	double best_miss = HUGE_VAL;
-	for (int fam = 0; fam < 6; fam++) {
+	for (int fam = 0; fam < 7; fam++) {
 		bool ok;
 		if (fam == 0)
 			ok = step2a_closed(pr, tau, out) || step2_family(pr, tau, 0, out);
@@ -1056,6 +1151,8 @@ int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 			ok = step2_arcp(pr, tau, out);
 		else if (fam == 4)
 			ok = step2_arc4(pr, tau, out);
+		else if (fam == 5)
+			ok = step2_rpause(pr, tau, out);
 		else
 			ok = step2_junction(pr, tau, out);
 		/* a family may only answer with the asked duration; one that
