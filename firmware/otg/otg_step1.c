@@ -858,6 +858,28 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 				cand_add(pr, s1, &pf);
 		}
 	}
+	/* the rest of the motion is one pulse ab -> ap -> at, the
+	 * time-optimal pulse of vt - vb (a lower bound of any profile's
+	 * duration), where it reaches pt by the 3-arc families' own
+	 * acceptance: their closed forms can lose it, an arc of 0 at an end
+	 * of their range (seed 3561939090 #882, one period before the end:
+	 * its 0.0447 s pulse missed, 8.18 s instead) */
+	if (!pr->velocity) {
+		pulse_t pl;
+		/* (a coarse test of its end first: 1e-6 of a bound of its
+		 * motion, tp (|vb| + tp (|ab| + tp j))) */
+		const bool made = otg_pulse_make(pr->ab, pr->at, pr->vt - pr->vb, l, &pl);
+		const double tp = made ? otg_pulse_time(&pl) : 0.0;
+		if (made && fabs(otg_pulse_disp(&pl, pr->vb, pr->ab) - dp) <=
+				    1e-6 * tp * (fabs(pr->vb) + tp * (fabs(pr->ab) + tp * l->jmax)) +
+					    1e-13 * (fabs(pr->pt) + fabs(pr->pb))) {
+			otg_prof_start(pr, &pf);
+			const uint8_t first = pf.n;
+			otg_prof_pulse(&pf, &pl);
+			if (pf.n > first && otg_prof_valid_reaches(pr, &pf, first))
+				cand_add(pr, s1, &pf);
+		}
+	}
 	/* one direction (a target at rest, see rest_direction()): no blocked
 	 * interval, so the first valid profile is the minimum; the cruise at
 	 * the limit first (cheap: its pulses are needed anyway), then
