@@ -518,9 +518,13 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		 * peak a1^2 = X0 + a2^2, plus -j amin tp2 on an amin plateau) */
 		const double s2lo = at >= 0.0 ? 0.0 : at * at, s2hi = dmax(amin * amin, at * at);
 		const double amx2 = amax * amax, xs = 1e-9 * (fabs(X0) + amx2 + s2hi);
-		const bool fam_n = X0 + s2lo <= amx2 + xs && X0 + s2hi >= -xs;
+		/* (a negative peak, a0 < 0, lies in [a0, 0]: a1^2 up to a0^2,
+		 * which may exceed amax^2 where amin < -amax; seed 3769857020
+		 * #1180: a1 = -16.16 with amax 15.11 on the amin plateau) */
+		const double a1m2 = a0 < 0.0 ? dmax(amx2, a02) : amx2;
+		const bool fam_n = X0 + s2lo <= a1m2 + xs && X0 + s2hi >= -xs;
 		const bool fam_p1 = X0 + s2hi >= amx2 - xs;
-		const bool fam_p2 = X0 + amin * amin <= amx2 + xs;
+		const bool fam_p2 = X0 + amin * amin <= a1m2 + xs;
 		/* the quartics of the families without a plateau (qn) and with
 		 * one at amax (qp), both in a2 */
 		const double A0 = 2.0 * (a0 * a02 - 3.0 * a0 * j * v0 - at * at2 + 3.0 * at * j * vt - 3.0 * d * j2);
