@@ -865,9 +865,12 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	/* the rest of the motion is one pulse ab -> ap -> at, the
 	 * time-optimal pulse of vt - vb (a lower bound of any profile's
 	 * duration), where it reaches pt by the 3-arc families' own
-	 * acceptance: their closed forms can lose it, an arc of 0 at an end
-	 * of their range (seed 3561939090 #882, one period before the end:
-	 * its 0.0447 s pulse missed, 8.18 s instead) */
+	 * acceptance and to 1e-10 of the positions (a state fed back along
+	 * a plan keeps that plan's miss, which no exact root then has: seed
+	 * 3561939090 #882, one period before the end, its 0.0447 s pulse
+	 * 8.2e-8 off at p = 556 refused, 8.18 s instead; not more: from
+	 * v0 = -0.432 to vt = 0.432 at p0 = pt the pulse's own 1.9e-7, 1e-7
+	 * of its motion, is a miss, seed 3516878396 #112750) */
 	if (!pr->velocity) {
 		pulse_t pl;
 		/* (a coarse test of its end first: 1e-6 of a bound of its
@@ -880,7 +883,10 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 			otg_prof_start(pr, &pf);
 			const uint8_t first = pf.n;
 			otg_prof_pulse(&pf, &pl);
-			if (pf.n > first && otg_prof_valid_reaches(pr, &pf, first))
+			double pe, ve, ae, je;
+			otg_prof_at(&pf, pf.T, &pe, &ve, &ae, &je);
+			if (pf.n > first && fabs(pe - pr->pt) <= 1e-10 * (fabs(pr->pt) + fabs(pr->pb)) + otg_dist_tol(pr) &&
+			    otg_prof_valid_reaches(pr, &pf, first))
 				cand_add(pr, s1, &pf);
 		}
 	}
