@@ -792,8 +792,12 @@ static int acc_samples(const otg_dof_problem_t *pr, double *xs)
 {
 	const otg_lim_t *l = &pr->lim;
 	int n = 0;
+	/* (the last one amax itself: amin + (amax - amin) may round above
+	 * it and be dropped, and a root in the last interval with it, e.g.
+	 * a plateau 1.3e-6 below amax, seed 3516878384 #1566) */
 	for (int k = 0; k < NJX; k++)
-		n = otg_ins_sorted(xs, n, l->amin + (l->amax - l->amin) * (double)k / (double)(NJX - 1), l->amin, l->amax);
+		n = otg_ins_sorted(xs, n, k == NJX - 1 ? l->amax : l->amin + (l->amax - l->amin) * (double)k / (double)(NJX - 1),
+				   l->amin, l->amax);
 	const double rg = 0.1 * (l->amax - l->amin);
 	const double lo = dmin(dmin(pr->ab, pr->at), 0.0) - rg, hi = dmax(dmax(pr->ab, pr->at), 0.0) + rg;
 	for (int k = 0; k <= 30; k++)
@@ -1026,8 +1030,9 @@ static bool step2_arc4(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
 		double xs[SCAN_MAX];
 		int n = 0;
 		for (int k = 0; k < NJX; k++)
-			n = otg_ins_sorted(xs, n, l->amin + (l->amax - l->amin) * (double)k / (double)(NJX - 1), l->amin,
-				       l->amax);
+			n = otg_ins_sorted(xs, n,
+				       k == NJX - 1 ? l->amax : l->amin + (l->amax - l->amin) * (double)k / (double)(NJX - 1),
+				       l->amin, l->amax);
 		/* denser where the junction usually is: around a0, at, 0 */
 		const double rg = 0.1 * (l->amax - l->amin);
 		const double lo = dmin(dmin(pr->ab, pr->at), 0.0) - rg, hi = dmax(dmax(pr->ab, pr->at), 0.0) + rg;
