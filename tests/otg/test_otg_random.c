@@ -1593,9 +1593,18 @@ static void test_invariances(void **state)
 			}
 			x.min_duration_s /= k1;
 			rc = otg_calculate(&x, &tr2);
-			if (rc != 0 || !same_T(tr2.duration_s * k1, T)) {
+			/* a duration scaled beyond OTG_MAX_DURATION_S is
+			 * PRIMO_EINFEASIBLE, as documented (seed 3516878390
+			 * #4776: 6500 s times 16); right at the cap either */
+			const double Tk = T / k1;
+			if (Tk > OTG_MAX_DURATION_S * (1.0 + 1e-9)) {
+				if (rc != PRIMO_EINFEASIBLE) {
+					snprintf(why, sizeof why, "time scaled by 2^%d: rc %d for %.17g s, beyond "
+						"OTG_MAX_DURATION_S", m, rc, Tk);
+				}
+			} else if (Tk < OTG_MAX_DURATION_S * (1.0 - 1e-9) && (rc != 0 || !same_T(tr2.duration_s * k1, T))) {
 				snprintf(why, sizeof why, "time scaled by 2^%d: rc %d, duration %.17g instead of %.17g", m, rc,
-					tr2.duration_s, T / k1);
+					tr2.duration_s, Tk);
 			}
 		}
 		/* mirror */
@@ -1656,7 +1665,38 @@ static void test_invariances(void **state)
 			}
 		}
 	}
-	printf("otg invariances: %lu cases x 5 transformations: %lu failed\n", done, failed);
+	/* soak, seed 3516878390 #4776 (sync none, 6500.096 s): time scaled
+	 * by 2^-4 it takes 104 001.5 s, beyond OTG_MAX_DURATION_S, and is
+	 * PRIMO_EINFEASIBLE; by 2^-3 (52 000.8 s) the same motion */
+	{
+		static const char line[] = "{\"p0\":[53.709909572535416,45.74913233876171,3.9052067345541954,-83.33011087917953,103.70067475702668,-102.63187379326557],\"v0\":[8.946602940874273,-378.42552439441,-239.654065157919,5.942073833180135,204.22178513316936,14.77654752021403],\"a0\":[30.59823974847451,254.2583075009658,0,12.697586299976875,0,0],\"pt\":[-204.6510182518586,274.3025566844513,3.9052067345541954,101.38896491983556,-97.48514451854659,-15.76992966253458],\"vt\":[0,-88.03637165495667,-30.375506239300137,0,0,25.57900002279785],\"at\":[-9.92052691547829,-9.678421719031672,-20.02862604236944,0,0,0],\"vmax\":[16.096215758694168,250.62415312807778,104.86963645162767,7.942481794966057,263.5570480487267,35.24583726042555],\"amax\":[33.328682683205194,85.39338873409395,48.43352142625521,12.697586299976875,125.34761996637282,73.2528593874452],\"jmax\":[14.23890030137329,3.529327197079263,16.518407298922284,37.02090282580388,425.81147407869054,389.1476664582302],\"amin\":[-42.48044352342484,-35.40828212963092,-85.26755598355395,-9.257877371655997,-182.91570025479294,-19.15322461484199],\"selected\":[true,true,true,true,true,true],\"sync\":\"none\",\"interface\":\"position\",\"min_duration\":0}";
+		json_tok_t tok[256];
+		char msg[300];
+		otg_input_t in;
+		if (otg_problem_parse(line, strlen(line), tok, 256, &in, msg, sizeof msg) != 0 ||
+		    otg_calculate(&in, &tr) != 0) {
+			printf("FAIL invariance regression case: %s\n", msg);
+			failed++;
+		} else {
+			const double T = tr.duration_s;
+			for (int m = -4; m <= -3; m++) {
+				otg_input_t x = in;
+				const double k1 = ldexp(1.0, m), k2 = ldexp(1.0, 2 * m), k3 = ldexp(1.0, 3 * m);
+				for (int i = 0; i < x.ndof; i++) {
+					x.v0[i] *= k1, x.vt[i] *= k1, x.vmax[i] *= k1, x.vmin[i] *= k1;
+					x.a0[i] *= k2, x.at[i] *= k2, x.amax[i] *= k2, x.amin[i] *= k2;
+					x.jmax[i] *= k3;
+				}
+				const int rc = otg_calculate(&x, &tr2);
+				if (m == -4 ? rc != PRIMO_EINFEASIBLE : rc != 0 || !same_T(tr2.duration_s * k1, T)) {
+					printf("FAIL invariance regression case, time scaled by 2^%d: rc %d, %.17g s\n", m,
+						rc, tr2.duration_s);
+					failed++;
+				}
+			}
+		}
+	}
+	printf("otg invariances: %lu cases x 5 transformations (and 1 regression case): %lu failed\n", done, failed);
 	assert_int_equal(failed, 0);
 }
 
