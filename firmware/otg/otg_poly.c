@@ -667,11 +667,10 @@ int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *
 	/* a leading term this small on [lo, hi] is a root far outside it
 	 * (1.2e7 for X = 87): the closed forms, from the monic form, lose the
 	 * roots inside to its rounding (a step-1 quartic with a root at
-	 * 1.2e7 missed the one at -17.3, seed 1903673129 #1178, 5.6e-6).
-	 * Over the 50 000 target vectors' quartics the root counts of both
-	 * finders differ in 97 of 23 712 below 1e-5, none of 22 591 in
-	 * 1e-5..1e-4 */
-	if (deg > 4 || (deg == 4 && fabs(c[4]) * X * X * X * X < 1e-5 * S))
+	 * 1.2e7 missed the one at -17.3, seed 1903673129 #1178, 5.6e-6;
+	 * seed 3047665365 #637: 3.9e-5, a root at 1.8e5 for X = 7.2 hid
+	 * the one at -0.763) */
+	if (deg > 4 || (deg == 4 && fabs(c[4]) * X * X * X * X < 1e-4 * S))
 		return otg_poly_roots(c, deg, lo, hi, roots);
 	double x[4];
 	int n = 0;
