@@ -163,11 +163,12 @@ if [ ${#mp_runs[@]} -gt 0 ]; then
 	"$PY" -m primo_tools.mpdemo --out "$out" "${expect[@]}" "${mp_runs[@]}" || rc=1
 	# the bus as an engineer's tool draws it: primo plot of each run's ctrl.log
 	# (set-points and actuals per axis, NMT/402 states, EMCY) with the switch
-	# instants mpdemo wrote (NAME-events.csv), side by side
+	# instants mpdemo wrote (NAME-events.csv), side by side; derivatives over 5
+	# frames: one count of quantization would show as up to 240 rad/s^3 of jerk
 	plot_pids=()
 	for run in "${mp_runs[@]}"; do
 		name=$(basename "$run")
-		.venv/bin/primo plot "$run/ctrl.log" -o "$out/$name-bus.png" --events "$out/$name-events.csv" \
+		.venv/bin/primo plot "$run/ctrl.log" -o "$out/$name-bus.png" --span 5 --events "$out/$name-events.csv" \
 			>"$out/$name-bus.txt" 2>&1 &
 		plot_pids+=("$!")
 	done

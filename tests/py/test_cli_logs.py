@@ -66,6 +66,51 @@ def test_plot_motion_data(motion_log):
     assert [s for _, s in d["state"][1]][-1] == "OPERATION ENABLED"
 
 
+def test_plot_set_points_only_while_the_drive_follows(tmp_path):
+    """The master's last RPDOs disable the drive and carry its actual
+    position (demo: 60 counts from the last commanded target); those moved
+    nothing, so they are not differentiated into a jerk spike: the line
+    breaks at the first frame that is not "enable operation"."""
+    from primo_tools.cli import plot
+    from primo_tools.cli.monitor import build_layout
+    import argparse
+
+    lay = build_layout(argparse.Namespace(eds=[]))
+
+    def rpdo(t, cw, counts):
+        data = cw.to_bytes(2, "little") + counts.to_bytes(4, "little", signed=True)
+        return can.Message(timestamp=t, arbitration_id=0x202, data=data, is_extended_id=False)
+
+    msgs = [rpdo(1.0 + 0.001 * i, 0x0F, 545109) for i in range(50)]
+    msgs += [rpdo(1.05 + 0.001 * i, 0x06, 545109 + 60) for i in range(5)]
+    msgs += [rpdo(1.055 + 0.001 * i, 0x0F, 545109 + 60) for i in range(5)]
+    d = plot.collect(msgs, lay)
+    ts, xs = d["sp"][2]
+    assert len(ts) == 50 + 1 + 5
+    assert math.isnan(xs[50]) and ts[50] == pytest.approx(1.05)
+    assert all(x == pytest.approx(545109 * 5.992112452678286e-08) for x in xs[:50])
+    assert all(x == pytest.approx((545109 + 60) * 5.992112452678286e-08) for x in xs[51:])
+    for row in range(3):  # velocity, acceleration, jerk: 0 where finite
+        ts, xs = plot._diff(ts, xs)
+        assert all(x == 0.0 for x in xs if math.isfinite(x)), row
+    out = tmp_path / "s.png"
+    plot.draw(d, [2], [], out, 60, "synthetic", span=5)
+    _png(out)
+    ts = [0.001 * i for i in range(20)]
+    xs = [0.5 * 3.0 * t * t for t in ts]  # a = 3: every span gives it back
+    for span in (1, 5):
+        vt, vx = plot._diff(ts, xs, span)
+        at, ax = plot._diff(vt, vx, span)
+        assert len(ax) == 20 - 2 * span and all(a == pytest.approx(3.0) for a in ax)
+        assert at[0] == pytest.approx(0.001 * span)
+
+
+def test_plot_span_must_be_positive(motion_log, tmp_path):
+    assert_one_line_error(*primo("plot", motion_log, "-o", tmp_path / "x.png", "--span", "0", check=2),
+                          "--span 0: expected a number of frames >= 1", status=2)
+    assert not (tmp_path / "x.png").exists()
+
+
 def test_plot_bad_input(motion_log, tmp_path):
     assert_one_line_error(*primo("plot", tmp_path / "none.log"), "no such log file")
     trunc = tmp_path / "cut.log"

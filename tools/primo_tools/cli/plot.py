@@ -1,9 +1,10 @@
 """``primo plot LOG``: the motion of a candump log as PNG figures.
 
-Per drive the set-point (0x607A in an RPDO) and the actual position
-(0x6064 in a TPDO), and their velocity, acceleration and jerk (finite
-differences over the frames' time; the actual velocity 0x606C where a TPDO
-carries it), stacked over one time axis as the paper's figures are; under
+Per drive the set-point (0x607A in an RPDO, while its controlword says
+"enable operation": the line breaks where the drive stops following) and
+the actual position (0x6064 in a TPDO), and their velocity, acceleration
+and jerk (finite differences over the frames' time; the actual velocity
+0x606C where a TPDO carries it), stacked over one time axis as the paper's figures are; under
 them a timeline of the CiA 402 state per drive (statusword), the NMT
 state per node (heartbeats), EMCY events, and the MP switch instants.
 
@@ -39,6 +40,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--axes", metavar="N,M,...", default=None,
                    help="drive node-IDs to plot (default every drive found)")
     p.add_argument("--per-axis", action="store_true", help="one PNG per axis as well")
+    p.add_argument("--span", type=int, default=1, metavar="N",
+                   help="differentiate over N frames (default 1: frame to frame; a set-point's "
+                        "quantization to counts shows in the jerk as noise of up to 4 counts/T^3, "
+                        "which N divides by N^3)")
     p.add_argument("--dpi", type=int, default=120)
 
 
@@ -75,14 +80,26 @@ def read_events(path: str) -> list[tuple[float, str]]:
     return out
 
 
-def _diff(ts, xs):
+def _diff(ts, xs, span: int = 1):
+    """Differences over `span` samples at their middle time: a set-point
+    quantized to one count q at period T carries jerk noise of up to
+    4 q / T^3 when span is 1; a span of n divides it by n^3 and spreads a
+    jerk step over 3 n samples."""
     out_t, out_x = [], []
-    for i in range(1, len(ts)):
-        dt = ts[i] - ts[i - 1]
+    for i in range(span, len(ts)):
+        dt = ts[i] - ts[i - span]
         if dt > 0:
-            out_t.append(0.5 * (ts[i] + ts[i - 1]))
-            out_x.append((xs[i] - xs[i - 1]) / dt)
+            out_t.append(0.5 * (ts[i] + ts[i - span]))
+            out_x.append((xs[i] - xs[i - span]) / dt)
     return out_t, out_x
+
+
+def _commands_motion(controlword: int) -> bool:
+    """The drive follows its set-point: "enable operation" (bits 0-3 set,
+    fault reset 7 clear). A target sent with shutdown or disable (the
+    master's last frames, often the actual position) moves nothing and is
+    not part of the commanded motion."""
+    return controlword & 0x8F == 0x0F
 
 
 def collect(msgs, layout):
@@ -102,13 +119,23 @@ def collect(msgs, layout):
         cid, data = m.arbitration_id, bytes(m.data)
         pdo = layout.pdos.get(cid)
         if pdo is not None:
+            enabled = True  # a PDO without the controlword: every set-point counts
+            if pdo.kind == "RPDO":
+                for f in pdo.fields:
+                    if f.index == 0x6040 and f.value(data) is not None:
+                        enabled = _commands_motion(int(f.raw(data)))
             for f in pdo.fields:
                 v = f.value(data)
                 if v is None:
                     continue
                 if f.index == 0x607A and pdo.kind == "RPDO":
-                    sp.setdefault(pdo.node, ([], []))[0].append(t)
-                    sp[pdo.node][1].append(v)
+                    seq = sp.setdefault(pdo.node, ([], []))
+                    if enabled:
+                        seq[0].append(t)
+                        seq[1].append(v)
+                    elif seq[1] and not math.isnan(seq[1][-1]):
+                        seq[0].append(t)  # the line breaks where the drive stops following
+                        seq[1].append(math.nan)
                 elif f.index == 0x6064 and pdo.kind == "TPDO":
                     act.setdefault(pdo.node, ([], []))[0].append(t)
                     act[pdo.node][1].append(v)
@@ -148,7 +175,7 @@ def _style(plt):
                          "axes.spines.top": False, "axes.spines.right": False})
 
 
-def draw(data, drives, events, path: Path, dpi: int, title: str) -> None:
+def draw(data, drives, events, path: Path, dpi: int, title: str, span: int = 1) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -176,12 +203,12 @@ def draw(data, drives, events, path: Path, dpi: int, title: str) -> None:
                 vt, vx = data["vel"][n]
                 d.append(([t - t0 for t in vt], vx))
             else:
-                d.append(_diff(tt, xs))
-            d.append(_diff(*d[1]))
-            d.append(_diff(*d[2]))
+                d.append(_diff(tt, xs, span))
+            d.append(_diff(*d[1], span))
+            d.append(_diff(*d[2], span))
             for row in range(4):
-                if label == "set-point" and d[row][1]:
-                    sp_peak[row] = max(sp_peak[row], max(abs(v) for v in d[row][1]))
+                if label == "set-point":
+                    sp_peak[row] = max([sp_peak[row]] + [abs(v) for v in d[row][1] if math.isfinite(v)])
                 axs[row].plot(d[row][0], d[row][1], ls, color=c, lw=0.9 if ls == "-" else 0.8,
                               label=f"axis {n} {label}" if row == 0 else None)
     for row in range(4):
@@ -263,15 +290,19 @@ def cmd_plot(ns: argparse.Namespace) -> int:
     if not drives:
         raise CliError(f"{ns.log}: no drive set-points (0x607A) or actual positions (0x6064) "
                        "in the log's PDOs")
+    if ns.span < 1:
+        raise CliError(f"--span {ns.span}: expected a number of frames >= 1", 2)
     if not out.parent.exists():
         raise CliError(f"no such directory: {out.parent}")
     title = f"{Path(ns.log).name}: set-points (solid) and actual values (dashed)"
-    draw(data, drives, events, out, ns.dpi, title)
+    if ns.span > 1:
+        title += f"; derivatives over {ns.span} frames"
+    draw(data, drives, events, out, ns.dpi, title, ns.span)
     written = [str(out)]
     if ns.per_axis:
         for n in drives:
             p = out.with_name(f"{out.stem}-axis{n}.png")
-            draw(data, [n], events, p, ns.dpi, f"{Path(ns.log).name}: axis {n}")
+            draw(data, [n], events, p, ns.dpi, f"{Path(ns.log).name}: axis {n}", ns.span)
             written.append(str(p))
     if truncated is not None:
         raise CliError(f"{truncated} (plotted the frames before it: {', '.join(written)})")
