@@ -21,6 +21,7 @@
 #include "../otg/test_rng.h"
 
 #include "fieldbus/co_master.h"
+#include "fake_402.h"
 
 #define GOLD_CLASSIC_N 1828u
 #define GOLD_CLASSIC_HASH 0xb0bd31eb4f50302eull
@@ -225,31 +226,6 @@ static void fake_sdo(fake_node_t *n, const co_frame_t *f)
 	}
 }
 
-static void fake_402(fake_node_t *n, uint16_t cw)
-{
-	if (n->fault) {
-		if ((cw & 0x80u) != 0u && (n->last_cw & 0x80u) == 0u) {
-			n->fault = false;
-			n->sw = 0x0250u;
-		} else {
-			n->sw = 0x0218u;
-		}
-		n->last_cw = cw;
-		return;
-	}
-	n->last_cw = cw;
-	const uint16_t s = n->sw & 0x6Fu;
-	if ((cw & 0x02u) == 0u) {
-		n->sw = 0x0250u; /* disable voltage */
-	} else if ((cw & 0x8Fu) == 0x06u) {
-		n->sw = 0x0231u;
-	} else if ((cw & 0x8Fu) == 0x07u && (s == 0x21u || s == 0x23u)) {
-		n->sw = 0x0233u;
-	} else if ((cw & 0x8Fu) == 0x0Fu && (s == 0x23u || s == 0x27u)) {
-		n->sw = 0x1237u;
-	}
-}
-
 static void fake_tpdos(fake_node_t *n, bool fd)
 {
 	if (n->absent || n->nmt != 0x05u)
@@ -397,7 +373,7 @@ static void fake_bus(void)
 				fake_sdo(n, f);
 			} else if (f->id == 0x200u + n->id && n->drive) {
 				assert_int_equal(f->len, fd ? 12 : 6);
-				fake_402(n, (uint16_t)(f->data[0] | (f->data[1] << 8)));
+				fake402_controlword(&n->sw, &n->last_cw, &n->fault, (uint16_t)(f->data[0] | f->data[1] << 8));
 				if ((n->sw & 0x6Fu) == 0x27u)
 					n->pos = (int32_t)get32(&f->data[2]);
 			} else if (f->id == 0x200u + n->id && n->kind == CO_NODE_IO) {
@@ -1126,11 +1102,27 @@ static void test_quick_stop_and_disable(void **state)
 	co_master_drive_cmd(&R.m, CO_DRIVE_CMD_QUICK_STOP);
 	cycle(&in, NULL, false);
 	assert_int_equal(sent_cw(0), 0x0002);
+	/* disabled while quick stop is active: out of it only through switch on
+	 * disabled (transition 12: disable voltage), then shutdown (2) */
 	co_master_drive_cmd(&R.m, CO_DRIVE_CMD_DISABLE);
 	cycle(&in, NULL, false);
+	assert_int_equal(in.drive[0].state, CO_402_QUICK_STOP_ACTIVE);
+	assert_int_equal(sent_cw(0), 0x0000);
 	cycle(&in, NULL, false);
+	assert_int_equal(in.drive[0].state, CO_402_SWITCH_ON_DISABLED);
 	assert_int_equal(sent_cw(0), 0x0006);
+	cycle(&in, NULL, false);
 	assert_int_equal(in.drive[0].state, CO_402_READY_TO_SWITCH_ON);
+	/* a quick stop held: the fake drive halts and goes on to switch on
+	 * disabled by itself (option code 0x605A = 2) */
+	enable_all(&in);
+	co_master_drive_cmd(&R.m, CO_DRIVE_CMD_QUICK_STOP);
+	cycle(&in, NULL, false);
+	cycle(&in, NULL, false);
+	assert_int_equal(in.drive[0].state, CO_402_QUICK_STOP_ACTIVE);
+	cycle(&in, NULL, false);
+	assert_int_equal(in.drive[0].state, CO_402_SWITCH_ON_DISABLED);
+	assert_int_equal(sent_cw(0), 0x0002);
 }
 
 static void test_emcy_decode(void **state)

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "fieldbus/co_master.h"
+#include "../fieldbus/fake_402.h"
 
 #define CO_VEC_OBJS 64
 #define CO_VEC_NODES CO_MAX_NODES
@@ -142,30 +143,6 @@ static void fake_sdo(fake_node_t *n, const co_frame_t *f)
 	}
 }
 
-static void fake_402(fake_node_t *n, uint16_t cw)
-{
-	const uint16_t s = n->sw & 0x6Fu;
-	if (n->fault) {
-		if ((cw & 0x80u) != 0u && (n->last_cw & 0x80u) == 0u) {
-			n->fault = false;
-			n->sw = 0x0250u;
-		} else {
-			n->sw = 0x0218u;
-		}
-	} else if ((cw & 0x02u) == 0u) {
-		n->sw = 0x0250u;
-	} else if ((cw & 0x04u) == 0u) {
-		n->sw = s == 0x27u ? 0x0217u : 0x0250u; /* quick stop */
-	} else if ((cw & 0x8Fu) == 0x06u) {
-		n->sw = 0x0231u;
-	} else if ((cw & 0x8Fu) == 0x07u && (s == 0x21u || s == 0x23u)) {
-		n->sw = 0x0233u;
-	} else if ((cw & 0x8Fu) == 0x0Fu && (s == 0x23u || s == 0x27u)) {
-		n->sw = 0x1237u;
-	}
-	n->last_cw = cw;
-}
-
 static void put_sw_pos(uint8_t *d, const fake_node_t *n)
 {
 	d[0] = (uint8_t)n->sw;
@@ -285,7 +262,7 @@ static void bus(void)
 			} else if (f->id == 0x600u + n->id) {
 				fake_sdo(n, f);
 			} else if (f->id == 0x200u + n->id && n->kind == CO_NODE_DRIVE && f->len >= 6u) {
-				fake_402(n, (uint16_t)(f->data[0] | f->data[1] << 8));
+				fake402_controlword(&n->sw, &n->last_cw, &n->fault, (uint16_t)(f->data[0] | f->data[1] << 8));
 				if ((n->sw & 0x6Fu) == 0x27u) {
 					const int32_t t = (int32_t)get32(&f->data[2]);
 					n->vel = t - n->pos;
