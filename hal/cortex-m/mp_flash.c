@@ -80,6 +80,22 @@ static void write_prim(FILE *f, const mp_prim_t *p)
 		(unsigned)p->line);
 }
 
+/* a pool's designated initializer; an empty pool is left out (C99 has no
+ * empty initializer braces) */
+static void pool_begin(FILE *f, const char *name, unsigned n)
+{
+	if (n != 0u) {
+		fprintf(f, "\t.%s = {\n", name);
+	}
+}
+
+static void pool_end(FILE *f, unsigned n)
+{
+	if (n != 0u) {
+		fputs("\t},\n", f);
+	}
+}
+
 static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 {
 	const mp_net_t *n = &g_net;
@@ -103,22 +119,19 @@ static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 		(unsigned)n->n_prims, (unsigned)n->n_trans, (unsigned)n->n_sp, (unsigned)n->n_nodes,
 		(unsigned)n->n_filters, (unsigned)n->n_ring);
 	fprintf(f, "\t.start = %d,\n", (int)n->start);
-	/* an empty pool is left out: C99 has no empty initializer braces */
-	if (n->n_prims) {
-		fprintf(f, "\t.prim = {\n");
-	}
+	pool_begin(f, "prim", n->n_prims);
 	for (unsigned i = 0; i < n->n_prims; i++) {
 		write_prim(f, &n->prim[i]);
 	}
-	fprintf(f, "%s", n->n_prims ? "\t},\n" : "");
-	fprintf(f, "%s", n->n_trans ? "\t.trans = {\n" : "");
+	pool_end(f, n->n_prims);
+	pool_begin(f, "trans", n->n_trans);
 	for (unsigned i = 0; i < n->n_trans; i++) {
 		const mp_transition_t *t = &n->trans[i];
 		fprintf(f, "\t\t{ .prog = %uu, .prog_len = %uu, .next = %d, .line = %uu },\n", (unsigned)t->prog,
 			(unsigned)t->prog_len, (int)t->next, (unsigned)t->line);
 	}
-	fprintf(f, "%s", n->n_trans ? "\t},\n" : "");
-	fprintf(f, "%s", n->n_sp ? "\t.sp = {\n" : "");
+	pool_end(f, n->n_trans);
+	pool_begin(f, "sp", n->n_sp);
 	for (unsigned i = 0; i < n->n_sp; i++) {
 		const mp_setpoint_t *s = &n->sp[i];
 		fprintf(f, "\t\t{ .ctrl = (mp_ctrl_t)%d, .hold = %s, .target = ", (int)s->ctrl, s->hold ? "true" : "false");
@@ -133,8 +146,8 @@ static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 		num(f, s->gain);
 		fputs(" },\n", f);
 	}
-	fprintf(f, "%s", n->n_sp ? "\t},\n" : "");
-	fprintf(f, "%s", n->n_nodes ? "\t.node = {\n" : "");
+	pool_end(f, n->n_sp);
+	pool_begin(f, "node", n->n_nodes);
 	for (unsigned i = 0; i < n->n_nodes; i++) {
 		const mp_node_t *d = &n->node[i];
 		fprintf(f, "\t\t{ .op = %uu, .arg = %uu, .idx = %uu, .k = ", (unsigned)d->op, (unsigned)d->arg,
@@ -142,8 +155,8 @@ static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 		num(f, d->k);
 		fputs(" },\n", f);
 	}
-	fprintf(f, "%s", n->n_nodes ? "\t},\n" : "");
-	fprintf(f, "%s", n->n_filters ? "\t.filter = {\n" : "");
+	pool_end(f, n->n_nodes);
+	pool_begin(f, "filter", n->n_filters);
 	for (unsigned i = 0; i < n->n_filters; i++) {
 		const mp_filter_t *d = &n->filter[i];
 		fprintf(f, "\t\t{ .kind = (mp_filter_kind_t)%d, .group = %uu, .comp = %uu, .prog = %uu, .prog_len = %uu, "
@@ -153,7 +166,8 @@ static void write_net(FILE *f, const char *src, uint32_t len, uint32_t hash)
 		fprintf(f, ", .ring = %uu, .n = %uu, .line = %uu, .col = %uu },\n", (unsigned)d->ring, (unsigned)d->n,
 			(unsigned)d->line, (unsigned)d->col);
 	}
-	fprintf(f, "%s};\n", n->n_filters ? "\t},\n" : "");
+	pool_end(f, n->n_filters);
+	fputs("};\n", f);
 }
 
 /* the board's pools: the first filter that does not fit, or 0 */
