@@ -180,10 +180,12 @@ $(TCOBJ)/mp/$(1).o: $(TDIR)/mp/$(1).c
 	$$(Q)$$(TCC) $$(TCPPFLAGS) $$(CM7_CTRL_DEFS) $$(TCFLAGS) -c $$< -o $$@
 $(TDIR)/ctrl_m7_$(1).elf: $(call tcobjs,tests/target/ctrl_m7.c $(BOARD_CM_SRC) $(TARGET_FW_SRC)) $(TCOBJ)/mp/$(1).o $(CM_LDSCRIPT)
 	$$(say) LD $$@
-	$$(Q)$$(TCC) $$(CM_LDFLAGS) -Wl,--defsym=CM_STACK_MIN=$(CM7_CTRL_STACK) -Wl,-Map=$$(@:.elf=.map) \
+	$$(Q)$$(TCC) $$(CM_LDFLAGS) -Wl,--defsym=CM_STACK_MIN=$(CM7_CTRL_STACK) -Wl,-Map=$$(@:.elf=.map) $(CM7_OTG_WRAP) \
 		$$(filter %.o,$$^) $$(CM_LIBS) -o $$@
 TARGET_OUT += $(TDIR)/ctrl_m7_$(1).elf
 endef
+# ctrl_m7.c counts the OTG's ticks of a cycle around the two calls mpc makes
+CM7_OTG_WRAP := -Wl,--wrap=otg_calculate -Wl,--wrap=otg_cycle
 # the stack the linker must leave at least (the static bound of
 # tests/target/ctrl_m7.c:main in obj-ctrl, stack_depth.py, rounded up)
 CM7_CTRL_STACK ?= 20K

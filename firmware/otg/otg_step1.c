@@ -724,14 +724,29 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
  *    A (tj + ta) (2 tj + ta) = d) where d >= 2 A^3 / J^2, else triangular
  *    (tj = cbrt(d / (2 J))).
  * No blocked interval. Checked like every profile (limits, target);
- * false: the general families decide.
+ * false: the general families decide. At rest on the target (d = 0): the
+ * empty profile.
  */
 bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
 {
 	const otg_lim_t *l = &pr->lim;
 	const double d = pr->pt - pr->pb;
-	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0 ||
-	    l->amax != -l->amin || d == 0.0)
+	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0)
+		return false;
+	if (d == 0.0) {
+		/* at rest on its target (a DOF of a primitive that does not
+		 * move it): the empty profile, and any longer duration is a
+		 * hold (otg_dof_step2()): no blocked interval, none of the
+		 * general families (136 k instructions for a 6-DOF plan with
+		 * three such DOFs, 22 k without them) */
+		otg_prof_t pf;
+		otg_prof_start(pr, &pf);
+		s1->ncand = 0;
+		s1->nblock = 0;
+		cand_add(pr, s1, &pf);
+		return true;
+	}
+	if (l->amax != -l->amin)
 		return false;
 	const double sg = d > 0.0 ? 1.0 : -1.0, D = fabs(d);
 	const double V = d > 0.0 ? l->vmax : -l->vmin, A = l->amax, J = l->jmax;

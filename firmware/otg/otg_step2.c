@@ -993,14 +993,22 @@ static bool step2_junction(const otg_dof_problem_t *pr, double tau, otg_prof_t *
  * quadratic in vp; its smaller root), else Tp = 2 sqrt(vp / J) (with
  * x = sqrt(vp), the cubic 2 x^3 / sqrt(J) - tau x^2 + d = 0; its root below
  * A / sqrt(J) whose cruise is >= 0). Checked by step2a_at() like every
- * family-A root; false: the general families.
+ * family-A root; false: the general families. At rest on the target: a
+ * hold of tau.
  */
 static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
 {
 	const otg_lim_t *l = &pr->lim;
 	const double d = pr->pt - pr->pb;
-	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0 ||
-	    l->amax != -l->amin || d == 0.0)
+	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0)
+		return false;
+	if (d == 0.0) {
+		/* at rest on its target: it holds for tau */
+		otg_prof_start(pr, out);
+		otg_prof_add(out, tau, 0.0);
+		return true;
+	}
+	if (l->amax != -l->amin)
 		return false;
 	const double sg = d > 0.0 ? 1.0 : -1.0, D = fabs(d);
 	const double A = l->amax, J = l->jmax, va = A * A / J;

@@ -118,6 +118,10 @@ if [ -f "$mp_elf" ] && [ -x "$BUILD/bin/primo-plant" ]; then
 		[ -n "$ws" ] && awk -v w="$ws" -v c="$wsc" -v ns="$ns" -v i="$ki" -v t="$kt" 'BEGIN {
 			wi = w * i / t;
 			printf "  worst of the cycles that sample their plans (%d cycles of the start or a switch of MP or controller left out): %.0f instructions (cycle %d) = %.1f us: %.1f %% of 1 ms spare\n", ns, wi, c, wi / 480.0, 100.0 * (1000.0 - wi / 480.0) / 1000.0 }'
+		wo=$(sed -n "s/.*the worst cycle's OTG ticks \([0-9]*\).*/\1/p" <<<"$sl")
+		[ -n "$wo" ] && awk -v o="$wo" -v w="$w" -v i="$ki" -v t="$kt" 'BEGIN {
+			oi = o * i / t; wi = w * i / t;
+			printf "  of the worst cycle: the OTG (otg_calculate, otg_cycle) %.0f instructions, the rest %.0f\n", oi, wi - oi }'
 		echo "  measured stack high-water mark: $su bytes"
 	else
 		echo "60-target: the MP controller on the M7 did not complete the net:"

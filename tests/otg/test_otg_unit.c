@@ -116,6 +116,53 @@ static void test_zero_displacement(void **state)
 	assert_close(s.v[1], 0.0, 1e-15);
 }
 
+/* DOFs at rest on their targets beside moving ones (a primitive that moves
+ * some DOFs of its frame, also with asymmetric limits): they hold exactly,
+ * and the others' plan is the one without them, bit for bit. */
+static void test_dofs_at_rest_on_target_hold(void **state)
+{
+	(void)state;
+	for (int asym = 0; asym < 2; asym++) {
+		setup1(6, 1.0, 3.0, 30.0);
+		const double p0[6] = {0.0, 0.25, -0.5, 1.5, 0.0, -2.0}, pt[6] = {0.0, 0.75, -0.5, 0.5, 1.5, -2.0};
+		for (int i = 0; i < 6; i++) {
+			in.p0[i] = p0[i];
+			in.pt[i] = pt[i];
+			in.vmax[i] = 0.5 + 0.25 * i;
+		}
+		if (asym) {
+			in.has_amin = true;
+			for (int i = 0; i < 6; i++)
+				in.amin[i] = -0.5 * in.amax[i];
+		}
+		in.v0[4] = 0.3; /* one DOF moving at the start */
+		assert_int_equal(otg_calculate(&in, &tr), 0);
+		assert_valid(0.0);
+		const otg_traj_t all = tr;
+		for (int i = 0; i < 6; i++) {
+			if (p0[i] == pt[i]) {
+				assert_true(all.dof_min_duration_s[i] == 0.0);
+				for (int k = 0; k <= 100; k++) {
+					otg_state_t s;
+					otg_traj_at(&all, all.duration_s * k / 100.0, &s);
+					assert_true(s.p[i] == p0[i] && s.v[i] == 0.0 && s.a[i] == 0.0 && s.j[i] == 0.0);
+				}
+				in.selected[i] = false;
+			}
+		}
+		assert_int_equal(otg_calculate(&in, &tr), 0);
+		assert_true(tr.duration_s == all.duration_s);
+		for (int k = 0; k <= 100; k++) {
+			otg_state_t a, b;
+			otg_traj_at(&all, all.duration_s * k / 100.0, &a);
+			otg_traj_at(&tr, all.duration_s * k / 100.0, &b);
+			for (int i = 0; i < 6; i++)
+				if (in.selected[i])
+					assert_true(a.p[i] == b.p[i] && a.v[i] == b.v[i] && a.a[i] == b.a[i]);
+		}
+	}
+}
+
 static void test_already_at_moving_target(void **state)
 {
 	(void)state;
@@ -888,6 +935,7 @@ int main(void)
 		cmocka_unit_test(test_rest_to_rest_acc_plateau),
 		cmocka_unit_test(test_rest_to_rest_no_limit),
 		cmocka_unit_test(test_zero_displacement),
+		cmocka_unit_test(test_dofs_at_rest_on_target_hold),
 		cmocka_unit_test(test_already_at_moving_target),
 		cmocka_unit_test(test_at_velocity_limit),
 		cmocka_unit_test(test_velocity_interface),

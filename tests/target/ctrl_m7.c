@@ -19,8 +19,8 @@
  * program's end and its counts, and the cycle timer's count of the worst and
  * the mean cycle (the firmware's work of a cycle: app_rx() of its frames and
  * app_step(); the waiting is not counted) with the timer's calibration —
- * instructions when qemu runs with -icount. Exit status 0 when the program
- * is done.
+ * instructions when qemu runs with -icount; the MP image also gives the
+ * OTG's share of the worst cycle. Exit status 0 when the program is done.
  */
 #include <stdint.h>
 #include <string.h>
@@ -58,6 +58,34 @@ static void say(const char *s)
 {
 	cm_console_puts(s);
 }
+
+#ifdef CM7_MP_NET
+/* The OTG's share of a cycle: the MP image links with --wrap for the two
+ * calls mpc makes into the OTG (a plan, otg_calculate; a plan and a sample,
+ * otg_cycle), and these count their ticks. The firmware is unchanged. */
+static uint32_t g_otg_ticks;
+
+int __real_otg_calculate(const otg_input_t *in, otg_traj_t *out);
+int __wrap_otg_calculate(const otg_input_t *in, otg_traj_t *out);
+int __real_otg_cycle(const otg_input_t *in, double dt, otg_traj_t *tr, otg_state_t *next);
+int __wrap_otg_cycle(const otg_input_t *in, double dt, otg_traj_t *tr, otg_state_t *next);
+
+int __wrap_otg_calculate(const otg_input_t *in, otg_traj_t *out)
+{
+	const uint32_t t0 = cm_cycles_now();
+	const int r = __real_otg_calculate(in, out);
+	g_otg_ticks += cm_cycles_since(t0);
+	return r;
+}
+
+int __wrap_otg_cycle(const otg_input_t *in, double dt, otg_traj_t *tr, otg_state_t *next)
+{
+	const uint32_t t0 = cm_cycles_now();
+	const int r = __real_otg_cycle(in, dt, tr, next);
+	g_otg_ticks += cm_cycles_since(t0);
+	return r;
+}
+#endif
 
 static bool to_co(const hal_can_frame_t *h, co_frame_t *c)
 {
@@ -278,6 +306,9 @@ int main(void)
 	const uint32_t calib = cm_cycles_since(c0);
 	uint32_t work = 0, worst = 0, worst_cycle = 0;
 	uint32_t worst_steady = 0, worst_steady_cycle = 0, switches = 0; /* cycles without a switch */
+#ifdef CM7_MP_NET
+	uint32_t worst_otg = 0; /* the OTG's ticks in the worst cycle */
+#endif
 	bool net_started = false;
 	uint64_t work_sum = 0;
 	uint64_t now = 0, t_boot_end = 0;
@@ -296,6 +327,9 @@ int main(void)
 			if (work > worst) {
 				worst = work;
 				worst_cycle = cycles;
+#ifdef CM7_MP_NET
+				worst_otg = g_otg_ticks;
+#endif
 			}
 			const mpc_trace_t *mt = app_mp_trace(&g_app);
 			/* the net's start, an MP switch or a DOF's change of controller:
@@ -309,6 +343,9 @@ int main(void)
 			}
 		}
 		work = 0;
+#ifdef CM7_MP_NET
+		g_otg_ticks = 0;
+#endif
 		co_event_t ev;
 		while (app_event_pop(&g_app, &ev) == 0) {
 		}
@@ -375,7 +412,8 @@ int main(void)
 	cm_console_u32("", switches);
 	cm_console_u32(", worst cycle without one ticks ", worst_steady);
 	cm_console_u32(" (cycle ", worst_steady_cycle);
-	say(")\n");
+	cm_console_u32("), the worst cycle's OTG ticks ", worst_otg);
+	say("\n");
 #else
 	(void)switches;
 	(void)worst_steady_cycle;
