@@ -12,7 +12,8 @@ BINS += $(BIN)/primo-ctrl
 $(eval $(call fw_test,test_app_moves,tests/app/test_app_moves.c $(CTRL_FW_SRC),-lm))
 
 # the MP controller in closed loop with a kinematic plant (native and -m32)
-$(eval $(call fw_test,test_mpc,tests/ctrl/test_mpc.c $(CTRL_SRC) $(MP_SRC) $(KIN_SRC) $(OTG_SRC) $(APP_SRC) $(FW_COMMON_SRC),-lm))
+# (--wrap: the test makes plans fail, as a rare input can, to see the fallback handled)
+$(eval $(call fw_test,test_mpc,tests/ctrl/test_mpc.c $(CTRL_SRC) $(MP_SRC) $(KIN_SRC) $(OTG_SRC) $(APP_SRC) $(FW_COMMON_SRC),-lm -Wl$$(comma)--wrap=otg_calculate))
 
 # benchmark (tests/bench/48-ctrl.sh): the board's wake-up latency
 $(OBJ)/tests/ctrl/bench_wakeup.o: EXTRA_CPPFLAGS := $(HOST_CPPFLAGS)

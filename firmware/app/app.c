@@ -782,6 +782,7 @@ static void mp_cycle(app_t *a, uint64_t now_us)
 			a->stats.max_abs_ddq[i] = fabs(a->ddq[i]);
 	}
 	const mpc_trace_t *t = mpc_trace(a->mpc);
+	a->stats.otg_errors = t->otg_fallbacks; /* (one net per run: counted from its start) */
 	a->trace.switched = t->sw >= 0 && t->sw != MPC_SWITCH_CTRL;
 	a->move = t->mp;
 	switch (s) {

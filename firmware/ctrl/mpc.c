@@ -700,7 +700,11 @@ static int control(mpc_t *c, const mpc_in_t *in, bool *ctrl_changed)
 				r = otg_calculate(o, &c->tr_pose);
 				otg_traj_at(&c->tr_pose, dt, &st);
 				c->pose_k = 1;
-				c->pose_valid = r == 0 || r == PRIMO_EINTERNAL;
+				/* a failed plan's fallback (every DOF braking to rest,
+				 * not toward its target) moves this cycle only: the
+				 * next plans anew from its state, and it never counts
+				 * as reached */
+				c->pose_valid = r == 0;
 				for (int k = 0; k < 6; k++) {
 					c->pose_sel[k] = pos_sel[k];
 					c->pose_lim[k][0] = vm[k];
@@ -712,9 +716,11 @@ static int control(mpc_t *c, const mpc_in_t *in, bool *ctrl_changed)
 				r = otg_cycle(o, dt, &c->tr, &st);
 			}
 		}
-		if (r && r != PRIMO_EINTERNAL)
+		if (r == PRIMO_EINTERNAL)
+			c->trace.otg_fallbacks++;
+		else if (r)
 			rc = rc ? rc : r;
-		if (pos && c->tr_pose.duration_s <= (double)c->pose_k * dt + 1e-12)
+		if (pos && r == 0 && c->tr_pose.duration_s <= (double)c->pose_k * dt + 1e-12)
 			c->reached = true;
 		for (int k = 0; k < 6; k++) {
 			if (!(pos ? pos_sel[k] : vel_sel[k]))

@@ -760,10 +760,10 @@ static int run(const opts_t *o, app_cfg_t *cfg)
 		printf(PROG ": %" PRIu32 " cycles, TPDOs missing %" PRIu32 ", late %" PRIu32 ", EMCY %" PRIu32
 		       ", SDO %" PRIu32 " (aborts %" PRIu32 ", timeouts %" PRIu32 "), frames rx %" PRIu64 " tx %" PRIu64
 		       ", send failures %" PRIu64 ", switches %" PRIu32 ", IK damped %" PRIu32
-		       ", Cartesian plans slowed for the joint limits %" PRIu32 "\n",
+		       ", Cartesian plans slowed for the joint limits %" PRIu32 ", OTG fallbacks %" PRIu32 "\n",
 		       ms->cycles, ms->tpdo_missing, ms->tpdo_late, ms->emcy, ms->sdo_requests, ms->sdo_aborts,
 		       ms->sdo_timeouts, io.frames_rx, io.frames_tx, io.send_fail, as->switches, as->ik_dls_cycles,
-		       as->cart_slowed);
+		       as->cart_slowed, as->otg_errors);
 	}
 	fflush(stdout);
 	if (io.log)

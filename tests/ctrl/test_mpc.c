@@ -60,6 +60,29 @@ typedef struct sim {
 
 static sim_t g_sim;
 
+/* Plans that fail: the next g_fail_plans calls of otg_calculate() (the
+ * link wraps it) return PRIMO_EINTERNAL with the OTG's fallback, every
+ * selected DOF braking to rest from its state, as a rare input can make
+ * the real one do. */
+static int g_fail_plans;
+int __real_otg_calculate(const otg_input_t *in, otg_traj_t *out);
+int __wrap_otg_calculate(const otg_input_t *in, otg_traj_t *out);
+
+int __wrap_otg_calculate(const otg_input_t *in, otg_traj_t *out)
+{
+	if (g_fail_plans <= 0 || in->iface != OTG_IFACE_POSITION)
+		return __real_otg_calculate(in, out);
+	g_fail_plans--;
+	otg_input_t brake = *in;
+	brake.iface = OTG_IFACE_VELOCITY;
+	brake.sync = OTG_SYNC_NONE;
+	for (int i = 0; i < in->ndof; i++)
+		brake.vt[i] = brake.at[i] = 0.0;
+	assert_int_equal(__real_otg_calculate(&brake, out), 0);
+	out->flags |= OTG_FLAG_FALLBACK;
+	return PRIMO_EINTERNAL;
+}
+
 static void tcp(const sim_t *s, const double q[NJ], kin_frame_t *t)
 {
 	assert_int_equal(kin_fk(&s->km, q, t), 0);
@@ -553,6 +576,54 @@ static void test_end_brakes(void **state)
 	assert_true(worst < 1.5);
 }
 
+/* A plan that fails mid-motion (the switch to a new MP's targets): its
+ * fallback brakes that cycle only and is never "reached"; the next cycles
+ * plan anew from the state it left, so the MP ends on its targets, with
+ * the motion continuous, and the failures are counted. */
+static void test_failed_plan_is_not_reached(void **state)
+{
+	(void)state;
+	sim_t *s = &g_sim;
+	sim_init(s,
+		 "mp go\n"
+		 "  frame rf=BF at 455 49 400 180 0 0\n"
+		 "  x pose 0\n"
+		 "  y pose 0\n"
+		 "  z pose -80 v=100 a=500 j=5000\n"
+		 "  when t > 0.1 -> back\n"
+		 "mp back\n"
+		 "  frame rf=BF at 455 49 400 180 0 0\n"
+		 "  x pose 0\n"
+		 "  y pose 0\n"
+		 "  z pose 0 v=100 a=500 j=5000\n"
+		 "  when reached -> success\n"
+		 "  when t > 5 -> error\n",
+		 Q_HOME);
+	sim_start(s);
+	enum mpc_status st = sim_step(s);
+	/* "go" follows the plan of its first cycle: the next plan is the
+	 * switch's; it and the two after it fail */
+	g_fail_plans = 3;
+	while (st == MPC_RUNNING && s->tr.mp == 0)
+		st = sim_step(s);
+	assert_int_equal(s->tr.mp, 1);
+	assert_true(fabs(s->tr.cv[2]) > 0.01); /* moving at the switch */
+	const double z_switch = s->tr.c[2];
+	mpc_trace_t last = s->tr; /* the last cycle of "back" */
+	for (int k = 0; k < 6000 && st == MPC_RUNNING; k++) {
+		st = sim_step(s);
+		if (s->tr.mp == 1)
+			last = s->tr;
+	}
+	assert_int_equal(g_fail_plans, 0);
+	assert_int_equal(st, MPC_SUCCESS);
+	assert_int_equal(s->tr.otg_fallbacks, 3);
+	print_message("end of back: z %.3g m, vz %.3g m/s\n", last.c[2], last.cv[2]);
+	assert_true(fabs(last.c[2]) <= 1e-9 && fabs(last.cv[2]) <= 1e-9); /* on its target, at rest */
+	print_message("failed plans: 3 fallbacks at z %.4f m, then the target reached\n", z_switch);
+	assert_continuous(s);
+}
+
 /* a pose out of reach: a fault with the last safe set-point, never a jump */
 static void test_unreachable_faults(void **state)
 {
@@ -618,6 +689,7 @@ int main(void)
 		cmocka_unit_test(test_dist_out_of_range_and_tau),
 		cmocka_unit_test(test_ef_tracked),
 		cmocka_unit_test(test_end_brakes),
+		cmocka_unit_test(test_failed_plan_is_not_reached),
 		cmocka_unit_test(test_unreachable_faults),
 		cmocka_unit_test(test_bad_input),
 	};

@@ -423,6 +423,8 @@ def check(run: MpRun, expect: set[str]) -> tuple[list[str], list[Item]]:
     say(f"working counter: TPDOs missing {missing if missing >= 0 else 'unknown (no statistics in ctrl.out)'}")
     if missing != 0:
         bad.append(f"TPDOs missing: {missing}" if missing > 0 else "ctrl.out has no statistics line")
+    if st.get("OTG fallbacks", 0):
+        bad.append(f"OTG fallbacks: {st['OTG fallbacks']} plans failed (each braked its cycle, planned anew the next)")
     bs = runlog.bus_stats(run.busstats)
     missed = {k: st[k] for k in ("TPDOs missing", "late", "send failures") if k in st}
     missed.update({f"bus {k}": v for k, v in bs.items() if k in ("lost", "dropped")})

@@ -147,6 +147,8 @@ typedef struct mpc_trace {
 	double ef_p[3], ef_v;    /* EF origin (base), speed */
 	double tcp_act[3];       /* measured TCP position, base */
 	uint64_t fired_unavail;  /* signals unknown in the conditions evaluated */
+	uint32_t otg_fallbacks;  /* cycles whose plan failed (PRIMO_EINTERNAL): the OTG's
+	                            fallback moved them, braking to rest; counted since the start */
 } mpc_trace_t;
 
 #define MPC_SWITCH_CTRL 16
