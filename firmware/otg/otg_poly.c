@@ -646,6 +646,16 @@ static int fast_quartic(double a, double b, double c, double d, double *x)
 	return n;
 }
 
+/* c4 x^4 + ... + c0 with a root 100 times beyond the cubic's roots: |c3 /
+ * c4| above 100 times its Fujiwara bound max(|c2 / c3|, |c1 / c3|^1/2,
+ * |c0 / c3|^1/3), compared in powers (no root taken) */
+static bool far_root(const double *c)
+{
+	const double f = fabs(c[3]) / fabs(c[4]), b2 = fabs(c[2] / c[3]), b1 = fabs(c[1] / c[3]),
+		     b0 = fabs(c[0] / c[3]);
+	return f > 1e2 * b2 && f * f > 1e4 * b1 && f * f * f > 1e6 * b0;
+}
+
 int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *roots)
 {
 	if (c == 0 || roots == 0 || deg < 0 || deg > OTG_POLY_MAX_DEG || !(lo <= hi))
@@ -681,6 +691,15 @@ int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *
 	} else if (deg == 3) {
 		const double inv = 1.0 / c[3];
 		n = fast_cubic(c[2] * inv, c[1] * inv, c[0] * inv, x);
+	} else if (far_root(c)) {
+		/* one root 100 times beyond the others (|c3 / c4| against the
+		 * cubic's bound), where Ferrari's shift by c3 / 4 c4 cancels
+		 * them away: they are the cubic's without the quartic term,
+		 * 3 % off at most, which the polish on the quartic corrects
+		 * (the far one is -c3 / c4 within as much) */
+		const double inv = 1.0 / c[3];
+		n = fast_cubic(c[2] * inv, c[1] * inv, c[0] * inv, x);
+		x[n++] = -c[3] / c[4];
 	} else {
 		const double inv = 1.0 / c[4];
 		n = fast_quartic(c[3] * inv, c[2] * inv, c[1] * inv, c[0] * inv, x);
@@ -694,6 +713,13 @@ int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *
 		double v = deg > 1 ? fast_polish(c, deg, x[k]) : x[k];
 		if (!(v >= lo && v <= hi))
 			continue;
+		/* a closed form that lost its root to cancellation (a quartic
+		 * whose leading coefficient is 1e-13 of the next times the
+		 * range: Ferrari gave -4.12 for the root -1.0035, and Newton's
+		 * few steps did not reach it) is no root: the bracketing
+		 * solver answers instead */
+		if (deg > 2 && !(fabs(otg_poly_eval(c, deg, v)) <= 1e3 * DBL_EPSILON * abs_sum(c, deg, fabs(v))))
+			return otg_poly_roots(c, deg, lo, hi, roots);
 		/* insertion, ascending; a root found twice (a near-double
 		 * pair: Newton converges on it only linearly) once, the one
 		 * with the smaller |p| */

@@ -722,10 +722,43 @@ static void test_fast(void **state)
 	assert_true(fabs(r1[0] - 1.0) <= 1e-7);
 }
 
+/* A quartic with a root in the range and one far beyond it, whose leading
+ * coefficient is 1e-13 of the next one times the range (step 1's 3-arc
+ * quartic for a state near rest, scaled: Ferrari's closed form lost the
+ * root -1.0035 to cancellation and gave -4.12): the fast solver finds the
+ * root in the range, or the bracketing one does for it. */
+static void test_fast_far_root(void **state)
+{
+	(void)state;
+	const double q[5] = {147.05357430016203, 0.0, 2.2275624999999998e-12, 145.51862695002735, -8.9550000000000005e-06};
+	double r[4];
+	int n = otg_poly_roots_fast(q, 4, -65536.0, 0.0, r);
+	assert_int_equal(n, 1);
+	assert_true(fabs(r[0] - -1.00349) <= 1e-4);
+	assert_true(fabs(otg_poly_eval(q, 4, r[0])) <= 1e3 * noise(q, 4, r[0]));
+	uint64_t s = seed_base() ^ 0xfa4ull;
+	const long cases = cases_env(20000);
+	for (long t = 0; t < cases; t++) {
+		const double k = pow(10.0, uni(&s, -6.0, 6.0));
+		const double near = -uni(&s, 0.5, 2.0) * k, far = (rng_next(&s) & 1 ? 1.0 : -1.0) * pow(10.0, uni(&s, 3.0, 9.0)) * k;
+		double re[2] = {near, far}, cre[1] = {uni(&s, -k, k)}, cim[1] = {uni(&s, 0.1 * k, k)}, c[NC];
+		from_roots(re, 2, cre, cim, 1, pow(10.0, uni(&s, -8.0, 8.0)), c);
+		const double lo = -pow(10.0, uni(&s, 1.0, 5.0)) * k;
+		if (far > lo && far < 0.0)
+			continue;
+		n = otg_poly_roots_fast(c, 4, lo, 0.0, r);
+		bool hit = false;
+		for (int i = 0; i < n; i++)
+			hit = hit || fabs(r[i] - near) <= 1e-9 * fabs(lo);
+		CHECK(hit, "fast, a far root: the root in the range missed", c, 4, lo, 0.0, r, n);
+	}
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_eval),
+		cmocka_unit_test(test_fast_far_root),
 		cmocka_unit_test(test_low_degrees),
 		cmocka_unit_test(test_invalid_input),
 		cmocka_unit_test(test_zero_and_constant),

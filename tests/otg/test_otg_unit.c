@@ -163,6 +163,47 @@ static void test_dofs_at_rest_on_target_hold(void **state)
 	}
 }
 
+/* A DOF near rest at the level of a frame's rounding (2.9e-16 rad away,
+ * v -2.3e-17, a -7.9e-17, toward its target) beside moving ones: the
+ * retreat plan of three_switches (classic profile), which failed into the
+ * fallback (step 1's quartic lost its root to Ferrari's cancellation;
+ * test_otg_poly's test_fast_far_root). Ruckig: 1.4655131498324883 s. */
+static void test_dof_near_rest_at_rounding_level(void **state)
+{
+	(void)state;
+	static const double p0[6] = {-0.20502723955686536, 0.41621755107000219, 2.2990679568465904,
+				     2.8721564426282704e-16, 0.42630714567320027, 0.14403861084200043};
+	static const double v0[6] = {-0.029974037687036104, 0.094099477159326206, -0.18016793400876807,
+				     -2.3168322476654693e-17, 0.086068456849358599, -0.029974037687036104};
+	static const double a0[6] = {-0.082534722889437973, 0.3017137609750975, -0.57968817213094326,
+				     -7.9061169522545027e-17, 0.27797441132237921, -0.08253472277841567};
+	static const double pt[6] = {0, 0.52359877559829882, 1.0471975511965976, 0, 1.5707963267948966, 0};
+	static const double vm[6] = {1, 1, 1.2, 1.5, 1.5, 2}, am[6] = {3, 3, 3, 4, 4, 4}, jm[6] = {30, 30, 30, 40, 40, 40};
+	otg_input_init(&in, 6);
+	for (int i = 0; i < 6; i++) {
+		in.p0[i] = p0[i];
+		in.v0[i] = v0[i];
+		in.a0[i] = a0[i];
+		in.pt[i] = pt[i];
+		in.vmax[i] = vm[i];
+		in.amax[i] = am[i];
+		in.jmax[i] = jm[i];
+	}
+	assert_int_equal(otg_calculate(&in, &tr), 0);
+	assert_int_equal(tr.flags & OTG_FLAG_FALLBACK, 0);
+	assert_close(tr.duration_s, 1.4655131498324883, 1e-12);
+	assert_valid(0.0);
+	/* the DOF alone: the triangular jerk profile of its 2.9e-16 */
+	setup1(1, 1.5, 4.0, 40.0);
+	in.p0[0] = p0[3];
+	in.v0[0] = v0[3];
+	in.a0[0] = a0[3];
+	assert_int_equal(otg_calculate(&in, &tr), 0);
+	assert_int_equal(tr.flags & OTG_FLAG_FALLBACK, 0);
+	assert_true(tr.duration_s > 6.1e-6 && tr.duration_s < 6.2e-6);
+	assert_valid(0.0);
+}
+
 static void test_already_at_moving_target(void **state)
 {
 	(void)state;
@@ -936,6 +977,7 @@ int main(void)
 		cmocka_unit_test(test_rest_to_rest_no_limit),
 		cmocka_unit_test(test_zero_displacement),
 		cmocka_unit_test(test_dofs_at_rest_on_target_hold),
+		cmocka_unit_test(test_dof_near_rest_at_rounding_level),
 		cmocka_unit_test(test_already_at_moving_target),
 		cmocka_unit_test(test_at_velocity_limit),
 		cmocka_unit_test(test_velocity_interface),
