@@ -646,6 +646,26 @@ static int fast_quartic(double a, double b, double c, double d, double *x)
 	return n;
 }
 
+/* Newton's steps from x while |p| falls, up to FAST_NEWTON_MORE (from
+ * a root of an approximation: its error may start at a few per cent) */
+#define FAST_NEWTON_MORE 24
+static double fast_polish_more(const double *c, int deg, double x)
+{
+	double d;
+	double f = fast_eval_d(c, deg, x, &d);
+	for (int it = 0; it < FAST_NEWTON_MORE && f != 0.0 && d != 0.0; it++) {
+		const double xn = x - f / d;
+		double dn;
+		const double fn = fast_eval_d(c, deg, xn, &dn);
+		if (!(fabs(fn) < fabs(f)))
+			break;
+		x = xn;
+		f = fn;
+		d = dn;
+	}
+	return x;
+}
+
 /* c4 x^4 + ... + c0 with a root 100 times beyond the cubic's roots: |c3 /
  * c4| above 100 times its Fujiwara bound max(|c2 / c3|, |c1 / c3|^1/2,
  * |c0 / c3|^1/3), compared in powers (no root taken) */
@@ -695,10 +715,12 @@ int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *
 		/* one root 100 times beyond the others (|c3 / c4| against the
 		 * cubic's bound), where Ferrari's shift by c3 / 4 c4 cancels
 		 * them away: they are the cubic's without the quartic term,
-		 * 3 % off at most, which the polish on the quartic corrects
-		 * (the far one is -c3 / c4 within as much) */
+		 * 3 % off at most, which Newton on the quartic corrects (the
+		 * far one is -c3 / c4 within as much) */
 		const double inv = 1.0 / c[3];
 		n = fast_cubic(c[2] * inv, c[1] * inv, c[0] * inv, x);
+		for (int k = 0; k < n; k++)
+			x[k] = fast_polish_more(c, 4, x[k]);
 		x[n++] = -c[3] / c[4];
 	} else {
 		const double inv = 1.0 / c[4];
@@ -713,13 +735,6 @@ int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *
 		double v = deg > 1 ? fast_polish(c, deg, x[k]) : x[k];
 		if (!(v >= lo && v <= hi))
 			continue;
-		/* a closed form that lost its root to cancellation (a quartic
-		 * whose leading coefficient is 1e-13 of the next times the
-		 * range: Ferrari gave -4.12 for the root -1.0035, and Newton's
-		 * few steps did not reach it) is no root: the bracketing
-		 * solver answers instead */
-		if (deg > 2 && !(fabs(otg_poly_eval(c, deg, v)) <= 1e3 * DBL_EPSILON * abs_sum(c, deg, fabs(v))))
-			return otg_poly_roots(c, deg, lo, hi, roots);
 		/* insertion, ascending; a root found twice (a near-double
 		 * pair: Newton converges on it only linearly) once, the one
 		 * with the smaller |p| */
