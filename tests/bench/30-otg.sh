@@ -8,9 +8,9 @@
 # (primo at the build's default -O2) and times them on the same generated
 # inputs of every class (rest to rest, moving -> at rest, moving -> moving,
 # starts beyond the limits, phase synchronization, the velocity interface,
-# the states of a closed loop), for 1, 3, 6 and 7 DOFs: per input the
-# median of alternating calls, then mean, p99 and max over the inputs, in
-# µs, and the ratios primo / Ruckig. Then instructions per call for both
+# the states of a closed loop, an MP's plan with DOFs held at their
+# targets), for 1, 3, 6 and 7 DOFs: per input the median of alternating
+# calls, then mean, p99 and max over the inputs, in µs, and the ratios primo / Ruckig. Then instructions per call for both
 # (valgrind callgrind over the calculation loop alone): on a shared, noisy
 # machine the instruction counts are the figure to trust, the times only
 # in the same run. Also: the durations compared (primo_longer must be 0;
@@ -24,7 +24,7 @@ BUILD=${BUILD:-build}
 inputs=${OTG_BENCH_INPUTS:-1000}
 repeat=${OTG_BENCH_REPEAT:-21}
 calls=${OTG_BENCH_CALLS:-200}
-classes=${OTG_BENCH_CLASSES:-"rest to_rest moving beyond phase velocity cycle"}
+classes=${OTG_BENCH_CLASSES:-"rest to_rest moving beyond phase velocity cycle mp"}
 dofs_list=${OTG_BENCH_DOFS:-"1 3 6 7"}
 rdir="$BUILD/ruckig"
 ver=0.19.4

@@ -29,6 +29,10 @@
  *   cycle     the state of a moving -> moving motion at a random whole ms
  *             along primo's trajectory (a closed loop re-plans every 1 ms
  *             from there with the same target)
+ *   mp        a Manipulation Primitive's plan: the DOFs it moves go from a
+ *             moving state to a target at rest, the others (each but the
+ *             first with probability 1/2) are at rest on their targets, as
+ *             most DOFs of an MP's task frame are
  * The time is taken with the monotonic clock around each call, pinned to
  * the CPU the process runs on (sched_setaffinity).
  */
@@ -67,8 +71,8 @@ struct Rng {
 	}
 };
 
-enum Klass { REST, TO_REST, MOVING, BEYOND, PHASE, VELOCITY, CYCLE, NKLASS };
-const char *const klass_names[NKLASS] = { "rest", "to_rest", "moving", "beyond", "phase", "velocity", "cycle" };
+enum Klass { REST, TO_REST, MOVING, BEYOND, PHASE, VELOCITY, CYCLE, MP, NKLASS };
+const char *const klass_names[NKLASS] = { "rest", "to_rest", "moving", "beyond", "phase", "velocity", "cycle", "mp" };
 
 void limits(Rng &r, otg_input_t *in, int i)
 {
@@ -124,6 +128,10 @@ void gen(Rng &r, Klass k, uint8_t ndof, otg_input_t *in)
 		limits(r, in, i);
 		in->p0[i] = r.uni(-4.0, 4.0);
 		in->pt[i] = r.uni(-4.0, 4.0);
+		if (k == MP && i > 0 && (r.next() & 1u)) {
+			in->pt[i] = in->p0[i]; /* held: at rest on its target */
+			continue;
+		}
 		if (k != REST)
 			moving_start(r, in, i);
 		if (k == MOVING || k == BEYOND || k == VELOCITY || k == CYCLE)
