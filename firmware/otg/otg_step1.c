@@ -599,7 +599,20 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		/* plateau at amax: quartic in a2 on [amin, at], tp1 >= 0 */
 		if (first && s1->ncand > 0)
 			return good;
-		if (fam_p1) {
+		/* Lower bounds of the highest velocity the plateau families
+		 * reach (a1 >= a0, a2 <= at, the end at vt): with the amax
+		 * plateau v0 + (2 amax^2 - a0^2 - max(at, 0)^2) / 2j, with the
+		 * amin plateau vt + (2 amin^2 - at^2 - min(a0, 0)^2) / 2j.
+		 * Beyond the velocity limit by more than arc3_root()'s
+		 * tolerance (and the tp1 >= 0 test's), every root of such a
+		 * family fails arc3_root()'s velocity check: not solved. */
+		const double vlim = mir ? -l->vmin : l->vmax;
+		const double vmarg = 2e-6 * (l->vmax - l->vmin) + 1e-11 * (fabs(v0) + fabs(vt) + as * as / j);
+		const bool vin = pr->vb <= l->vmax && pr->vb >= l->vmin;
+		const double atp = dmax(at, 0.0), a0n = dmin(a0, 0.0);
+		const bool over_p1 = vin && v0 + (2.0 * amx2 - a02 - atp * atp) / (2.0 * j) > vlim + vmarg;
+		const bool over_p2 = vin && vt + (2.0 * amin * amin - at2 - a0n * a0n) / (2.0 * j) > vlim + vmarg;
+		if (fam_p1 && !over_p1) {
 			const double ja = j * amax;
 			const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
 			n = otg_poly_roots_fast(qp, 4, lo - sl, hi + sl, r);
@@ -614,7 +627,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		/* plateau at amin: quartic in a1, tp2 >= 0 */
 		if (first && s1->ncand > 0)
 			return good;
-		if (fam_p2) {
+		if (fam_p2 && !over_p2) {
 			const double ja = j * amin;
 			q[4] = -12.0;
 			q[3] = 24.0 * amin;
@@ -637,7 +650,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		/* both plateaus: quadratic in tp2 >= 0 */
 		if (first && s1->ncand > 0)
 			return good;
-		{
+		if (!over_p1 && !over_p2) {
 			const double amn2 = amin * amin;
 			q[2] = 12.0 * j2 * amin * (amin - amax);
 			q[1] = 12.0 * j * (2.0 * amax * j * vt - amax * at2 + 3.0 * amax * amn2 - 2.0 * amin * j * vt + amin * at2 -
