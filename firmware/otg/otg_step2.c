@@ -34,11 +34,10 @@ static double f_slack(const fctx_t *c, double vp, bool *ok)
 	return tau - e.Tp;
 }
 
-static bool step2a_at(const otg_dof_problem_t *pr, double vp, double tau, otg_prof_t *out)
+/* step2a_at() with the pulses at vp evaluated (otg_eval_vp()) */
+static bool step2a_at_e(const otg_dof_problem_t *pr, double vp, double tau, const vpeval_t *ev, otg_prof_t *out)
 {
-	vpeval_t e;
-	if (!otg_eval_vp(pr, vp, &e))
-		return false;
+	const vpeval_t e = *ev;
 	double tc = tau - e.Tp;
 	if (tc < -1e-12 * dmax(1.0, tau))
 		return false;
@@ -48,6 +47,12 @@ static bool step2a_at(const otg_dof_problem_t *pr, double vp, double tau, otg_pr
 	if (fabs(err) > 1e-9 * (fabs(dp) + fabs(e.D) + fabs(vp * tc)) + 10.0 * otg_dist_tol(pr))
 		return false;
 	return otg_build(pr, &e.p1, vp, tc, &e.p2, out) && otg_prof_reaches(pr, out, pr->nbrake);
+}
+
+static bool step2a_at(const otg_dof_problem_t *pr, double vp, double tau, otg_prof_t *out)
+{
+	vpeval_t e;
+	return otg_eval_vp(pr, vp, &e) && step2a_at_e(pr, vp, tau, &e, out);
 }
 
 /* families B/C: one pulse time-optimal, the other stretched, no cruise */
@@ -434,15 +439,19 @@ static bool s2a_solve(const otg_dof_problem_t *pr, double tau, const fctx_t *c, 
 	if (exact) /* bracketed on f itself: converged to the bracket's width */
 		return step2a_at(pr, vps[0], tau, out);
 	for (int k = 0; k < n; k++) {
-		bool ok = true;
-		const double f = f_step2a(c, vps[k], &ok);
+		/* f_step2a(), its evaluation kept for step2a_at() where the
+		 * polish leaves the root as it is */
+		vpeval_t e;
+		if (!otg_eval_vp(pr, vps[k], &e))
+			continue;
+		const double f = e.D + vps[k] * (tau - e.Tp) - dp;
 		/* a root of the squared polynomial with the other peak's sign
 		 * (not one of f), or one lost to its rounding */
 		const double fs = fabs(dp) + (fabs(pr->vb) + fabs(pr->vt) + fabs(vps[k])) * tau;
-		if (!ok || !(fabs(f) <= 1e-6 * fs))
+		if (!(fabs(f) <= 1e-6 * fs))
 			continue;
 		const double v = otg_root_polish(f_step2a, c, vps[k], f, lo, hi);
-		if (step2a_at(pr, v, tau, out))
+		if (v == vps[k] ? step2a_at_e(pr, v, tau, &e, out) : step2a_at(pr, v, tau, out))
 			return true;
 	}
 	return false;
