@@ -419,13 +419,15 @@ static void s2a_eval(const otg_dof_problem_t *pr, double tau, const double *b, i
 	if (k >= 0) { /* from otg_dof_prepare() */
 		okb[i] = pr->lim_ok[k];
 		fb[i] = okb[i] ? pr->lim_D[k] + b[i] * (tau - pr->lim_Tp[k]) - (pr->pt - pr->pb) : 0.0;
+		if (okb[i] && fabs(fb[i]) <= ftol && step2a_at(pr, b[i], tau, out))
+			*hit = true;
 	} else {
 		vpeval_t e;
 		okb[i] = otg_eval_vp(pr, b[i], &e);
 		fb[i] = okb[i] ? e.D + b[i] * (tau - e.Tp) - (pr->pt - pr->pb) : 0.0;
+		if (okb[i] && fabs(fb[i]) <= ftol && step2a_at_e(pr, b[i], tau, &e, out))
+			*hit = true;
 	}
-	if (okb[i] && fabs(fb[i]) <= ftol && step2a_at(pr, b[i], tau, out))
-		*hit = true;
 }
 
 /* The roots of piece (b[i-1], b[i]) that otg_build a profile. */
