@@ -95,6 +95,7 @@ bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_li
 double otg_vel_tol(const otg_lim_t *l);
 double otg_dist_tol(const otg_dof_problem_t *pr);
 bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
+bool otg_prof_reaches_end(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first, double end[3]);
 bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
 bool otg_eval_vp(const otg_dof_problem_t *pr, double vp, vpeval_t *e);
 void otg_prof_start(const otg_dof_problem_t *pr, otg_prof_t *pf);

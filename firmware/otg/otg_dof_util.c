@@ -338,6 +338,36 @@ bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t
 	return fabs(p - pr->pt) <= 1e-7 * M + 1.4e-14 * (fabs(pr->pt) + fabs(pr->p0)) + 1e-300;
 }
 
+/* otg_prof_reaches() and, in the same pass, the state at pf->T as
+ * otg_prof_at() gives it (the same integration: end[] = p, v, a). */
+bool otg_prof_reaches_end(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first, double end[3])
+{
+	double p = pf->p0, v = pf->v0, a = pf->a0, M = 0.0, rem = pf->T;
+	bool stopped = false;
+	for (uint8_t i = 0; i < pf->n; i++) {
+		const double t = pf->t[i], J = pf->j[i];
+		if (!stopped && rem <= t) {
+			double pe = p, ve = v, ae = a;
+			otg_integ(rem, J, &pe, &ve, &ae);
+			end[0] = pe;
+			end[1] = ve;
+			end[2] = ae;
+			stopped = true;
+		}
+		if (i >= first)
+			M += t * (fabs(v) + t * (0.5 * fabs(a) + t * fabs(J) / 6.0));
+		integ_phase(t, J, &p, &v, &a);
+		rem -= t;
+	}
+	if (!stopped) {
+		double pe = p, ve = v, ae = a;
+		otg_integ(rem, 0.0, &pe, &ve, &ae);
+		end[0] = pe;
+		end[1] = ve;
+		end[2] = ae;
+	}
+	return fabs(p - pr->pt) <= 1e-7 * M + 1.4e-14 * (fabs(pr->pt) + fabs(pr->p0)) + 1e-300;
+}
 
 /*
  * otg_pulse_make() from and to a = 0 (a target at rest, a start at a = 0),

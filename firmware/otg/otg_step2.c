@@ -34,8 +34,16 @@ static double f_slack(const fctx_t *c, double vp, bool *ok)
 	return tau - e.Tp;
 }
 
+/* The end-state miss of a step-2 profile of duration T ending in end[] =
+ * p, v, a (step2_miss()). */
+static double step2_miss_end(const otg_dof_problem_t *pr, double T, const double end[3])
+{
+	return fabs(end[0] - pr->pt) + (fabs(end[1] - pr->vt) + fabs(end[2] - pr->at)) * T;
+}
+
 /* step2a_at() with the pulses at vp evaluated (otg_eval_vp()) */
-static bool step2a_at_e(const otg_dof_problem_t *pr, double vp, double tau, const vpeval_t *ev, otg_prof_t *out)
+static bool step2a_at_e(const otg_dof_problem_t *pr, double vp, double tau, const vpeval_t *ev, otg_prof_t *out,
+			double *miss)
 {
 	const vpeval_t e = *ev;
 	double tc = tau - e.Tp;
@@ -46,13 +54,22 @@ static bool step2a_at_e(const otg_dof_problem_t *pr, double vp, double tau, cons
 	const double err = e.D + vp * tc - dp;
 	if (fabs(err) > 1e-9 * (fabs(dp) + fabs(e.D) + fabs(vp * tc)) + 10.0 * otg_dist_tol(pr))
 		return false;
-	return otg_build(pr, &e.p1, vp, tc, &e.p2, out) && otg_prof_reaches(pr, out, pr->nbrake);
+	if (!otg_build(pr, &e.p1, vp, tc, &e.p2, out))
+		return false;
+	if (!miss)
+		return otg_prof_reaches(pr, out, pr->nbrake);
+	double end[3];
+	const bool ok = otg_prof_reaches_end(pr, out, pr->nbrake, end);
+	*miss = step2_miss_end(pr, out->T, end);
+	return ok;
 }
 
-static bool step2a_at(const otg_dof_problem_t *pr, double vp, double tau, otg_prof_t *out)
+/* Family A's profile at vp, if it has the duration tau (after the brake)
+ * and reaches the target; with miss, also its step2_miss(). */
+static bool step2a_at(const otg_dof_problem_t *pr, double vp, double tau, otg_prof_t *out, double *miss)
 {
 	vpeval_t e;
-	return otg_eval_vp(pr, vp, &e) && step2a_at_e(pr, vp, tau, &e, out);
+	return otg_eval_vp(pr, vp, &e) && step2a_at_e(pr, vp, tau, &e, out, miss);
 }
 
 /* families B/C: one pulse time-optimal, the other stretched, no cruise */
@@ -410,7 +427,7 @@ static int s2a_piece(const otg_dof_problem_t *pr, double tau, double vlo, double
 /* f of family A at breakpoint i, evaluated once (ev[i]); at a root there
  * (within ftol) that builds: *hit */
 static void s2a_eval(const otg_dof_problem_t *pr, double tau, const double *b, int i, double *fb, bool *okb,
-		     bool *ev, double ftol, otg_prof_t *out, bool *hit)
+		     bool *ev, double ftol, otg_prof_t *out, double *miss, bool *hit)
 {
 	if (ev[i])
 		return;
@@ -419,27 +436,27 @@ static void s2a_eval(const otg_dof_problem_t *pr, double tau, const double *b, i
 	if (k >= 0) { /* from otg_dof_prepare() */
 		okb[i] = pr->lim_ok[k];
 		fb[i] = okb[i] ? pr->lim_D[k] + b[i] * (tau - pr->lim_Tp[k]) - (pr->pt - pr->pb) : 0.0;
-		if (okb[i] && fabs(fb[i]) <= ftol && step2a_at(pr, b[i], tau, out))
+		if (okb[i] && fabs(fb[i]) <= ftol && step2a_at(pr, b[i], tau, out, miss))
 			*hit = true;
 	} else {
 		vpeval_t e;
 		okb[i] = otg_eval_vp(pr, b[i], &e);
 		fb[i] = okb[i] ? e.D + b[i] * (tau - e.Tp) - (pr->pt - pr->pb) : 0.0;
-		if (okb[i] && fabs(fb[i]) <= ftol && step2a_at_e(pr, b[i], tau, &e, out))
+		if (okb[i] && fabs(fb[i]) <= ftol && step2a_at_e(pr, b[i], tau, &e, out, miss))
 			*hit = true;
 	}
 }
 
 /* The roots of piece (b[i-1], b[i]) that otg_build a profile. */
 static bool s2a_solve(const otg_dof_problem_t *pr, double tau, const fctx_t *c, double lo, double hi,
-		      double flo, double fhi, otg_prof_t *out)
+		      double flo, double fhi, otg_prof_t *out, double *miss)
 {
 	const double dp = pr->pt - pr->pb;
 	double vps[6];
 	bool exact;
 	const int n = s2a_piece(pr, tau, lo, hi, flo, fhi, vps, &exact);
 	if (exact) /* bracketed on f itself: converged to the bracket's width */
-		return step2a_at(pr, vps[0], tau, out);
+		return step2a_at(pr, vps[0], tau, out, miss);
 	for (int k = 0; k < n; k++) {
 		/* f_step2a(), its evaluation kept for step2a_at() where the
 		 * polish leaves the root as it is */
@@ -453,7 +470,7 @@ static bool s2a_solve(const otg_dof_problem_t *pr, double tau, const fctx_t *c, 
 		if (!(fabs(f) <= 1e-6 * fs))
 			continue;
 		const double v = otg_root_polish(f_step2a, c, vps[k], f, lo, hi);
-		if (v == vps[k] ? step2a_at_e(pr, v, tau, &e, out) : step2a_at(pr, v, tau, out))
+		if (v == vps[k] ? step2a_at_e(pr, v, tau, &e, out, miss) : step2a_at(pr, v, tau, out, miss))
 			return true;
 	}
 	return false;
@@ -466,7 +483,7 @@ static bool s2a_solve(const otg_dof_problem_t *pr, double tau, const fctx_t *c, 
  * when that piece gives no profile are the others evaluated and solved,
  * in order.
  */
-static bool step2a_closed(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
+static bool step2a_closed(const otg_dof_problem_t *pr, double tau, otg_prof_t *out, double *miss)
 {
 	double fb[NBRK];
 	bool okb[NBRK], ev[NBRK] = {false};
@@ -477,8 +494,8 @@ static bool step2a_closed(const otg_dof_problem_t *pr, double tau, otg_prof_t *o
 	int tried = -1;
 	if (nb >= 2) {
 		int lo = 0, hi = nb - 1;
-		s2a_eval(pr, tau, b, lo, fb, okb, ev, c.ftol, out, &hit);
-		s2a_eval(pr, tau, b, hi, fb, okb, ev, c.ftol, out, &hit);
+		s2a_eval(pr, tau, b, lo, fb, okb, ev, c.ftol, out, miss, &hit);
+		s2a_eval(pr, tau, b, hi, fb, okb, ev, c.ftol, out, miss, &hit);
 		if (hit)
 			return true;
 		if (okb[lo] && okb[hi] && (fb[lo] > 0.0) != (fb[hi] > 0.0)) {
@@ -493,7 +510,7 @@ static bool step2a_closed(const otg_dof_problem_t *pr, double tau, otg_prof_t *o
 					mid++;
 				if (mid > lo + 1 && vx - b[mid - 1] < b[mid] - vx)
 					mid--;
-				s2a_eval(pr, tau, b, mid, fb, okb, ev, c.ftol, out, &hit);
+				s2a_eval(pr, tau, b, mid, fb, okb, ev, c.ftol, out, miss, &hit);
 				if (hit)
 					return true;
 				valid = okb[mid];
@@ -504,13 +521,13 @@ static bool step2a_closed(const otg_dof_problem_t *pr, double tau, otg_prof_t *o
 			}
 			if (valid && hi - lo == 1) {
 				tried = hi;
-				if (s2a_solve(pr, tau, &c, b[lo], b[hi], fb[lo], fb[hi], out))
+				if (s2a_solve(pr, tau, &c, b[lo], b[hi], fb[lo], fb[hi], out, miss))
 					return true;
 			}
 		}
 	}
 	for (int i = 0; i < nb; i++) {
-		s2a_eval(pr, tau, b, i, fb, okb, ev, c.ftol, out, &hit);
+		s2a_eval(pr, tau, b, i, fb, okb, ev, c.ftol, out, miss, &hit);
 		if (hit)
 			return true;
 	}
@@ -519,7 +536,7 @@ static bool step2a_closed(const otg_dof_problem_t *pr, double tau, otg_prof_t *o
 		if (!okb[i - 1] || !okb[i] || (fb[i - 1] > 0.0) == (fb[i] > 0.0))
 			continue;
 		change = true;
-		if (i != tried && s2a_solve(pr, tau, &c, b[i - 1], b[i], fb[i - 1], fb[i], out))
+		if (i != tried && s2a_solve(pr, tau, &c, b[i - 1], b[i], fb[i - 1], fb[i], out, miss))
 			return true;
 	}
 	if (change)
@@ -536,7 +553,7 @@ static bool step2a_closed(const otg_dof_problem_t *pr, double tau, otg_prof_t *o
 		const int i = d == 0 ? best + 1 : best;
 		if (i < 1 || i >= nb || !okb[i - 1] || !okb[i])
 			continue;
-		if (s2a_solve(pr, tau, &c, b[i - 1], b[i], fb[i - 1], fb[i], out))
+		if (s2a_solve(pr, tau, &c, b[i - 1], b[i], fb[i - 1], fb[i], out, miss))
 			return true;
 	}
 	return false;
@@ -571,9 +588,9 @@ static bool step2_family(const otg_dof_problem_t *pr, double tau, int fam, otg_p
 			/* x itself if the polished root does not otg_build */
 			const double lo = i > 0 ? xs[i - 1] : x, hi = i + 1 < n ? xs[i + 1] : x;
 			const double xp = otg_root_polish(f, &c, x, fx, lo, hi);
-			if (xp != x && (fam == 0 ? step2a_at(pr, xp, tau, out) : step2bc_at(pr, xp, arg, out)))
+			if (xp != x && (fam == 0 ? step2a_at(pr, xp, tau, out, NULL) : step2bc_at(pr, xp, arg, out)))
 				return true;
-			if (fam == 0 ? step2a_at(pr, x, tau, out) : step2bc_at(pr, x, arg, out))
+			if (fam == 0 ? step2a_at(pr, x, tau, out, NULL) : step2bc_at(pr, x, arg, out))
 				return true;
 		}
 		if (ok != okprev && i > 0 && fam == 0) {
@@ -591,17 +608,17 @@ static bool step2_family(const otg_dof_problem_t *pr, double tau, int fam, otg_p
 				double fe = f(&c, e, &oke);
 				bool okf = true;
 				double ff = f(&c, lo, &okf);
-				if (oke && fabs(fe) <= c.ftol && step2a_at(pr, e, tau, out))
+				if (oke && fabs(fe) <= c.ftol && step2a_at(pr, e, tau, out, NULL))
 					return true;
 				if (oke && okf && (fe > 0.0) != (ff > 0.0)) {
 					const double r = otg_root_bracket(f, &c, lo, ff, e, fe);
-					if (step2a_at(pr, r, tau, out))
+					if (step2a_at(pr, r, tau, out, NULL))
 						return true;
 				}
 			}
 		} else if (ok && okprev && (fx > 0.0) != (fprev > 0.0) && fx != 0.0 && fprev != 0.0) {
 			const double r = otg_root_bracket(f, &c, xprev, fprev, x, fx);
-			if (fam == 0 ? step2a_at(pr, r, tau, out) : step2bc_at(pr, r, arg, out))
+			if (fam == 0 ? step2a_at(pr, r, tau, out, NULL) : step2bc_at(pr, r, arg, out))
 				return true;
 		}
 		fprev = fx;
@@ -892,9 +909,9 @@ static double step2_good(const otg_dof_problem_t *pr, double tau)
  * error of the acceleration is not weighed as a position error). */
 static double step2_miss(const otg_dof_problem_t *pr, const otg_prof_t *pf)
 {
-	double p, v, a, j;
-	otg_prof_at(pf, pf->T, &p, &v, &a, &j);
-	return fabs(p - pr->pt) + (fabs(v - pr->vt) + fabs(a - pr->at)) * pf->T;
+	double end[3], j;
+	otg_prof_at(pf, pf->T, &end[0], &end[1], &end[2], &j);
+	return step2_miss_end(pr, pf->T, end);
 }
 
 /* Where the 4-arc scan keeps its best root. */
@@ -1006,7 +1023,7 @@ static bool step2_junction(const otg_dof_problem_t *pr, double tau, otg_prof_t *
  * A / sqrt(J) whose cruise is >= 0). Checked by step2a_at() like every
  * family-A root; false: the general families.
  */
-static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
+static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof_t *out, double *miss)
 {
 	const otg_lim_t *l = &pr->lim;
 	const double d = pr->pt - pr->pb;
@@ -1018,7 +1035,7 @@ static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof
 	const double b = tau - A / J, disc = b * b - 4.0 * D / A;
 	if (disc >= 0.0 && b > 0.0) {
 		const double vp = 2.0 * D / (b + sqrt(disc)); /* the smaller root, A (b - sqrt) / 2 */
-		if (vp >= va && step2a_at(pr, sg * vp, tau, out))
+		if (vp >= va && step2a_at(pr, sg * vp, tau, out, miss))
 			return true;
 	}
 	const double sj = sqrt(J), c[4] = {D, 0.0, -tau, 2.0 / sj};
@@ -1026,7 +1043,7 @@ static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof
 	const int n = otg_poly_roots_fast(c, 3, 0.0, A / sj * (1.0 + 1e-9), r);
 	for (int k = 0; k < n; k++) {
 		const double vp = r[k] * r[k];
-		if (tau - 4.0 * r[k] / sj >= -1e-12 * tau && step2a_at(pr, sg * vp, tau, out))
+		if (tau - 4.0 * r[k] / sj >= -1e-12 * tau && step2a_at(pr, sg * vp, tau, out, miss))
 			return true;
 	}
 	return false;
@@ -1050,7 +1067,8 @@ int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 	}
 	const double tol = 1e-9 * dmax(1.0, T);
 	const double good = step2_good(pr, tau);
-	if (rest_to_rest_step2(pr, tau, out) && fabs(out->T - T) <= tol && step2_miss(pr, out) <= good)
+	double miss0 = HUGE_VAL;
+	if (rest_to_rest_step2(pr, tau, out, &miss0) && fabs(out->T - T) <= tol && miss0 <= good)
 		return 0;
 	/* (the rest-to-rest closed form needs neither) */
 	for (int k = 0; k < 3; k++)
@@ -1058,23 +1076,25 @@ int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 	otg_prof_t best;
 	double best_miss = HUGE_VAL;
 	for (int fam = 0; fam < 6; fam++) {
-		bool ok;
-		if (fam == 0)
-			ok = step2a_closed(pr, tau, out) || step2_family(pr, tau, 0, out);
-		else if (fam < 3)
+		bool ok, have_miss = false;
+		if (fam == 0) {
+			ok = have_miss = step2a_closed(pr, tau, out, &miss0);
+			ok = ok || step2_family(pr, tau, 0, out);
+		} else if (fam < 3) {
 			ok = step2_family(pr, tau, fam, out);
-		else if (fam == 3)
+		} else if (fam == 3) {
 			ok = step2_arcp(pr, tau, out);
-		else if (fam == 4)
+		} else if (fam == 4) {
 			ok = step2_arc4(pr, tau, out);
-		else
+		} else {
 			ok = step2_junction(pr, tau, out);
+		}
 		/* a family may only answer with the asked duration; one that
 		 * misses the target by more than rounding (within the loose
 		 * acceptance of otg_prof_reaches()) is kept while the later
 		 * families are asked for a better one (see arc4_cb()) */
 		if (ok && fabs(out->T - T) <= tol) {
-			const double miss = step2_miss(pr, out);
+			const double miss = have_miss ? miss0 : step2_miss(pr, out);
 			if (miss <= good)
 				return 0;
 			if (miss < best_miss) {
