@@ -143,11 +143,13 @@ int otg_brk_points(const otg_dof_problem_t *pr, double *x)
 	c[5] = pr->vt - at * fabs(at) / (2.0 * j);
 	c[6] = pr->vt - (2.0 * l->amax * l->amax - at * at) / (2.0 * j);
 	c[7] = pr->vt + (2.0 * l->amin * l->amin - at * at) / (2.0 * j);
+	/* sorted: vmin first, the switches within the limits by insertion,
+	 * vmax last (the ends of every other one) */
 	int n = 0;
-	for (int i = 0; i < NBRK; i++) {
+	x[n++] = c[0];
+	for (int i = 2; i < NBRK; i++) {
 		if (!(c[i] >= l->vmin && c[i] <= l->vmax))
 			continue;
-		/* insertion sort */
 		int k = n;
 		while (k > 0 && x[k - 1] > c[i]) {
 			x[k] = x[k - 1];
@@ -156,6 +158,7 @@ int otg_brk_points(const otg_dof_problem_t *pr, double *x)
 		x[k] = c[i];
 		n++;
 	}
+	x[n++] = c[1];
 	int m = 0;
 	for (int i = 0; i < n; i++)
 		if (m == 0 || x[i] > x[m - 1])
