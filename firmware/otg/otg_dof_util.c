@@ -30,12 +30,16 @@ double otg_pulse_time(const pulse_t *pl)
 	return pl->t1 + pl->t2 + pl->t3;
 }
 
-/* Displacement of a pulse that starts at velocity v, acceleration a. */
+/* Displacement of a pulse that starts at velocity v, acceleration a.
+ * Without a plateau (t2 = 0) its phase adds only zeros: p, which starts
+ * at +0, keeps its value (a signed zero of v or a only reaches p through
+ * a zero product), so the phase is left out. */
 double otg_pulse_disp(const pulse_t *pl, double v, double a)
 {
 	double p = 0.0;
 	otg_integ(pl->t1, pl->J, &p, &v, &a);
-	otg_integ(pl->t2, 0.0, &p, &v, &a);
+	if (pl->t2 != 0.0)
+		otg_integ(pl->t2, 0.0, &p, &v, &a);
 	otg_integ(pl->t3, pl->J3, &p, &v, &a);
 	return p;
 }
