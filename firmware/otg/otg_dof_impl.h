@@ -87,6 +87,9 @@ void otg_integ(double t, double J, double *p, double *v, double *a);
 double otg_pulse_time(const pulse_t *pl);
 double otg_pulse_disp(const pulse_t *pl, double v, double a);
 bool otg_pulse_make(double as, double ae, double dv, const otg_lim_t *l, pulse_t *out);
+/* otg_pulse_make(0, 0, dv, ...) by the one jerk sign that can give the
+ * pulse: the same pulse (see otg_eval_vp()) */
+bool otg_pulse_make_00(double dv, const otg_lim_t *l, pulse_t *out);
 bool otg_pulse_variant(double as, double ae, double dv, const otg_lim_t *l, int k, int r, double dvtol,
 			  pulse_t *out);
 int otg_pulse_all(double as, double ae, double dv, const otg_lim_t *l, double dvtol, pulse_t *out);

@@ -379,7 +379,7 @@ bool otg_prof_reaches_end(const otg_dof_problem_t *pr, const otg_prof_t *pf, uin
  * other one's X = -|j dv| is far below its tolerance). A velocity change
  * at the underflow level goes to otg_pulse_make().
  */
-static bool pulse_make_00(double dv, const otg_lim_t *l, pulse_t *out)
+bool otg_pulse_make_00(double dv, const otg_lim_t *l, pulse_t *out)
 {
 	const double j = l->jmax, ij = 1.0 / j;
 	if (!(fabs(j * dv) > 1e-290))
@@ -406,10 +406,10 @@ static bool pulse_make_00(double dv, const otg_lim_t *l, pulse_t *out)
 
 bool otg_eval_vp(const otg_dof_problem_t *pr, double vp, vpeval_t *e)
 {
-	if (!(pr->ab == 0.0 ? pulse_make_00(vp - pr->vb, &pr->lim, &e->p1)
+	if (!(pr->ab == 0.0 ? otg_pulse_make_00(vp - pr->vb, &pr->lim, &e->p1)
 			    : otg_pulse_make(pr->ab, 0.0, vp - pr->vb, &pr->lim, &e->p1)))
 		return false;
-	if (!(pr->at == 0.0 ? pulse_make_00(pr->vt - vp, &pr->lim, &e->p2)
+	if (!(pr->at == 0.0 ? otg_pulse_make_00(pr->vt - vp, &pr->lim, &e->p2)
 			    : otg_pulse_make(0.0, pr->at, pr->vt - vp, &pr->lim, &e->p2)))
 		return false;
 	e->D = otg_pulse_disp(&e->p1, pr->vb, pr->ab) + otg_pulse_disp(&e->p2, vp, 0.0);

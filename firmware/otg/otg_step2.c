@@ -365,8 +365,10 @@ static int s2a_piece(const otg_dof_problem_t *pr, double tau, double vlo, double
 	*exact = false;
 	const double vm = 0.5 * (vlo + vhi);
 	vpeval_t e; /* the shapes only */
-	if (!otg_pulse_make(pr->ab, 0.0, vm - pr->vb, &pr->lim, &e.p1) ||
-	    !otg_pulse_make(0.0, pr->at, pr->vt - vm, &pr->lim, &e.p2))
+	if (!(pr->ab == 0.0 ? otg_pulse_make_00(vm - pr->vb, &pr->lim, &e.p1)
+			    : otg_pulse_make(pr->ab, 0.0, vm - pr->vb, &pr->lim, &e.p1)) ||
+	    !(pr->at == 0.0 ? otg_pulse_make_00(pr->vt - vm, &pr->lim, &e.p2)
+			    : otg_pulse_make(0.0, pr->at, pr->vt - vm, &pr->lim, &e.p2)))
 		return 0;
 	const double J1 = e.p1.J, J2 = e.p2.J, ab = pr->ab, at = pr->at, vb = pr->vb, vt = pr->vt;
 	const double dp = pr->pt - pr->pb;
