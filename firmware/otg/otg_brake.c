@@ -75,6 +75,14 @@ bool otg_dof_prepare_vp(otg_dof_problem_t *pr, int k, vpeval_t *e)
 	return pr->lim_ok[k];
 }
 
+void otg_dof_prepare_tol(otg_dof_problem_t *pr)
+{
+	if (pr->prep & 8u)
+		return;
+	pr->prep = (uint8_t)(pr->prep | 8u);
+	pr->dist_tol = otg_dist_tol_of(pr);
+}
+
 static void prepare(otg_dof_problem_t *pr)
 {
 	pr->prep = 0;

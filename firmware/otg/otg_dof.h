@@ -72,6 +72,7 @@ typedef struct otg_dof_problem {
 	double pb, vb, ab;          /* state after the brake */
 	double pt, vt, at;
 	bool velocity;              /* velocity interface */
+	double dist_tol;            /* otg_dist_tol(), on first use (prep bit 3) */
 	/* filled on first use by steps 1 and 2 (otg_dof_brake() clears
 	 * prep): the breakpoints of the cruise velocity vp (ascending, vmin
 	 * and vmax included; prep bit 2) and, at vp = vmax [0] and vmin [1]

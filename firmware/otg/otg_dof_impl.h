@@ -96,7 +96,13 @@ int otg_pulse_all(double as, double ae, double dv, const otg_lim_t *l, double dv
 bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_lim_t *l,
 			  pulse_t *out);
 double otg_vel_tol(const otg_lim_t *l);
-double otg_dist_tol(const otg_dof_problem_t *pr);
+double otg_dist_tol_of(const otg_dof_problem_t *pr);
+/* otg_dist_tol_of() of the problem, as otg_dof_prepare_tol() left it (the
+ * first thing steps 1 and 2 do where they need it) */
+static inline double otg_dist_tol(const otg_dof_problem_t *pr)
+{
+	return pr->dist_tol;
+}
 bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
 bool otg_prof_reaches_end(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first, double end[3]);
 bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
@@ -119,6 +125,8 @@ void otg_dof_prepare(otg_dof_problem_t *pr, int k);
  * the limit (false: prepared before, or no pulses there; e undefined) */
 bool otg_dof_prepare_vp(otg_dof_problem_t *pr, int k, vpeval_t *e);
 int otg_sample_points(const otg_dof_problem_t *pr, double *xs);
+/* pr->dist_tol = otg_dist_tol_of(pr), once per otg_dof_brake() (prep bit 3) */
+void otg_dof_prepare_tol(otg_dof_problem_t *pr);
 
 /* otg_step1.c */
 bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1);

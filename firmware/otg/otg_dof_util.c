@@ -316,8 +316,9 @@ double otg_vel_tol(const otg_lim_t *l)
 }
 
 /* A displacement error that counts as zero: relative to the distance and
- * to the rounding of the positions themselves. */
-double otg_dist_tol(const otg_dof_problem_t *pr)
+ * to the rounding of the positions themselves (otg_dof_brake() keeps it in
+ * pr->dist_tol for otg_dist_tol()). */
+double otg_dist_tol_of(const otg_dof_problem_t *pr)
 {
 	/* plus 1e-12 of a rough motion scale: states fed back from a cycle
 	 * carry rounding errors of that size relative to their motion */

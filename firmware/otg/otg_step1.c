@@ -39,7 +39,9 @@ static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_pro
 		if (gap > 1e-8 * dmax(1.0, T))
 			continue;
 		const double miss = prof_miss(pr, pf), mi = prof_miss(pr, &s1->prof[i]);
-		if (gap <= 1e-11 * dmax(1.0, T) || dmax(miss, mi) > 1e3 * dmin(miss, mi) + 100.0 * otg_dist_tol(pr)) {
+		/* (the velocity interface asks only here: not prepared) */
+		const double dtol = pr->velocity ? otg_dist_tol_of(pr) : otg_dist_tol(pr);
+		if (gap <= 1e-11 * dmax(1.0, T) || dmax(miss, mi) > 1e3 * dmin(miss, mi) + 100.0 * dtol) {
 			if (miss < mi) {
 				/* same slot: the order by duration stays within 1e-11 */
 				s1->T[i] = T;
@@ -809,6 +811,8 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 {
 	if (!all && otg_rest_to_rest(pr, s1))
 		return 0;
+	if (!pr->velocity)
+		otg_dof_prepare_tol(pr);
 	const otg_lim_t *l = &pr->lim;
 	s1->ncand = 0;
 	s1->nblock = 0;

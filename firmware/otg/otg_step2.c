@@ -1067,6 +1067,7 @@ int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 		otg_prof_pulse(out, &pl);
 		return 0;
 	}
+	otg_dof_prepare_tol(pr);
 	const double tol = 1e-9 * dmax(1.0, T);
 	const double good = step2_good(pr, tau);
 	double miss0 = HUGE_VAL;
