@@ -483,7 +483,7 @@ int otg_poly_roots(const double *c, int deg, double lo, double hi, double *roots
  * terms) is taken as a (near-)double real root */
 #define FAST_NEAR_DOUBLE 1e-7
 
-static double fast_eval_d(const double *b, int n, double x, double *dp)
+static inline double fast_eval_d(const double *b, int n, double x, double *dp)
 {
 	double p = b[n], d = 0.0;
 	for (int i = n - 1; i >= 0; i--) {
@@ -494,8 +494,9 @@ static double fast_eval_d(const double *b, int n, double x, double *dp)
 	return p;
 }
 
-/* Newton steps on p from x, kept while |p| decreases. */
-static double fast_polish(const double *c, int deg, double x)
+/* Newton steps on p from x, kept while |p| decreases. Inline, so that
+ * fast_polish() of each degree has its Horner loops unrolled. */
+static inline double fast_polish_n(const double *c, int deg, double x)
 {
 	double d;
 	double f = fast_eval_d(c, deg, x, &d);
@@ -516,6 +517,25 @@ static double fast_polish(const double *c, int deg, double x)
 			break;
 	}
 	return x;
+}
+
+static double fast_polish3(const double *c, double x)
+{
+	return fast_polish_n(c, 3, x);
+}
+
+static double fast_polish4(const double *c, double x)
+{
+	return fast_polish_n(c, 4, x);
+}
+
+static double fast_polish(const double *c, int deg, double x)
+{
+	if (deg == 4)
+		return fast_polish4(c, x);
+	if (deg == 3)
+		return fast_polish3(c, x);
+	return fast_polish_n(c, deg, x);
 }
 
 /* Roots of y^2 + B y + C (a near-double one once): 0..2 */
@@ -634,7 +654,7 @@ static int fast_quartic(double a, double b, double c, double d, double *x)
 		/* polished: its error goes into both quadratics (without, real
 		 * root pairs near a double root are lost) */
 		const double cc[4] = {C, B, p, 1.0};
-		m = fast_polish(cc, 3, m);
+		m = fast_polish3(cc, m);
 		if (!(m > 0.0))
 			m = 1e-300;
 		const double s = sqrt(2.0 * m), h = q / (2.0 * s);
