@@ -76,6 +76,9 @@ bool otg_pulse_make(double as, double ae, double dv, const otg_lim_t *l, pulse_t
 	const double m = 0.5 * (as * as + ae * ae);
 	const double j = l->jmax, ij = 1.0 / j;
 	bool found = false;
+	/* both signs unrolled, each with its constants (the same operations:
+	 * 1.5 % of every calculation's instructions) */
+#pragma GCC unroll 2
 	for (int k = 0; k < 2; k++) {
 		const double J = k == 0 ? j : -j, iJ = k == 0 ? ij : -ij;
 		const double alim = k == 0 ? l->amax : l->amin;
