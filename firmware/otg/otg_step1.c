@@ -133,6 +133,7 @@ static bool arc3_make(const fctx_t *c, double x, arc3_t *r)
 static double arc3_f(const fctx_t *c, const arc3_t *r)
 {
 	double p = 0.0, v = c->pr->vb, a = c->pr->ab;
+#pragma GCC unroll 5
 	for (int k = 0; k < 5; k++)
 		otg_integ(r->t[k], r->j[k], &p, &v, &a);
 	return p - c->arg;
@@ -273,6 +274,7 @@ static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step
 		otg_prof_t pf;
 		otg_prof_start(c->pr, &pf);
 		const uint8_t first = pf.n;
+#pragma GCC unroll 5
 		for (int k = 0; k < 5; k++)
 			otg_prof_add(&pf, rp->t[k], rp->j[k]);
 		if (otg_prof_valid_reaches(c->pr, &pf, first)) {
@@ -447,6 +449,7 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 	if (pr->vb <= l->vmax && pr->vb >= l->vmin) {
 		const double tolv = 1e-6 * (l->vmax - l->vmin);
 		double p = 0.0, v = pr->vb, a = pr->ab;
+#pragma GCC unroll 5
 		for (int k = 0; k < 5; k++) {
 			const double J = r.j[k];
 			if (J != 0.0) {
