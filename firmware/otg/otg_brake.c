@@ -155,6 +155,7 @@ int otg_brk_points(const otg_dof_problem_t *pr, double *x)
 	 * vmax last (the ends of every other one) */
 	int n = 0;
 	x[n++] = c[0];
+#pragma GCC unroll 6
 	for (int i = 2; i < NBRK; i++) {
 		if (!(c[i] >= l->vmin && c[i] <= l->vmax))
 			continue;
