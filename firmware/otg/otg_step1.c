@@ -154,6 +154,7 @@ static double f_arc3(const fctx_t *c, double x, bool *ok)
 static double arc_resid(const otg_dof_problem_t *pr, const double *t, const double *jj, int n, double r[3])
 {
 	double p = 0.0, v = pr->vb, a = pr->ab, T = 0.0;
+#pragma GCC unroll 5
 	for (int k = 0; k < n; k++) {
 		otg_integ(t[k], jj[k], &p, &v, &a);
 		T += t[k];
@@ -188,11 +189,13 @@ static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
 		double m[3][3];
 		double v = pr->vb, a = pr->ab, p = 0.0, tau = 0.0;
 		double ve[5], ae[5];
+#pragma GCC unroll 5
 		for (int k = 0; k < 5; k++) {
 			otg_integ(r->t[k], r->j[k], &p, &v, &a);
 			ve[k] = v;
 			ae[k] = a;
 		}
+#pragma GCC unroll 5
 		for (int q = 4; q >= 0; q--) {
 			if ((q & 1) == 0) {
 				const int col = q / 2;
@@ -210,6 +213,7 @@ static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
 		if (!(fabs(det) > 0.0) || !isfinite(det))
 			return;
 		double d[3];
+#pragma GCC unroll 3
 		for (int col = 0; col < 3; col++) {
 			double mm[3][3];
 			for (int i = 0; i < 3; i++)
