@@ -666,6 +666,36 @@ static int fast_quartic(double a, double b, double c, double d, double *x)
 	return n;
 }
 
+/* Newton's steps from x while |p| falls, up to FAST_NEWTON_MORE (from
+ * a root of an approximation: its error may start at a few per cent) */
+#define FAST_NEWTON_MORE 24
+static double fast_polish_more(const double *c, int deg, double x)
+{
+	double d;
+	double f = fast_eval_d(c, deg, x, &d);
+	for (int it = 0; it < FAST_NEWTON_MORE && f != 0.0 && d != 0.0; it++) {
+		const double xn = x - f / d;
+		double dn;
+		const double fn = fast_eval_d(c, deg, xn, &dn);
+		if (!(fabs(fn) < fabs(f)))
+			break;
+		x = xn;
+		f = fn;
+		d = dn;
+	}
+	return x;
+}
+
+/* c4 x^4 + ... + c0 with a root 100 times beyond the cubic's roots: |c3 /
+ * c4| above 100 times its Fujiwara bound max(|c2 / c3|, |c1 / c3|^1/2,
+ * |c0 / c3|^1/3), compared in powers (no root taken) */
+static bool far_root(const double *c)
+{
+	const double f = fabs(c[3]) / fabs(c[4]), b2 = fabs(c[2] / c[3]), b1 = fabs(c[1] / c[3]),
+		     b0 = fabs(c[0] / c[3]);
+	return f > 1e2 * b2 && f * f > 1e4 * b1 && f * f * f > 1e6 * b0;
+}
+
 int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *roots)
 {
 	if (c == 0 || roots == 0 || deg < 0 || deg > OTG_POLY_MAX_DEG || !(lo <= hi))
@@ -701,6 +731,17 @@ int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *
 	} else if (deg == 3) {
 		const double inv = 1.0 / c[3];
 		n = fast_cubic(c[2] * inv, c[1] * inv, c[0] * inv, x);
+	} else if (far_root(c)) {
+		/* one root 100 times beyond the others (|c3 / c4| against the
+		 * cubic's bound), where Ferrari's shift by c3 / 4 c4 cancels
+		 * them away: they are the cubic's without the quartic term,
+		 * 3 % off at most, which Newton on the quartic corrects (the
+		 * far one is -c3 / c4 within as much) */
+		const double inv = 1.0 / c[3];
+		n = fast_cubic(c[2] * inv, c[1] * inv, c[0] * inv, x);
+		for (int k = 0; k < n; k++)
+			x[k] = fast_polish_more(c, 4, x[k]);
+		x[n++] = -c[3] / c[4];
 	} else {
 		const double inv = 1.0 / c[4];
 		n = fast_quartic(c[3] * inv, c[2] * inv, c[1] * inv, c[0] * inv, x);
