@@ -30,12 +30,16 @@ double otg_pulse_time(const pulse_t *pl)
 	return pl->t1 + pl->t2 + pl->t3;
 }
 
-/* Displacement of a pulse that starts at velocity v, acceleration a. */
+/* Displacement of a pulse that starts at velocity v, acceleration a.
+ * Without a plateau (t2 = 0) its phase adds only zeros: p, which starts
+ * at +0, keeps its value (a signed zero of v or a only reaches p through
+ * a zero product), so the phase is left out. */
 double otg_pulse_disp(const pulse_t *pl, double v, double a)
 {
 	double p = 0.0;
 	otg_integ(pl->t1, pl->J, &p, &v, &a);
-	otg_integ(pl->t2, 0.0, &p, &v, &a);
+	if (pl->t2 != 0.0)
+		otg_integ(pl->t2, 0.0, &p, &v, &a);
 	otg_integ(pl->t3, pl->J3, &p, &v, &a);
 	return p;
 }
@@ -72,6 +76,9 @@ bool otg_pulse_make(double as, double ae, double dv, const otg_lim_t *l, pulse_t
 	const double m = 0.5 * (as * as + ae * ae);
 	const double j = l->jmax, ij = 1.0 / j;
 	bool found = false;
+	/* both signs unrolled, each with its constants (the same operations:
+	 * 1.5 % of every calculation's instructions) */
+#pragma GCC unroll 2
 	for (int k = 0; k < 2; k++) {
 		const double J = k == 0 ? j : -j, iJ = k == 0 ? ij : -ij;
 		const double alim = k == 0 ? l->amax : l->amin;
@@ -315,8 +322,9 @@ double otg_vel_tol(const otg_lim_t *l)
 }
 
 /* A displacement error that counts as zero: relative to the distance and
- * to the rounding of the positions themselves. */
-double otg_dist_tol(const otg_dof_problem_t *pr)
+ * to the rounding of the positions themselves (otg_dof_brake() keeps it in
+ * pr->dist_tol for otg_dist_tol()). */
+double otg_dist_tol_of(const otg_dof_problem_t *pr)
 {
 	/* plus 1e-12 of a rough motion scale: states fed back from a cycle
 	 * carry rounding errors of that size relative to their motion */
@@ -341,6 +349,36 @@ bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t
 	return fabs(p - pr->pt) <= 1e-7 * M + 1.4e-14 * (fabs(pr->pt) + fabs(pr->p0)) + 1e-300;
 }
 
+/* otg_prof_reaches() and, in the same pass, the state at pf->T as
+ * otg_prof_at() gives it (the same integration: end[] = p, v, a). */
+bool otg_prof_reaches_end(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first, double end[3])
+{
+	double p = pf->p0, v = pf->v0, a = pf->a0, M = 0.0, rem = pf->T;
+	bool stopped = false;
+	for (uint8_t i = 0; i < pf->n; i++) {
+		const double t = pf->t[i], J = pf->j[i];
+		if (!stopped && rem <= t) {
+			double pe = p, ve = v, ae = a;
+			otg_integ(rem, J, &pe, &ve, &ae);
+			end[0] = pe;
+			end[1] = ve;
+			end[2] = ae;
+			stopped = true;
+		}
+		if (i >= first)
+			M += t * (fabs(v) + t * (0.5 * fabs(a) + t * fabs(J) / 6.0));
+		integ_phase(t, J, &p, &v, &a);
+		rem -= t;
+	}
+	if (!stopped) {
+		double pe = p, ve = v, ae = a;
+		otg_integ(rem, 0.0, &pe, &ve, &ae);
+		end[0] = pe;
+		end[1] = ve;
+		end[2] = ae;
+	}
+	return fabs(p - pr->pt) <= 1e-7 * M + 1.4e-14 * (fabs(pr->pt) + fabs(pr->p0)) + 1e-300;
+}
 
 /*
  * otg_pulse_make() from and to a = 0 (a target at rest, a start at a = 0),
@@ -348,7 +386,7 @@ bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t
  * other one's X = -|j dv| is far below its tolerance). A velocity change
  * at the underflow level goes to otg_pulse_make().
  */
-static bool pulse_make_00(double dv, const otg_lim_t *l, pulse_t *out)
+bool otg_pulse_make_00(double dv, const otg_lim_t *l, pulse_t *out)
 {
 	const double j = l->jmax, ij = 1.0 / j;
 	if (!(fabs(j * dv) > 1e-290))
@@ -375,10 +413,10 @@ static bool pulse_make_00(double dv, const otg_lim_t *l, pulse_t *out)
 
 bool otg_eval_vp(const otg_dof_problem_t *pr, double vp, vpeval_t *e)
 {
-	if (!(pr->ab == 0.0 ? pulse_make_00(vp - pr->vb, &pr->lim, &e->p1)
+	if (!(pr->ab == 0.0 ? otg_pulse_make_00(vp - pr->vb, &pr->lim, &e->p1)
 			    : otg_pulse_make(pr->ab, 0.0, vp - pr->vb, &pr->lim, &e->p1)))
 		return false;
-	if (!(pr->at == 0.0 ? pulse_make_00(pr->vt - vp, &pr->lim, &e->p2)
+	if (!(pr->at == 0.0 ? otg_pulse_make_00(pr->vt - vp, &pr->lim, &e->p2)
 			    : otg_pulse_make(0.0, pr->at, pr->vt - vp, &pr->lim, &e->p2)))
 		return false;
 	e->D = otg_pulse_disp(&e->p1, pr->vb, pr->ab) + otg_pulse_disp(&e->p2, vp, 0.0);

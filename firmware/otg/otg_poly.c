@@ -483,7 +483,7 @@ int otg_poly_roots(const double *c, int deg, double lo, double hi, double *roots
  * terms) is taken as a (near-)double real root */
 #define FAST_NEAR_DOUBLE 1e-7
 
-static double fast_eval_d(const double *b, int n, double x, double *dp)
+static inline double fast_eval_d(const double *b, int n, double x, double *dp)
 {
 	double p = b[n], d = 0.0;
 	for (int i = n - 1; i >= 0; i--) {
@@ -494,8 +494,9 @@ static double fast_eval_d(const double *b, int n, double x, double *dp)
 	return p;
 }
 
-/* Newton steps on p from x, kept while |p| decreases. */
-static double fast_polish(const double *c, int deg, double x)
+/* Newton steps on p from x, kept while |p| decreases. Inline, so that
+ * fast_polish() of each degree has its Horner loops unrolled. */
+static inline double fast_polish_n(const double *c, int deg, double x)
 {
 	double d;
 	double f = fast_eval_d(c, deg, x, &d);
@@ -516,6 +517,25 @@ static double fast_polish(const double *c, int deg, double x)
 			break;
 	}
 	return x;
+}
+
+static double fast_polish3(const double *c, double x)
+{
+	return fast_polish_n(c, 3, x);
+}
+
+static double fast_polish4(const double *c, double x)
+{
+	return fast_polish_n(c, 4, x);
+}
+
+static double fast_polish(const double *c, int deg, double x)
+{
+	if (deg == 4)
+		return fast_polish4(c, x);
+	if (deg == 3)
+		return fast_polish3(c, x);
+	return fast_polish_n(c, deg, x);
 }
 
 /* Roots of y^2 + B y + C (a near-double one once): 0..2 */
@@ -634,7 +654,7 @@ static int fast_quartic(double a, double b, double c, double d, double *x)
 		/* polished: its error goes into both quadratics (without, real
 		 * root pairs near a double root are lost) */
 		const double cc[4] = {C, B, p, 1.0};
-		m = fast_polish(cc, 3, m);
+		m = fast_polish3(cc, m);
 		if (!(m > 0.0))
 			m = 1e-300;
 		const double s = sqrt(2.0 * m), h = q / (2.0 * s);
@@ -644,6 +664,36 @@ static int fast_quartic(double a, double b, double c, double d, double *x)
 	for (int k = 0; k < n; k++)
 		x[k] = y[k] + sh;
 	return n;
+}
+
+/* Newton's steps from x while |p| falls, up to FAST_NEWTON_MORE (from
+ * a root of an approximation: its error may start at a few per cent) */
+#define FAST_NEWTON_MORE 24
+static double fast_polish_more(const double *c, int deg, double x)
+{
+	double d;
+	double f = fast_eval_d(c, deg, x, &d);
+	for (int it = 0; it < FAST_NEWTON_MORE && f != 0.0 && d != 0.0; it++) {
+		const double xn = x - f / d;
+		double dn;
+		const double fn = fast_eval_d(c, deg, xn, &dn);
+		if (!(fabs(fn) < fabs(f)))
+			break;
+		x = xn;
+		f = fn;
+		d = dn;
+	}
+	return x;
+}
+
+/* c4 x^4 + ... + c0 with a root 100 times beyond the cubic's roots: |c3 /
+ * c4| above 100 times its Fujiwara bound max(|c2 / c3|, |c1 / c3|^1/2,
+ * |c0 / c3|^1/3), compared in powers (no root taken) */
+static bool far_root(const double *c)
+{
+	const double f = fabs(c[3]) / fabs(c[4]), b2 = fabs(c[2] / c[3]), b1 = fabs(c[1] / c[3]),
+		     b0 = fabs(c[0] / c[3]);
+	return f > 1e2 * b2 && f * f > 1e4 * b1 && f * f * f > 1e6 * b0;
 }
 
 int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *roots)
@@ -687,6 +737,17 @@ int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *
 	} else if (deg == 3) {
 		const double inv = 1.0 / c[3];
 		n = fast_cubic(c[2] * inv, c[1] * inv, c[0] * inv, x);
+	} else if (far_root(c)) {
+		/* one root 100 times beyond the others (|c3 / c4| against the
+		 * cubic's bound), where Ferrari's shift by c3 / 4 c4 cancels
+		 * them away: they are the cubic's without the quartic term,
+		 * 3 % off at most, which Newton on the quartic corrects (the
+		 * far one is -c3 / c4 within as much) */
+		const double inv = 1.0 / c[3];
+		n = fast_cubic(c[2] * inv, c[1] * inv, c[0] * inv, x);
+		for (int k = 0; k < n; k++)
+			x[k] = fast_polish_more(c, 4, x[k]);
+		x[n++] = -c[3] / c[4];
 	} else {
 		const double inv = 1.0 / c[4];
 		n = fast_quartic(c[3] * inv, c[2] * inv, c[1] * inv, c[0] * inv, x);

@@ -39,7 +39,9 @@ static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_pro
 		if (gap > 1e-8 * dmax(1.0, T))
 			continue;
 		const double miss = prof_miss(pr, pf), mi = prof_miss(pr, &s1->prof[i]);
-		if (gap <= 1e-11 * dmax(1.0, T) || dmax(miss, mi) > 1e3 * dmin(miss, mi) + 100.0 * otg_dist_tol(pr)) {
+		/* (the velocity interface asks only here: not prepared) */
+		const double dtol = pr->velocity ? otg_dist_tol_of(pr) : otg_dist_tol(pr);
+		if (gap <= 1e-11 * dmax(1.0, T) || dmax(miss, mi) > 1e3 * dmin(miss, mi) + 100.0 * dtol) {
 			if (miss < mi) {
 				/* same slot: the order by duration stays within 1e-11 */
 				s1->T[i] = T;
@@ -131,6 +133,7 @@ static bool arc3_make(const fctx_t *c, double x, arc3_t *r)
 static double arc3_f(const fctx_t *c, const arc3_t *r)
 {
 	double p = 0.0, v = c->pr->vb, a = c->pr->ab;
+#pragma GCC unroll 5
 	for (int k = 0; k < 5; k++)
 		otg_integ(r->t[k], r->j[k], &p, &v, &a);
 	return p - c->arg;
@@ -151,6 +154,7 @@ static double f_arc3(const fctx_t *c, double x, bool *ok)
 static double arc_resid(const otg_dof_problem_t *pr, const double *t, const double *jj, int n, double r[3])
 {
 	double p = 0.0, v = pr->vb, a = pr->ab, T = 0.0;
+#pragma GCC unroll 5
 	for (int k = 0; k < n; k++) {
 		otg_integ(t[k], jj[k], &p, &v, &a);
 		T += t[k];
@@ -185,11 +189,13 @@ static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
 		double m[3][3];
 		double v = pr->vb, a = pr->ab, p = 0.0, tau = 0.0;
 		double ve[5], ae[5];
+#pragma GCC unroll 5
 		for (int k = 0; k < 5; k++) {
 			otg_integ(r->t[k], r->j[k], &p, &v, &a);
 			ve[k] = v;
 			ae[k] = a;
 		}
+#pragma GCC unroll 5
 		for (int q = 4; q >= 0; q--) {
 			if ((q & 1) == 0) {
 				const int col = q / 2;
@@ -207,6 +213,7 @@ static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
 		if (!(fabs(det) > 0.0) || !isfinite(det))
 			return;
 		double d[3];
+#pragma GCC unroll 3
 		for (int col = 0; col < 3; col++) {
 			double mm[3][3];
 			for (int i = 0; i < 3; i++)
@@ -271,6 +278,7 @@ static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step
 		otg_prof_t pf;
 		otg_prof_start(c->pr, &pf);
 		const uint8_t first = pf.n;
+#pragma GCC unroll 5
 		for (int k = 0; k < 5; k++)
 			otg_prof_add(&pf, rp->t[k], rp->j[k]);
 		if (otg_prof_valid_reaches(c->pr, &pf, first)) {
@@ -445,6 +453,7 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 	if (pr->vb <= l->vmax && pr->vb >= l->vmin) {
 		const double tolv = 1e-6 * (l->vmax - l->vmin);
 		double p = 0.0, v = pr->vb, a = pr->ab;
+#pragma GCC unroll 5
 		for (int k = 0; k < 5; k++) {
 			const double J = r.j[k];
 			if (J != 0.0) {
@@ -603,7 +612,20 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		/* plateau at amax: quartic in a2 on [amin, at], tp1 >= 0 */
 		if (first && s1->ncand > 0)
 			return good;
-		if (fam_p1) {
+		/* Lower bounds of the highest velocity the plateau families
+		 * reach (a1 >= a0, a2 <= at, the end at vt): with the amax
+		 * plateau v0 + (2 amax^2 - a0^2 - max(at, 0)^2) / 2j, with the
+		 * amin plateau vt + (2 amin^2 - at^2 - min(a0, 0)^2) / 2j.
+		 * Beyond the velocity limit by more than arc3_root()'s
+		 * tolerance (and the tp1 >= 0 test's), every root of such a
+		 * family fails arc3_root()'s velocity check: not solved. */
+		const double vlim = mir ? -l->vmin : l->vmax;
+		const double vmarg = 2e-6 * (l->vmax - l->vmin) + 1e-11 * (fabs(v0) + fabs(vt) + as * as / j);
+		const bool vin = pr->vb <= l->vmax && pr->vb >= l->vmin;
+		const double atp = dmax(at, 0.0), a0n = dmin(a0, 0.0);
+		const bool over_p1 = vin && v0 + (2.0 * amx2 - a02 - atp * atp) / (2.0 * j) > vlim + vmarg;
+		const bool over_p2 = vin && vt + (2.0 * amin * amin - at2 - a0n * a0n) / (2.0 * j) > vlim + vmarg;
+		if (fam_p1 && !over_p1) {
 			const double ja = j * amax;
 			const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
 			n = otg_poly_roots_fast(qp, 4, lo - sl, hi + sl, r);
@@ -618,7 +640,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		/* plateau at amin: quartic in a1, tp2 >= 0 */
 		if (first && s1->ncand > 0)
 			return good;
-		if (fam_p2) {
+		if (fam_p2 && !over_p2) {
 			const double ja = j * amin;
 			q[4] = -12.0;
 			q[3] = 24.0 * amin;
@@ -641,7 +663,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		/* both plateaus: quadratic in tp2 >= 0 */
 		if (first && s1->ncand > 0)
 			return good;
-		{
+		if (!over_p1 && !over_p2) {
 			const double amn2 = amin * amin;
 			q[2] = 12.0 * j2 * amin * (amin - amax);
 			q[1] = 12.0 * j * (2.0 * amax * j * vt - amax * at2 + 3.0 * amax * amn2 - 2.0 * amin * j * vt + amin * at2 -
@@ -728,14 +750,29 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all);
  *    A (tj + ta) (2 tj + ta) = d) where d >= 2 A^3 / J^2, else triangular
  *    (tj = cbrt(d / (2 J))).
  * No blocked interval. Checked like every profile (limits, target);
- * false: the general families decide.
+ * false: the general families decide. At rest on the target (d = 0): the
+ * empty profile.
  */
 bool otg_rest_to_rest(const otg_dof_problem_t *pr, otg_step1_t *s1)
 {
 	const otg_lim_t *l = &pr->lim;
 	const double d = pr->pt - pr->pb;
-	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0 ||
-	    l->amax != -l->amin || d == 0.0)
+	if (pr->velocity || pr->nbrake > 0 || pr->vb != 0.0 || pr->ab != 0.0 || pr->vt != 0.0 || pr->at != 0.0)
+		return false;
+	if (d == 0.0) {
+		/* at rest on its target (a DOF of a primitive that does not
+		 * move it): the empty profile, and any longer duration is a
+		 * hold (otg_dof_step2()): no blocked interval, none of the
+		 * general families (136 k instructions for a 6-DOF plan with
+		 * three such DOFs, 22 k without them) */
+		otg_prof_t pf;
+		otg_prof_start(pr, &pf);
+		s1->ncand = 0;
+		s1->nblock = 0;
+		cand_add(pr, s1, &pf);
+		return true;
+	}
+	if (l->amax != -l->amin)
 		return false;
 	const double sg = d > 0.0 ? 1.0 : -1.0, D = fabs(d);
 	const double V = d > 0.0 ? l->vmax : -l->vmin, A = l->amax, J = l->jmax;
@@ -800,6 +837,8 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 {
 	if (!all && otg_rest_to_rest(pr, s1))
 		return 0;
+	if (!pr->velocity)
+		otg_dof_prepare_tol(pr);
 	const otg_lim_t *l = &pr->lim;
 	s1->ncand = 0;
 	s1->nblock = 0;
