@@ -666,22 +666,16 @@ static int fast_quartic(double a, double b, double c, double d, double *x)
 	return n;
 }
 
-/* Newton's steps from x while |p| falls, up to FAST_NEWTON_MORE (from
- * a root of an approximation: its error may start at a few per cent) */
-#define FAST_NEWTON_MORE 24
-static double fast_polish_more(const double *c, int deg, double x)
+/* fast_polish4() again while it moves x, up to 6 rounds of its steps
+ * (from a root of an approximation: its error may start at a few per
+ * cent) */
+static double fast_polish_more(const double *c, double x)
 {
-	double d;
-	double f = fast_eval_d(c, deg, x, &d);
-	for (int it = 0; it < FAST_NEWTON_MORE && f != 0.0 && d != 0.0; it++) {
-		const double xn = x - f / d;
-		double dn;
-		const double fn = fast_eval_d(c, deg, xn, &dn);
-		if (!(fabs(fn) < fabs(f)))
+	for (int k = 0; k < 6; k++) {
+		const double xn = fast_polish4(c, x);
+		if (xn == x)
 			break;
 		x = xn;
-		f = fn;
-		d = dn;
 	}
 	return x;
 }
@@ -746,7 +740,7 @@ int otg_poly_roots_fast(const double *c, int deg, double lo, double hi, double *
 		const double inv = 1.0 / c[3];
 		n = fast_cubic(c[2] * inv, c[1] * inv, c[0] * inv, x);
 		for (int k = 0; k < n; k++)
-			x[k] = fast_polish_more(c, 4, x[k]);
+			x[k] = fast_polish_more(c, x[k]);
 		x[n++] = -c[3] / c[4];
 	} else {
 		const double inv = 1.0 / c[4];
