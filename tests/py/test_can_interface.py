@@ -366,6 +366,7 @@ def test_can_logger_captures_frames(hub, bus_factory, tmp_path):
         line = proc.stdout.readline().decode(errors="replace")
         assert "Connected" in line, f"logger said {line!r}; stderr: {(tmp_path / 'logger.err').read_text()}"
         a = bus_factory()
+        witness = bus_factory()  # another client: the hub delivers to every client in order
         sent = [
             can.Message(arbitration_id=0x123, is_extended_id=False, data=b"\x11\x22"),
             can.Message(arbitration_id=0x1F334455, is_extended_id=True, data=b"\xaa"),
@@ -376,22 +377,25 @@ def test_can_logger_captures_frames(hub, bus_factory, tmp_path):
         ]
         for m in sent:
             a.send(m)
-        # the log is written as frames come; wait (bounded) until all are there
-        deadline = time.monotonic() + RECV_TIMEOUT
-        while time.monotonic() < deadline:
-            if out.exists() and len(out.read_text().splitlines()) >= len(sent):
-                break
-            time.sleep(0.1)
+        # the log file is buffered until the logger stops: the witness tells
+        # when the hub has delivered all of them, to the logger as well
+        seen = [witness.recv(RECV_TIMEOUT) for _ in sent]
+        assert all(m is not None for m in seen), seen
+        time.sleep(1.0)  # the logger's own receive of the last one
     finally:
         proc.send_signal(signal.SIGINT)
+        killed = False
         try:
-            proc.wait(15)
+            proc.wait(60)  # a loaded machine (make test beside a benchmark) is slow to stop Python
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+            killed = True
         errf.close()
     got = list(can.LogReader(str(out)))
-    assert len(got) == len(sent), out.read_text()
+    assert len(got) == len(sent), (f"the logger did not stop within 60 s of SIGINT (killed: its file unflushed); "
+                                   if killed else "") + f"log: {out.read_text()!r}; stderr: " + \
+        (tmp_path / "logger.err").read_text()
     by_id = {m.arbitration_id: m for m in got}
     for m in sent:
         assert_same(m, by_id[m.arbitration_id])
