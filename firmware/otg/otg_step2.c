@@ -796,24 +796,38 @@ static bool arcs_accept(const fctx_t *c, double f, const double *t, const double
 	return otg_prof_valid_reaches(pr, out, first);
 }
 
-static double f_arcp(const fctx_t *c, double x, bool *ok)
+/* A five-phase step-2 family (the plateau pulses, the ramp-pause) by the
+ * function that makes its phases from the scanned parameter x: the
+ * residual, and the callback that accepts a root (its phases made once). */
+typedef bool (*arcs5_make_t)(const fctx_t *c, double x, double t[5], double jj[5]);
+
+typedef struct arcs5_user {
+	otg_prof_t *out;
+	arcs5_make_t make;
+} arcs5_user_t;
+
+static double arcs5_f(const fctx_t *c, double x, bool *ok, arcs5_make_t make)
 {
 	double t[5], jj[5];
-	if (!arcp_make(c, x, t, jj)) {
+	if (!make(c, x, t, jj)) {
 		*ok = false;
 		return 0.0;
 	}
 	return arcs_residual(c, t, jj, 5);
 }
 
-static bool arcp_cb(const fctx_t *c, double x, void *user)
+static bool arcs5_cb(const fctx_t *c, double x, void *user)
 {
+	const arcs5_user_t *u = (const arcs5_user_t *)user;
 	double t[5], jj[5];
-	bool ok = true;
-	const double f = f_arcp(c, x, &ok);
-	if (!ok || !arcp_make(c, x, t, jj))
+	if (!u->make(c, x, t, jj))
 		return false;
-	return arcs_accept(c, f, t, jj, 5, ((junc_user_t *)user)->out);
+	return arcs_accept(c, arcs_residual(c, t, jj, 5), t, jj, 5, u->out);
+}
+
+static double f_arcp(const fctx_t *c, double x, bool *ok)
+{
+	return arcs5_f(c, x, ok, arcp_make);
 }
 
 /* Samples of an acceleration parameter: uniform over the limits and dense
@@ -835,17 +849,25 @@ static int acc_samples(const otg_dof_problem_t *pr, double *xs)
 	return n;
 }
 
-static bool step2_arcp(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
+/* The scan of a five-phase family over the acceleration samples, in its
+ * four orientations (fam) */
+static bool step2_arcs5(const otg_dof_problem_t *pr, double tau, otg_prof_t *out,
+			vp_fn f, arcs5_make_t make)
 {
 	double xs[SCAN_MAX];
 	const int n = acc_samples(pr, xs);
-	junc_user_t u = {out};
+	arcs5_user_t u = {out, make};
 	for (int fam = 0; fam < 4; fam++) {
 		const fctx_t c = {pr, tau, fam, 0, otg_dist_tol(pr), 0.0, 0.0, true, false};
-		if (otg_scan_roots(f_arcp, &c, xs, n, arcp_cb, &u))
+		if (otg_scan_roots(f, &c, xs, n, arcs5_cb, &u))
 			return true;
 	}
 	return false;
+}
+
+static bool step2_arcp(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
+{
+	return step2_arcs5(pr, tau, out, f_arcp, arcp_make);
 }
 
 /* ---- step 2, a pulse, then the ramp back paused at a free acceleration -- */
@@ -912,35 +934,12 @@ static bool rpause_make(const fctx_t *c, double x, double t[5], double jj[5])
 
 static double f_rpause(const fctx_t *c, double x, bool *ok)
 {
-	double t[5], jj[5];
-	if (!rpause_make(c, x, t, jj)) {
-		*ok = false;
-		return 0.0;
-	}
-	return arcs_residual(c, t, jj, 5);
-}
-
-static bool rpause_cb(const fctx_t *c, double x, void *user)
-{
-	double t[5], jj[5];
-	bool ok = true;
-	const double f = f_rpause(c, x, &ok);
-	if (!ok || !rpause_make(c, x, t, jj))
-		return false;
-	return arcs_accept(c, f, t, jj, 5, ((junc_user_t *)user)->out);
+	return arcs5_f(c, x, ok, rpause_make);
 }
 
 static bool step2_rpause(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
 {
-	double xs[SCAN_MAX];
-	const int n = acc_samples(pr, xs);
-	junc_user_t u = {out};
-	for (int fam = 0; fam < 4; fam++) {
-		const fctx_t c = {pr, tau, fam, 0, otg_dist_tol(pr), 0.0, 0.0, true, false};
-		if (otg_scan_roots(f_rpause, &c, xs, n, rpause_cb, &u))
-			return true;
-	}
-	return false;
+	return step2_arcs5(pr, tau, out, f_rpause, rpause_make);
 }
 
 /* ---- step 2, four arcs s, -s, s, -s through a junction acceleration ---- */
