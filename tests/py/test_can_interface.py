@@ -360,6 +360,10 @@ def test_can_logger_captures_frames(hub, bus_factory, tmp_path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "can.logger", "-i", "primo", "-c", hub.path, "-f", str(out)],
         stdout=subprocess.PIPE, stderr=errf, stdin=subprocess.DEVNULL, env=_env(), cwd=ROOT,
+        # a run in the background (nohup make test &) ignores SIGINT, and
+        # Python then installs no KeyboardInterrupt handler: the logger
+        # would never stop on the SIGINT below
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         # the logger prints "Connected to ..." once its bus is open
