@@ -1113,7 +1113,8 @@ static void test_random_cases(void **state)
  * (vt = at = 0: the controller's common case). Then the closed-loop cases
  * a soak found (closed_loop_regressions[]).
  * OTG_CYCLE_CASES overrides the count (default 400 per mode),
- * OTG_CYCLE_FIRST the first case index (default 0).
+ * OTG_CYCLE_FIRST the first case index (default 0); OTG_CYCLE_TRACE=1 prints
+ * every step's input as an otg-solve line ("reason": "step k").
  */
 /* One closed-loop run of case idx of seed (at_rest: its targets' v and a
  * set to 0). Returns -1 when the case is not one for the closed loop (not
@@ -1164,8 +1165,14 @@ static int closed_loop_case(uint64_t seed, unsigned long idx, bool at_rest, unsi
 	}
 	double T_prev = T0;
 	char why[400] = "";
+	const bool trace = print && getenv("OTG_CYCLE_TRACE") != NULL;
 	for (int k = 0; k < nsteps && why[0] == '\0'; k++) {
 		otg_state_t next;
+		if (trace) {
+			char stepname[32];
+			snprintf(stepname, sizeof stepname, "step %d", k);
+			print_case(&in, seed, idx, stepname);
+		}
 		rc = otg_cycle(&in, dt, &tr, &next);
 		(*steps)++;
 		if (rc != 0) {
@@ -1315,6 +1322,10 @@ static const struct {
 	/* soak, seed 3047665365 #637: at step 152 the duration jumped from
 	 * 1.49 s to 45.93 s (a quartic root lost, see the edge cases) */
 	{ 3047665365u ^ 0xC1C1Eu, 637u, false },
+	/* soak of 1cbe247, seed 3612163252 #1197 (1 DOF, native and -m32): at
+	 * step 69 the duration jumped from 0.174 s to 0.225 s (a 3-arc root
+	 * near a double root given the wrong peak sign, see arc3_closed()) */
+	{ 3612163252u ^ 0xC1C1Eu, 1197u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
