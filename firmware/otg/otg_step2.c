@@ -804,7 +804,11 @@ typedef bool (*arcs5_make_t)(const fctx_t *c, double x, double t[5], double jj[5
 typedef struct arcs5_user {
 	otg_prof_t *out;
 	arcs5_make_t make;
+	otg_prof_t alt;  /* the best root whose end v or a missed (see arcs5_cb) */
+	double alt_miss; /* its step2_miss(), HUGE_VAL: none */
 } arcs5_user_t;
+
+static double step2_miss(const otg_dof_problem_t *pr, const otg_prof_t *pf);
 
 static double arcs5_f(const fctx_t *c, double x, bool *ok, arcs5_make_t make)
 {
@@ -816,13 +820,40 @@ static double arcs5_f(const fctx_t *c, double x, bool *ok, arcs5_make_t make)
 	return arcs_residual(c, t, jj, 5);
 }
 
+/*
+ * A root's duration, velocity and acceleration are met in closed form, so
+ * its end v and a miss by rounding only, unless make() clamped an arc
+ * time a rounding below 0 to 0 (a root just outside the family's range):
+ * then the end misses by that arc's whole change (seed 3612163120 #1296:
+ * a peak plateau 2.2e-12 below a0, clamped to a0, ended 2.2e-12 off at,
+ * 4.3e-12 off vt; the pulse that later corrected it moved the end 4.9e-10
+ * off pt, and the shrinking rest then refused it). Such a root is kept
+ * while the scan goes on (the neighbouring orientation holds the exact
+ * profile: the first arc of the other sign); it is the answer only if no
+ * exact one is found.
+ */
 static bool arcs5_cb(const fctx_t *c, double x, void *user)
 {
-	const arcs5_user_t *u = (const arcs5_user_t *)user;
+	arcs5_user_t *u = (arcs5_user_t *)user;
 	double t[5], jj[5];
 	if (!u->make(c, x, t, jj))
 		return false;
-	return arcs_accept(c, arcs_residual(c, t, jj, 5), t, jj, 5, u->out);
+	if (!arcs_accept(c, arcs_residual(c, t, jj, 5), t, jj, 5, u->out))
+		return false;
+	const otg_dof_problem_t *pr = c->pr;
+	const otg_lim_t *l = &pr->lim;
+	double pe, ve, ae, je;
+	otg_prof_at(u->out, u->out->T, &pe, &ve, &ae, &je);
+	const double vs = fabs(pr->vb) + fabs(pr->vt) + l->vmax - l->vmin;
+	const double as = fabs(pr->ab) + fabs(pr->at) + l->amax - l->amin;
+	if (fabs(ve - pr->vt) <= 1e-14 * vs && fabs(ae - pr->at) <= 1e-14 * as)
+		return true;
+	const double miss = step2_miss(pr, u->out);
+	if (miss < u->alt_miss) {
+		u->alt = *u->out;
+		u->alt_miss = miss;
+	}
+	return false;
 }
 
 static double f_arcp(const fctx_t *c, double x, bool *ok)
@@ -856,11 +887,18 @@ static bool step2_arcs5(const otg_dof_problem_t *pr, double tau, otg_prof_t *out
 {
 	double xs[SCAN_MAX];
 	const int n = acc_samples(pr, xs);
-	arcs5_user_t u = {out, make};
+	arcs5_user_t u;
+	u.out = out;
+	u.make = make;
+	u.alt_miss = HUGE_VAL;
 	for (int fam = 0; fam < 4; fam++) {
 		const fctx_t c = {pr, tau, fam, 0, otg_dist_tol(pr), 0.0, 0.0, true, false};
 		if (otg_scan_roots(f, &c, xs, n, arcs5_cb, &u))
 			return true;
+	}
+	if (u.alt_miss < HUGE_VAL) {
+		*out = u.alt;
+		return true;
 	}
 	return false;
 }

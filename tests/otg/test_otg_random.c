@@ -1326,6 +1326,16 @@ static const struct {
 	 * step 69 the duration jumped from 0.174 s to 0.225 s (a 3-arc root
 	 * near a double root given the wrong peak sign, see arc3_closed()) */
 	{ 3612163252u ^ 0xC1C1Eu, 1197u, false },
+	/* soak of 1cbe247 (native and -m32): the remaining duration jumped
+	 * from 0.75 s to 46.7 s (seed 3612163120 #1296, step 156), 1.95 s to
+	 * 32.05 s (3612163189 #2198, step 134), 5.32 s to 37.69 s (3612163332
+	 * #382, step 118), 4.21 s to 35.12 s (3612163531 #897, step 127): a
+	 * step-2 plateau-pulse root just outside its range, an arc clamped,
+	 * ended 1e-12 off in v and a (see arcs5_cb()) */
+	{ 3612163120u ^ 0xC1C1Eu, 1296u, false },
+	{ 3612163189u ^ 0xC1C1Eu, 2198u, false },
+	{ 3612163332u ^ 0xC1C1Eu, 382u, false },
+	{ 3612163531u ^ 0xC1C1Eu, 897u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
