@@ -880,7 +880,19 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 		const int c = nearest_cand(s1, T);
 		const double gap = fabs(s1->T[c] - T);
 		if (gap <= snap_tol(T)) {
-			if (!fresh || c != 0)
+			/* an extremal profile more than rounding off T: step 2's
+			 * profile of T itself where it has one (seed 3612163478
+			 * #323: a DOF snapped to its minimum 2.9e-10 s below T
+			 * ended early, and the states fed back along it had T
+			 * 1.9e-10 s inside a blocked interval; once the snap
+			 * distance shrank below that with the rest, step 2 had no
+			 * profile there and the plan failed); only one that ends
+			 * on the target to rounding and nearer T, else the
+			 * extremal one */
+			if (gap > 1e-13 * max1(T) && otg_dof_step2_exact(&w->pr[i], T, &w->prof[i]) == 0 &&
+			    fabs(w->prof[i].T - T) < gap)
+				continue;
+			if (!fresh || c != 0 || gap > 1e-13 * max1(T))
 				w->prof[i] = s1->prof[c];
 		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) != 0) {
 			w->prof[i] = s1->prof[c];

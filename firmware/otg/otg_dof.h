@@ -106,6 +106,11 @@ int otg_dof_step1_min(otg_dof_problem_t *pr, otg_step1_t *s1);
  * @retval 0, PRIMO_EINTERNAL */
 int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out);
 
+/* otg_dof_step2() that answers only with a profile whose end state misses
+ * by rounding (the velocity interface: as otg_dof_step2()).
+ * @retval 0, PRIMO_EINTERNAL */
+int otg_dof_step2_exact(otg_dof_problem_t *pr, double T, otg_prof_t *out);
+
 /* Do the phases from index first on keep the velocity and acceleration
  * limits (the first of them may start beyond the velocity limit)? */
 bool otg_prof_valid(const otg_prof_t *pf, uint8_t first, const otg_lim_t *l);

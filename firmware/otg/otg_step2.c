@@ -1197,7 +1197,19 @@ static bool rest_to_rest_step2(const otg_dof_problem_t *pr, double tau, otg_prof
 	return false;
 }
 
+static int step2(otg_dof_problem_t *pr, double T, otg_prof_t *out, bool exact);
+
 int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
+{
+	return step2(pr, T, out, false);
+}
+
+int otg_dof_step2_exact(otg_dof_problem_t *pr, double T, otg_prof_t *out)
+{
+	return step2(pr, T, out, true);
+}
+
+static int step2(otg_dof_problem_t *pr, double T, otg_prof_t *out, bool exact)
 {
 	double tb = 0.0;
 	for (uint8_t i = 0; i < pr->nbrake; i++)
@@ -1254,7 +1266,7 @@ int otg_dof_step2(otg_dof_problem_t *pr, double T, otg_prof_t *out)
 			}
 		}
 	}
-	if (best_miss < HUGE_VAL) {
+	if (best_miss < HUGE_VAL && !exact) {
 		*out = best;
 		return 0;
 	}

@@ -1336,6 +1336,11 @@ static const struct {
 	{ 3612163189u ^ 0xC1C1Eu, 2198u, false },
 	{ 3612163332u ^ 0xC1C1Eu, 382u, false },
 	{ 3612163531u ^ 0xC1C1Eu, 897u, false },
+	/* soak of 1cbe247, seed 3612163478 #323 (8 DOF, asymmetric
+	 * acceleration limits): PRIMO_EINTERNAL at step 157 (a DOF snapped to
+	 * its minimum 2.9e-10 s below the duration, then inside a blocked
+	 * interval by 1.9e-10 s, see sync_all()) */
+	{ 3612163478u ^ 0xC1C1Eu, 323u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
