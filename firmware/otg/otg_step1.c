@@ -598,16 +598,15 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 					if (X < -1e-12 * (X0 + a2 * a2 + as * as))
 						continue;
 					/* the branch a1 = -A / B, unless B is ~0 beside A, or
-					 * both are ~0 beside their terms (near a double root
-					 * the quartic's root holds sqrt(rounding) only and
-					 * -A / B any sign: seed 3612163252 #1197, A -1.7e-7,
-					 * B -2.7e-7 of terms ~10 gave a1 = -0.65 for the
-					 * root's +1.66): both branches, each checked and
-					 * polished on the unsquared residual */
-					const double sX = sqrt(dmax(X, 0.0)), a22 = a2 * a2;
-					const double mA = fabs(A0) + fabs(a2) * (fabs(A1) + 6.0 * a22) + sX * (fabs(B0) + 6.0 * a22);
-					if (fabs(B) * sX <= 1e-9 * (fabs(A) + fabs(B) * as) ||
-					    (fabs(A) <= 1e-6 * mA && fabs(B) * sX <= 1e-6 * mA)) {
+					 * |A| and sqrt(X) |B| (equal at a root: a1^2 = X)
+					 * differ by more than the root's rounding: near a
+					 * double root the quartic's root holds sqrt(rounding)
+					 * only and -A / B any sign (seed 3612163252 #1197:
+					 * A -1.7e-7, B -2.7e-7, sqrt(X) 1.66 gave a1 = -0.65
+					 * for the root's +1.66); then both branches, each
+					 * checked and polished on the unsquared residual */
+					const double sX = sqrt(dmax(X, 0.0)), aA = fabs(A), bX = fabs(B) * sX;
+					if (bX <= 1e-9 * (aA + fabs(B) * as) || fabs(aA - bX) > 1e-3 * (aA + bX)) {
 						arc3_root(pr, dp, ftol, fam0, 0, a2, lo, hi, s1);
 						arc3_root(pr, dp, ftol, fam0, 1, a2, lo, hi, s1);
 						continue;
