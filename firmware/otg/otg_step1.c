@@ -265,15 +265,27 @@ static bool arc3_far(const otg_dof_problem_t *pr, const arc3_t *r, double T0)
 static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step1_t *s1)
 {
 	const arc3_t r = *r0;
-	if (fabs(f) > 1e-9 * (fabs(c->arg) + c->pr->lim.vmax * (r.t[0] + r.t[1] + r.t[2] + r.t[3] + r.t[4])) + 10.0 * otg_dist_tol(c->pr))
-		return false;
+	const double tol = 1e-9 * (fabs(c->arg) + c->pr->lim.vmax * (r.t[0] + r.t[1] + r.t[2] + r.t[3] + r.t[4])) +
+			   10.0 * otg_dist_tol(c->pr);
 	/* plateau-free profiles polished in their arc times (plateaus sit at
-	 * a limit their arcs must keep); the unpolished one if that fails */
-	arc3_t rn = r;
+	 * a limit their arcs must keep); the unpolished one if that fails.
+	 * A root up to 1e3 times the tolerance off is polished first and
+	 * taken only if that brings it within: where an arc is sqrt(rounding)
+	 * of the family's parameter (a1 = sqrt(X) with X ~ 0 from a0 = 0) the
+	 * quartic's root and its polish in a2 stay far off (seed 1880677016
+	 * #128001, a DOF with p0 = pt: the first arc, 1.1e-8 s, was 0 or
+	 * 1.6e-8 s, 2.5e-8 and 1.3e-8 off pt, and the DOF had no profile),
+	 * while the arc times themselves are well-conditioned */
 	const bool polish = r.t[1] == 0.0 && r.t[3] == 0.0;
+	const bool near = fabs(f) <= tol;
+	if (!near && !(polish && fabs(f) <= 1e3 * tol))
+		return false;
+	arc3_t rn = r;
 	if (polish)
 		arc3_newton(c->pr, &rn);
-	for (int pass = polish ? 0 : 1; pass < 2; pass++) {
+	if (!near && !(fabs(arc3_f(c, &rn)) <= tol))
+		return false;
+	for (int pass = polish ? 0 : 1; pass < (near ? 2 : 1); pass++) {
 		const arc3_t *rp = pass == 0 ? &rn : &r;
 		otg_prof_t pf;
 		otg_prof_start(c->pr, &pf);
