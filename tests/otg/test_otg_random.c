@@ -1341,6 +1341,11 @@ static const struct {
 	 * its minimum 2.9e-10 s below the duration, then inside a blocked
 	 * interval by 1.9e-10 s, see sync_all()) */
 	{ 3612163478u ^ 0xC1C1Eu, 323u, false },
+	/* soak of caf84c2, seed 3518129075 #1630 (native and -m32): the last
+	 * period missed pt by 3.3e-8 and vt by 1.1e-7 (a 3-arc root polished
+	 * in its arc times was taken by its position alone, 8.4e-10 off vt,
+	 * see arc3_accept_rf()) */
+	{ 3518129075u ^ 0xC1C1Eu, 1630u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
