@@ -899,12 +899,15 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	 * to 1e-6 of the velocities and 1e-12 of the DOF's velocity range
 	 * (a state fed back near rest keeps the error of the motion it came
 	 * from: 1.8e-14 at vmax 0.03, 3.7e-9 of its 4.8e-6; a miss of the
-	 * ramp's whole velocity change stays out) */
+	 * ramp's whole velocity change stays out: the 1e-15 of the range is
+	 * at most 1e-6 of the velocities as well; seed 3518129048 #1071, a
+	 * DOF at rest on pt with at = -1.6e-5, jmax 1159, vmax 442, took the
+	 * ramp that ends 1.06e-13 off vt = 0, its whole velocity change) */
 	if (!pr->velocity && pr->at != pr->ab) {
 		const double J = pr->at > pr->ab ? l->jmax : -l->jmax;
 		const double dvr = (pr->at * pr->at - pr->ab * pr->ab) / (2.0 * J);
 		const double dvm = fabs(pr->vb + dvr - pr->vt), vsum = fabs(pr->vb) + fabs(pr->vt) + fabs(dvr);
-		if (dvm <= 1e-9 * vsum + 1e-15 * (l->vmax - l->vmin) ||
+		if (dvm <= 1e-9 * vsum + dmin(1e-15 * (l->vmax - l->vmin), 1e-6 * vsum) ||
 		    (dvm <= 1e-6 * vsum && dvm <= 1e-12 * (l->vmax - l->vmin))) {
 			otg_prof_start(pr, &pf);
 			const uint8_t first = pf.n;
