@@ -880,7 +880,7 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 		const int c = nearest_cand(s1, T);
 		const double gap = fabs(s1->T[c] - T);
 		if (gap <= snap_tol(T)) {
-			/* an extremal profile more than rounding off T: step 2's
+			/* an extremal profile 1e-11 T off T or more: step 2's
 			 * profile of T itself where it has one (seed 3612163478
 			 * #323: a DOF snapped to its minimum 2.9e-10 s below T
 			 * ended early, and the states fed back along it had T
@@ -888,11 +888,14 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 			 * distance shrank below that with the rest, step 2 had no
 			 * profile there and the plan failed); only one that ends
 			 * on the target to rounding and nearer T, else the
-			 * extremal one */
-			if (gap > 1e-13 * max1(T) && otg_dof_step2_exact(&w->pr[i], T, &w->prof[i]) == 0 &&
+			 * extremal one. Not below 1e-11 T: from 1e-13 T on, DOFs
+			 * 1.3e-12 T off their minimum took step 2's profiles,
+			 * and the last period then failed, seeds 1936660424
+			 * #197 (18.06 s planned) and 1936660444 #2088) */
+			if (gap > 1e-11 * max1(T) && otg_dof_step2_exact(&w->pr[i], T, &w->prof[i]) == 0 &&
 			    fabs(w->prof[i].T - T) < gap)
 				continue;
-			if (!fresh || c != 0 || gap > 1e-13 * max1(T))
+			if (!fresh || c != 0 || gap > 1e-11 * max1(T))
 				w->prof[i] = s1->prof[c];
 		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) != 0) {
 			w->prof[i] = s1->prof[c];
