@@ -1348,10 +1348,12 @@ static const struct {
 	{ 3518129075u ^ 0xC1C1Eu, 1630u, false },
 	/* soak of a2e4979 (native): the last period planned 18.06 s instead
 	 * of 0.075 s (seed 1936660424 #197) and PRIMO_EINTERNAL (1936660444
-	 * #2088): sync_all() took step 2's profile for DOFs 1e-12 T off their
-	 * minimum (see sync_all()) */
+	 * #2088), and (-m32) a DOF ended 1.5e-8 s before the last period's
+	 * duration (1936660511 #1096): sync_all() took step 2's profile for
+	 * DOFs 1e-12 T off their minimum (see sync_all()) */
 	{ 1936660424u ^ 0xC1C1Eu, 197u, false },
 	{ 1936660444u ^ 0xC1C1Eu, 2088u, false },
+	{ 1936660511u ^ 0xC1C1Eu, 1096u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
