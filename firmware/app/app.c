@@ -783,6 +783,8 @@ static void mp_cycle(app_t *a, uint64_t now_us)
 	}
 	const mpc_trace_t *t = mpc_trace(a->mpc);
 	a->stats.otg_errors = t->otg_fallbacks; /* (one net per run: counted from its start) */
+	if (t->sw >= 0 && t->sw != MP_SWITCH_END)
+		a->stats.switches++; /* to another MP, or a DOF changing controller */
 	a->trace.switched = t->sw >= 0 && t->sw != MPC_SWITCH_CTRL;
 	a->move = t->mp;
 	switch (s) {

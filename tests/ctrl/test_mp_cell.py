@@ -60,6 +60,10 @@ def test_the_net_succeeds(demo_run):
     names = [r["mp_name"] for r in rows]
     for mp in ("home", "above", "touch", "slide", "lift", "back", "retreat"):
         assert mp in names, f"MP {mp} never ran"
+    # the statistics line counts every switch the trace shows (the end is none)
+    n_sw = sum(1 for r in rows if r["switch"] and r["switch"] != "end")
+    assert n_sw >= 8, n_sw
+    assert f"switches {n_sw}," in out, (n_sw, out[-600:])
 
 
 def test_the_three_kinds_of_switch_are_continuous(demo_run):

@@ -132,7 +132,8 @@ typedef struct app_stats {
 	uint32_t cycles;
 	uint32_t otg_errors;       /* otg returned an error (fallback used) */
 	uint32_t ik_dls_cycles;    /* cycles with a damped / clamped IK step */
-	uint32_t switches;         /* moves started mid-motion */
+	uint32_t switches;         /* moves started mid-motion; MP nets: switches to an MP
+	                              or of a DOF's controller */
 	uint32_t cart_slowed;      /* Cartesian plans slowed down to keep the joint limits */
 	double max_abs_dq[PRIMO_MAX_AXES], max_abs_ddq[PRIMO_MAX_AXES];
 } app_stats_t;
