@@ -483,3 +483,24 @@ def test_ctrl_stats_reads_primo_ctrls_last_line():
                   "Cartesian plans slowed for the joint limits": 0}
     assert runlog.tpdo_missing(text) == 2 and runlog.bus_load(text) == 95.3
     assert runlog.ctrl_stats("nothing here") == {} and runlog.tpdo_missing("") == -1
+
+
+def test_ctrl_c_ends_with_one_line_not_a_traceback(tmp_path):
+    """Ctrl-C while mpdemo draws (its first report line is out, the plots take
+    seconds): exit status 130 and 'mpdemo: interrupted', no traceback"""
+    import os
+    import signal
+    a = make_trace(tmp_path / "runs" / "three_switches")
+    p = subprocess.Popen([sys.executable, "-u", "-m", "primo_tools.mpdemo", "--out", str(tmp_path / "out"), str(a)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    first = ""
+    while not first.startswith("=="):
+        first = p.stdout.readline()
+        assert first, "mpdemo ended before its report"
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, (p.returncode, out, err)
+    assert err.strip() == "mpdemo: interrupted", err
+    assert "Traceback" not in out + err and "wrote" not in out
+    assert os.path.exists(a)  # the run's folder is left as it was
