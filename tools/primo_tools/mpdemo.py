@@ -955,14 +955,5 @@ def main(argv: list[str] | None = None) -> int:
     return 1 if failed else 0
 
 
-def run(argv: list[str] | None = None) -> int:
-    """main(), with Ctrl-C as an exit status (130) and one line, not a traceback"""
-    try:
-        return main(argv)
-    except KeyboardInterrupt:
-        print("mpdemo: interrupted", file=sys.stderr)
-        return 130
-
-
 if __name__ == "__main__":
-    sys.exit(run())
+    sys.exit(runlog.run_main(main, "mpdemo"))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import math
 import re
+import sys
 from array import array
 from pathlib import Path
 
@@ -278,3 +279,12 @@ def shade(axes, t: list[float], flags: list, colors: dict, alpha: float = 0.08) 
             continue
         for ax in axes:
             ax.axvspan(a, b, color=c, alpha=alpha, linewidth=0)
+
+
+def run_main(main, prog: str, argv: list[str] | None = None) -> int:
+    """main(argv), with Ctrl-C as exit status 130 and one line on stderr, not a traceback"""
+    try:
+        return main(argv)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
