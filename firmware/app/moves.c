@@ -158,11 +158,12 @@ static int parse_line(const char *s, uint32_t len, uint32_t line, app_program_t 
 			     "", "");
 			return PRIMO_EINVAL;
 		}
-		if (!text_parse_double(tok[1 + i].s, tok[1 + i].len, &val[i])) {
+		const enum text_num r = text_parse_number(tok[1 + i].s, tok[1 + i].len, &val[i]);
+		if (r == TEXT_NUM_SYNTAX) {
 			fail(err, line, tok[1 + i].col, "expected a number", "", "");
 			return PRIMO_EINVAL;
 		}
-		if (fabs(val[i]) > 1e6) {
+		if (r == TEXT_NUM_RANGE || fabs(val[i]) > 1e6) {
 			fail(err, line, tok[1 + i].col, "number out of range (|x| <= 1e6)", "", "");
 			return PRIMO_ERANGE;
 		}

@@ -42,8 +42,9 @@ void text_u32(text_buf_t *b, uint32_t v)
 	text_str(b, r);
 }
 
-bool text_parse_double(const char *s, size_t len, double *out)
+enum text_num text_parse_number(const char *s, size_t len, double *out)
 {
+	bool range = false;
 	size_t i = 0;
 	bool neg = false;
 	if (i < len && (s[i] == '+' || s[i] == '-'))
@@ -75,7 +76,7 @@ bool text_parse_double(const char *s, size_t len, double *out)
 		}
 	}
 	if (digits == 0)
-		return false;
+		return TEXT_NUM_SYNTAX;
 	if (i < len && (s[i] == 'e' || s[i] == 'E')) {
 		i++;
 		bool eneg = false;
@@ -88,17 +89,27 @@ bool text_parse_double(const char *s, size_t len, double *out)
 			ed++;
 			i++;
 		}
-		if (ed == 0 || e > 400)
-			return false;
-		exp10 += eneg ? -e : e;
+		if (ed == 0)
+			return TEXT_NUM_SYNTAX;
+		if (e > 400)
+			range = true;
+		else
+			exp10 += eneg ? -e : e;
 	}
 	if (i != len)
-		return false;
+		return TEXT_NUM_SYNTAX;
+	if (range && mant != 0.0)
+		return TEXT_NUM_RANGE;
 	double v = mant;
 	if (exp10 != 0 && mant != 0.0)
 		v = mant * pow(10.0, (double)exp10);
 	if (!isfinite(v))
-		return false;
+		return TEXT_NUM_RANGE;
 	*out = neg ? -v : v;
-	return true;
+	return TEXT_NUM_OK;
+}
+
+bool text_parse_double(const char *s, size_t len, double *out)
+{
+	return text_parse_number(s, len, out) == TEXT_NUM_OK;
 }

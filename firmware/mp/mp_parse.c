@@ -206,7 +206,10 @@ static void next(parser_t *p)
 		t->kind = TK_NUM;
 		t->len = (uint32_t)(i - p->pos);
 		p->pos = i;
-		if (!text_parse_double(t->s, t->len, &t->num) || !isfinite(t->num))
+		const enum text_num r = text_parse_number(t->s, t->len, &t->num);
+		if (r == TEXT_NUM_RANGE)
+			err_tok(p, PRIMO_ERANGE, t, "number ", " out of range (expected |x| < 1.7e308)");
+		else if (r != TEXT_NUM_OK)
 			err_tok(p, PRIMO_EINVAL, t, "malformed number ", " (expected digits, '.', an exponent)");
 		return;
 	}

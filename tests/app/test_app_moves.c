@@ -65,7 +65,7 @@ static void test_errors(void **state)
 	expect_err("joint 1 2 3 4 5 6 after=\n", PRIMO_EINVAL, 1, 25, "expected a number after 'after='");
 	expect_err("joint 1 2 3 4 5 6 fast\n", PRIMO_EINVAL, 1, 19, "expected an option");
 	expect_err("joint 1 2 3 4 5 6 foo=1\n", PRIMO_EINVAL, 1, 19, "unknown option");
-	expect_err("joint 1 2 3 4 5 1e999\n", PRIMO_EINVAL, 1, 17, "expected a number");
+	expect_err("joint 1 2 3 4 5 1e999\n", PRIMO_ERANGE, 1, 17, "number out of range");
 	expect_err("joint 1 2 3 4 5 nan\n", PRIMO_EINVAL, 1, 17, "expected a number");
 	expect_err("joint 1 2 3 4 5 2e6\n", PRIMO_ERANGE, 1, 17, "out of range");
 	expect_err("# only comments\n\n", PRIMO_EINVAL, 2, 1, "no moves");

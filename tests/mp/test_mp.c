@@ -158,7 +158,9 @@ static void test_errors_syntax(void **state)
 	expect_err("mp a\n x pose 1\x01\n", PRIMO_EINVAL, 2, 10, "unexpected byte");
 	expect_err("mp a\n x pose 5mm\n", PRIMO_EINVAL, 2, 9, "malformed number '5mm'");
 	expect_err("mp a\n x pose 1.2.3\n", PRIMO_EINVAL, 2, 9, "malformed number '1.2.3'");
-	expect_err("mp a\n x pose 1e999\n", PRIMO_EINVAL, 2, 9, "malformed number");
+	expect_err("mp a\n x pose 1e999\n", PRIMO_ERANGE, 2, 9, "number '1e999' out of range");
+	expect_err("mp a\n x pose 2e308\n", PRIMO_ERANGE, 2, 9, "number '2e308' out of range");
+	expect_err("mp a\n x pose 1e999x\n", PRIMO_EINVAL, 2, 9, "malformed number '1e999x'");
 	expect_err("mp a\n x\n", PRIMO_EINVAL, 2, 3, "expected a controller");
 	expect_err("mp a\n x push 3\n", PRIMO_EINVAL, 2, 4, "unknown controller 'push'");
 	expect_err("mp a\n x pose\n", PRIMO_EINVAL, 2, 8, "expected a target position or 'hold'");
