@@ -208,7 +208,7 @@ static void next(parser_t *p)
 		p->pos = i;
 		const enum text_num r = text_parse_number(t->s, t->len, &t->num);
 		if (r == TEXT_NUM_RANGE)
-			err_tok(p, PRIMO_ERANGE, t, "number ", " out of range (expected |x| < 1.7e308)");
+			err_tok(p, PRIMO_ERANGE, t, "number ", " out of range (expected |x| <= 1.79e308)");
 		else if (r != TEXT_NUM_OK)
 			err_tok(p, PRIMO_EINVAL, t, "malformed number ", " (expected digits, '.', an exponent)");
 		return;
