@@ -944,8 +944,11 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 	bool any_sync = false;
 	for (int i = 0; i < n; i++)
 		any_sync = any_sync || dof_synced(in, i);
+	/* min_only: the DOF's minimum T[0] is the duration (step 1 left it no
+	 * blocked interval, and its other candidates lie above T[0]), which
+	 * sync_duration() and sync_all() would find and keep */
 	if (any_sync) {
-		T = sync_duration(in, w, lower);
+		T = min_only ? lower : sync_duration(in, w, lower);
 		if (!(T <= tmax))
 			return PRIMO_EINFEASIBLE;
 	}
@@ -968,7 +971,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 	}
 	/* (w->prof holds the step-1 minima here: phase_sync() writes only
 	 * where it succeeds, and they are restored where it was not used) */
-	int bad = phased ? -1 : sync_all(in, w, T, true);
+	int bad = phased || min_only ? -1 : sync_all(in, w, T, true);
 	if (bad >= 0) {
 		/* a duration infeasible for DOF bad: most likely a blocked
 		 * interval that step 1 missed. Its end is the smallest
