@@ -705,21 +705,38 @@ static bool dof_synced(const otg_input_t *in, int i)
 }
 
 /* The vectors over the selected DOFs that must be collinear: pt - p0
- * (position interface), v0, a0, vt, at. */
-static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF])
+ * (position interface), v0, a0, vt, at; with each one's sum of squares
+ * (s2) and whether it has a non-zero element (nz). */
+static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF], double s2[5], bool nz[5])
 {
 	const int n = in->ndof;
 	int nv = 0;
 	if (in->iface == OTG_IFACE_POSITION) {
-		for (int i = 0; i < n; i++)
-			vec[nv][i] = in->selected[i] ? in->pt[i] - in->p0[i] : 0.0;
+		double q = 0.0;
+		bool z = false;
+		for (int i = 0; i < n; i++) {
+			const double x = in->selected[i] ? in->pt[i] - in->p0[i] : 0.0;
+			vec[nv][i] = x;
+			q += x * x;
+			z = z || x != 0.0;
+		}
+		s2[nv] = q;
+		nz[nv] = z;
 		nv++;
 	}
 	const double *const src[4] = {in->v0, in->a0, in->vt, in->at};
 	for (int k = 0; k < 4; k++) {
-		const double *x = src[k];
-		for (int i = 0; i < n; i++)
-			vec[nv][i] = in->selected[i] ? x[i] : 0.0;
+		const double *xs = src[k];
+		double q = 0.0;
+		bool z = false;
+		for (int i = 0; i < n; i++) {
+			const double x = in->selected[i] ? xs[i] : 0.0;
+			vec[nv][i] = x;
+			q += x * x;
+			z = z || x != 0.0;
+		}
+		s2[nv] = q;
+		nz[nv] = z;
 		nv++;
 	}
 	return nv;
@@ -782,38 +799,36 @@ static bool phase_sync(const otg_input_t *in, otg_work_t *w, uint32_t flags)
 		}
 	if (nsel == 1)
 		return phase_sync_one(in, w, one);
-	double vec[5][OTG_MAX_DOF];
-	const int nv = phase_vectors(in, vec);
+	double vec[5][OTG_MAX_DOF], s2v[5];
+	bool nz[5];
+	const int nv = phase_vectors(in, vec, s2v, nz);
 	/* the direction: the vector of largest norm */
 	double best = 0.0;
 	int kb = -1;
-	for (int k = 0; k < nv; k++) {
-		double s2 = 0.0;
-		for (int i = 0; i < n; i++)
-			s2 += vec[k][i] * vec[k][i];
-		if (s2 > best) {
-			best = s2;
+	for (int k = 0; k < nv; k++)
+		if (s2v[k] > best) {
+			best = s2v[k];
 			kb = k;
 		}
-	}
 	if (kb < 0)
 		return false;
 	double u[OTG_MAX_DOF];
 	const double nrm = sqrt(best);
 	for (int i = 0; i < n; i++)
 		u[i] = vec[kb][i] / nrm;
+	/* (a vector of zeros has dot 0 and residual 0: collinear) */
 	for (int k = 0; k < nv; k++) {
-		double dot = 0.0, s2 = 0.0;
-		for (int i = 0; i < n; i++) {
+		if (!nz[k])
+			continue;
+		double dot = 0.0;
+		for (int i = 0; i < n; i++)
 			dot += vec[k][i] * u[i];
-			s2 += vec[k][i] * vec[k][i];
-		}
 		double r2 = 0.0;
 		for (int i = 0; i < n; i++) {
 			const double e = vec[k][i] - dot * u[i];
 			r2 += e * e;
 		}
-		if (r2 > 1e-24 * s2)
+		if (r2 > 1e-24 * s2v[k])
 			return false;
 	}
 	/* reference: the selected DOF with the longest own minimum that moves */
@@ -826,27 +841,53 @@ static bool phase_sync(const otg_input_t *in, otg_work_t *w, uint32_t flags)
 	}
 	if (ref < 0)
 		return false;
-	otg_prof_t scaled[OTG_MAX_DOF];
+	/* every DOF's copy of the reference's profile scaled by its share
+	 * (its own start, the jerks times r) must keep its limits: checked
+	 * first on one scratch copy, then written (only where all pass) */
+	const otg_prof_t *rp = &w->prof[ref];
+	const uint8_t np = rp->n <= OTG_MAX_SEGMENTS ? rp->n : OTG_MAX_SEGMENTS;
+	otg_prof_t pf;
+	pf.n = np;
+	pf.T = rp->T;
+	for (uint8_t k = 0; k < np; k++)
+		pf.t[k] = rp->t[k];
 	for (int i = 0; i < n; i++) {
 		if (!in->selected[i])
 			continue;
 		const double r = u[i] / u[ref];
-		otg_prof_t *pf = &scaled[i];
-		*pf = w->prof[ref];
-		pf->p0 = in->p0[i];
-		pf->v0 = in->v0[i];
-		pf->a0 = in->a0[i];
-		for (uint8_t k = 0; k < pf->n; k++) {
-			pf->j[k] *= r;
-			if (fabs(pf->j[k]) > w->pr[i].lim.jmax * (1.0 + 1e-12))
+		const double jl = w->pr[i].lim.jmax * (1.0 + 1e-12);
+		for (uint8_t k = 0; k < np; k++) {
+			pf.j[k] = rp->j[k] * r;
+			if (fabs(pf.j[k]) > jl)
 				return false;
 		}
-		if (i != ref && !otg_prof_valid(pf, 0, &w->pr[i].lim))
+		if (i == ref)
+			continue;
+		pf.p0 = in->p0[i];
+		pf.v0 = in->v0[i];
+		pf.a0 = in->a0[i];
+		if (!otg_prof_valid(&pf, 0, &w->pr[i].lim))
 			return false;
 	}
-	for (int i = 0; i < n; i++)
-		if (in->selected[i])
-			w->prof[i] = scaled[i];
+	for (int i = 0; i < n; i++) {
+		if (!in->selected[i] || i == ref)
+			continue;
+		const double r = u[i] / u[ref];
+		otg_prof_t *q = &w->prof[i];
+		q->n = np;
+		q->T = rp->T;
+		q->p0 = in->p0[i];
+		q->v0 = in->v0[i];
+		q->a0 = in->a0[i];
+		for (uint8_t k = 0; k < np; k++) {
+			q->t[k] = rp->t[k];
+			q->j[k] = rp->j[k] * r;
+		}
+	}
+	/* (r = 1 exactly for the reference: its own profile, from its start) */
+	w->prof[ref].p0 = in->p0[ref];
+	w->prof[ref].v0 = in->v0[ref];
+	w->prof[ref].a0 = in->a0[ref];
 	return true;
 }
 
