@@ -13,6 +13,9 @@ typedef struct otg_work {
 	otg_dof_problem_t pr[OTG_MAX_DOF];
 	otg_step1_t s1[OTG_MAX_DOF];
 	otg_prof_t prof[OTG_MAX_DOF];
+	/* DOFs whose output calculate() wrote in the input's units already
+	 * (traj_out()), and those of them that held a value not finite */
+	uint32_t made, nonfin;
 } otg_work_t;
 
 void otg_input_init(otg_input_t *in, uint8_t ndof)
@@ -412,8 +415,11 @@ static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
 
 /* The trajectory of the scaled problem in the input's units; unselected
  * DOFs as the input holds them. Sanitized as traj_sanitize() does it, in
- * the same pass; returns false where a value was not finite. */
-static bool traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
+ * the same pass; returns false where a value was not finite. The DOFs in
+ * the mask made are in the input's units already (those in nonfin were
+ * not finite). */
+static bool traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr, uint32_t made,
+			 uint32_t nonfin)
 {
 	const int et = xf->t;
 	const double ft = exp_ok(et) ? pow2(et) : 0.0;
@@ -432,6 +438,8 @@ static bool traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_
 		if (!in->selected[i]) {
 			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
 			f = dof_finite(d);
+		} else if (made & (1u << i)) {
+			f = !(nonfin & (1u << i));
 		} else {
 			f = dof_unscale(xf, i, d);
 		}
@@ -524,12 +532,12 @@ static double next_down(double t)
 	return u.x;
 }
 
-static double seg_end_time(const otg_segment_t *s, double t_end, double a_end)
+static inline double seg_end_time(double t0, double a0, double j, double t_end, double a_end)
 {
 	double t = t_end;
-	for (int k = 0; k < 2 && s->j != 0.0; k++) {
-		const double ax = s->a + s->j * (t - s->t0_s);
-		if (!((ax - a_end) * s->j > 0.0) || !(t > s->t0_s))
+	for (int k = 0; k < 2 && j != 0.0; k++) {
+		const double ax = a0 + j * (t - t0);
+		if (!((ax - a_end) * j > 0.0) || !(t > t0))
 			break;
 		t = next_down(t);
 	}
@@ -555,12 +563,56 @@ static void traj_from_prof(const otg_prof_t *pf, otg_dof_traj_t *d)
 		 * would make a long cruise drift */
 		if (fabs(a) <= 1e-12 * fabs(dt * s->j))
 			a = 0.0;
-		t = seg_end_time(s, t + dt, a);
+		t = seg_end_time(s->t0_s, s->a, s->j, t + dt, a);
 	}
 	d->end_s = t;
 	d->p_end = p;
 	d->v_end = v;
 	d->a_end = a;
+}
+
+/* traj_from_prof() of selected DOF i's scaled profile, written in the
+ * input's units as dof_unscale() makes them, in the same pass where the
+ * scaling is the multiplication (the products of the same values); *te:
+ * the end in the scaled units. Returns dof_finite() of the result. */
+static bool traj_out(const otg_prof_t *pf, const otg_scale_t *xf, int i, otg_dof_traj_t *d, double *te)
+{
+	const int et = xf->t, el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
+	if (!(exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && xf->off[i] == 0.0)) {
+		traj_from_prof(pf, d);
+		*te = d->end_s;
+		return dof_unscale(xf, i, d);
+	}
+	const double ft = pow2(et), fp = pow2(el), fv = pow2(ev), fa = pow2(ea), fj = pow2(ej);
+	double p = pf->p0, v = pf->v0, a = pf->a0, t = 0.0, z = 0.0;
+	const uint8_t n = pf->n < OTG_MAX_SEGMENTS ? pf->n : OTG_MAX_SEGMENTS;
+	d->nseg = n;
+	for (uint8_t k = 0; k < n; k++) {
+		otg_segment_t *s = &d->seg[k];
+		const double J = pf->j[k], dt = pf->t[k];
+		const double t0 = t * ft, ps = p * fp, vs = v * fv, as = a * fa, js = J * fj;
+		s->t0_s = t0;
+		s->p = ps;
+		s->v = vs;
+		s->a = as;
+		s->j = js;
+		z += (t0 - t0) + (ps - ps) + (vs - vs) + (as - as) + (js - js);
+		const double ts = t, a_s = a;
+		p += dt * (v + dt * (a * 0.5 + dt * J / 6.0));
+		v += dt * (a + dt * J * 0.5);
+		a += dt * J;
+		/* (see traj_from_prof()) */
+		if (fabs(a) <= 1e-12 * fabs(dt * J))
+			a = 0.0;
+		t = seg_end_time(ts, a_s, J, t + dt, a);
+	}
+	*te = t;
+	const double tu = t * ft, pe = p * fp, ve = v * fv, ae = a * fa;
+	d->end_s = tu;
+	d->p_end = pe;
+	d->v_end = ve;
+	d->a_end = ae;
+	return z + (tu - tu) + (pe - pe) + (ve - ve) + (ae - ae) == 0.0;
 }
 
 static void traj_hold(double p, double v, double a, otg_dof_traj_t *d)
@@ -932,8 +984,9 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 	return bad;
 }
 
-static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, double tmax)
+static int calculate(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *out, otg_work_t *w, double tmax)
 {
+	w->made = w->nonfin = 0;
 	const uint8_t n = in->ndof;
 	traj_clear(out, n);
 	double lower = in->min_duration_s;
@@ -1057,9 +1110,12 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 	for (int i = 0; i < n; i++) {
 		if (!in->selected[i])
 			continue;
-		traj_from_prof(&w->prof[i], &out->dof[i]);
-		if (out->dof[i].end_s > T)
-			T = out->dof[i].end_s;
+		double te;
+		if (!traj_out(&w->prof[i], xf, i, &out->dof[i], &te))
+			w->nonfin |= 1u << i;
+		w->made |= 1u << i;
+		if (te > T)
+			T = te;
 	}
 	/* min_duration also where no DOF is synchronized (as ruckig) */
 	out->duration_s = fmax(T, in->min_duration_s);
@@ -1080,21 +1136,23 @@ int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 	rc = scale_input(in, &sc, &xf, &dof);
 	if (rc != 0) {
 		hold_still(&sc, out);
-		(void)traj_unscale(in, &xf, out);
+		(void)traj_unscale(in, &xf, out, 0, 0);
 		return rc;
 	}
 	otg_work_t w;
-	rc = calculate(&sc, out, &w, scale2(OTG_MAX_DURATION_S, -xf.t, exp_ok(-xf.t) ? pow2(-xf.t) : 0.0));
+	rc = calculate(&sc, &xf, out, &w, scale2(OTG_MAX_DURATION_S, -xf.t, exp_ok(-xf.t) ? pow2(-xf.t) : 0.0));
 	if (rc == PRIMO_EINFEASIBLE) {
 		hold_still(&sc, out);
+		w.made = 0;
 	} else if (rc != 0 && !(out->flags & OTG_FLAG_FALLBACK)) {
 		/* nothing usable: every selected DOF brakes to rest */
 		const uint32_t fl = out->flags;
 		hold_still(&sc, out);
+		w.made = 0;
 		out->flags = fl | OTG_FLAG_FALLBACK;
 		out->sync_used = OTG_SYNC_NONE;
 	}
-	if (!traj_unscale(in, &xf, out)) {
+	if (!traj_unscale(in, &xf, out, w.made, w.nonfin)) {
 		out->flags |= OTG_FLAG_FALLBACK;
 		rc = PRIMO_EINTERNAL;
 	}
