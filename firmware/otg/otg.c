@@ -94,24 +94,20 @@ static int check_dof(const otg_input_t *in, int i)
 	return 0;
 }
 
-/* The target's feasibility, on the scaled input (see scale_input()): its
- * squares stay representable there. */
-static int check_target(const otg_input_t *in, int i)
+/* The feasibility of a selected DOF's target (vt, at) within its limits
+ * l, on the scaled input (see scale_input()): its squares stay
+ * representable there. pos: the position interface. */
+static int check_target(const otg_lim_t *l, double vt, double at, bool pos)
 {
-	if (!in->selected[i])
-		return 0;
-	otg_lim_t l;
-	dof_limits(in, i, &l);
-	const double vt = in->vt[i], at = in->at[i];
-	if (at > l.amax || at < l.amin)
+	if (at > l->amax || at < l->amin)
 		return PRIMO_EINFEASIBLE;
-	if (in->iface == OTG_IFACE_POSITION) {
-		if (vt > l.vmax || vt < l.vmin)
+	if (pos) {
+		if (vt > l->vmax || vt < l->vmin)
 			return PRIMO_EINFEASIBLE;
 		/* arriving with at < 0 means the velocity was higher just before */
-		if (at < 0.0 && vt + at * at / (2.0 * l.jmax) > l.vmax * (1.0 + 1e-12))
+		if (at < 0.0 && vt + at * at / (2.0 * l->jmax) > l->vmax * (1.0 + 1e-12))
 			return PRIMO_EINFEASIBLE;
-		if (at > 0.0 && vt - at * at / (2.0 * l.jmax) < l.vmin * (1.0 + 1e-12))
+		if (at > 0.0 && vt - at * at / (2.0 * l->jmax) < l->vmin * (1.0 + 1e-12))
 			return PRIMO_EINFEASIBLE;
 	}
 	return 0;
@@ -161,21 +157,21 @@ static int exp2_of(double x)
 	return x != 0.0 ? ilogb(x) : INT32_MIN / 4;
 }
 
-/* log2 of DOF i's natural time (rounded), from its limits and motion. */
-static int dof_time_exp(const otg_input_t *in, int i)
+/* log2 of DOF i's natural time (rounded), from its limits l and motion;
+ * ej = exp2_of(l->jmax). */
+static int dof_time_exp(const otg_input_t *in, int i, const otg_lim_t *l, int ej)
 {
-	otg_lim_t l;
-	dof_limits(in, i, &l);
-	const int ej = exp2_of(l.jmax);
-	const int etj = exp2_of(dmax_(l.amax, -l.amin)) - ej;
+	const int etj = exp2_of(dmax_(l->amax, -l->amin)) - ej;
 	int em = INT32_MIN / 4;
-	const double sq[2] = {in->v0[i], in->vt[i]}, li[2] = {in->a0[i], in->at[i]};
-	for (int k = 0; k < 2; k++) {
-		if (sq[k] != 0.0)
-			em = imax_(em, (exp2_of(sq[k]) - ej) / 2);
-		if (li[k] != 0.0)
-			em = imax_(em, exp2_of(li[k]) - ej);
-	}
+	const double v0 = in->v0[i], vt = in->vt[i], a0 = in->a0[i], at = in->at[i];
+	if (v0 != 0.0)
+		em = imax_(em, (exp2_of(v0) - ej) / 2);
+	if (a0 != 0.0)
+		em = imax_(em, exp2_of(a0) - ej);
+	if (vt != 0.0)
+		em = imax_(em, (exp2_of(vt) - ej) / 2);
+	if (at != 0.0)
+		em = imax_(em, exp2_of(at) - ej);
 	if (in->iface == OTG_IFACE_POSITION && in->pt[i] != in->p0[i]) {
 		const double d = in->pt[i] - in->p0[i];
 		/* pt - p0 may overflow: the larger exponent then */
@@ -243,9 +239,15 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	sc->sync = in->sync;
 	int err = 0;
 	int et = INT32_MIN / 4;
+	/* each selected DOF's limits and exp2_of(jmax), for both passes */
+	otg_lim_t lims[OTG_MAX_DOF];
+	int ejs[OTG_MAX_DOF];
 	for (int i = 0; i < in->ndof; i++)
-		if (in->selected[i])
-			et = imax_(et, dof_time_exp(in, i));
+		if (in->selected[i]) {
+			dof_limits(in, i, &lims[i]);
+			ejs[i] = exp2_of(lims[i].jmax);
+			et = imax_(et, dof_time_exp(in, i, &lims[i], ejs[i]));
+		}
 	if (et == INT32_MIN / 4)
 		et = 0;
 	xf->t = et;
@@ -272,9 +274,8 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			sc->amin[i] = in->amin[i];
 			continue;
 		}
-		otg_lim_t l;
-		dof_limits(in, i, &l);
-		const int el = exp2_of(l.jmax) + 3 * et;
+		const otg_lim_t l = lims[i];
+		const int el = ejs[i] + 3 * et;
 		xf->l[i] = el;
 		const int ev = et - el, ea = 2 * et - el, ej = 3 * et - el;
 		double p0, pt, v0, vt, a0, at, j, vmax, vmin, amax, amin;
@@ -345,7 +346,8 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 		const bool ok = in_range(dp) && in_range(v0) && in_range(vt) &&
 				in_range(a0) && in_range(at) && lim_in_range(amax) && lim_in_range(amin) &&
 				(!pos || (lim_in_range(vmax) && lim_in_range(vmin)));
-		const int rc = ok ? check_target(sc, i) : PRIMO_ERANGE;
+		const otg_lim_t ls = {vmax, vmin, amax, amin, j};
+		const int rc = ok ? check_target(&ls, vt, at, pos) : PRIMO_ERANGE;
 		if (rc != 0 && err == 0) {
 			*dof = i;
 			err = rc;
