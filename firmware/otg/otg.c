@@ -140,6 +140,12 @@ typedef struct otg_scale {
 	int l[OTG_MAX_DOF];    /* DOF i's position unit 2^l[i] */
 	double off[OTG_MAX_DOF]; /* DOF i's position origin (0, or p0 where
 	                            the positions are beyond 2^64 there) */
+	/* the common case of a selected DOF i: its time, position, velocity,
+	 * acceleration and jerk units within 2^+-960 and off[i] 0, so its
+	 * output is the scaled one times fo[i] = 2^t, 2^l[i], 2^(l[i] - t),
+	 * 2^(l[i] - 2t), 2^(l[i] - 3t) */
+	bool mul[OTG_MAX_DOF];
+	double fo[OTG_MAX_DOF][5];
 } otg_scale_t;
 
 /* ilogb(x) (x finite), from the IEEE 754 bits where x is normal: no
@@ -258,6 +264,7 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	for (int i = 0; i < in->ndof; i++) {
 		xf->l[i] = 0;
 		xf->off[i] = 0.0;
+		xf->mul[i] = false;
 		sc->selected[i] = in->selected[i];
 		if (!in->selected[i]) {
 			/* kept as given (hold_still(), traj_hold() read them) */
@@ -279,7 +286,8 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 		xf->l[i] = el;
 		const int ev = et - el, ea = 2 * et - el, ej = 3 * et - el;
 		double p0, pt, v0, vt, a0, at, j, vmax, vmin, amax, amin;
-		if (exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && exp_ok(et)) {
+		const bool mul = exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && exp_ok(et);
+		if (mul) {
 			/* products of normal numbers with powers of two within
 			 * 2^+-960 and results checked below: exact unless they
 			 * leave the range, which the checks refuse */
@@ -315,6 +323,14 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			xf->off[i] = in->p0[i];
 			p0 = 0.0;
 			pt = pos ? scale2(in->pt[i] - in->p0[i], -el, exp_ok(el) ? pow2(-el) : 0.0) : 0.0;
+		}
+		if (mul && xf->off[i] == 0.0) {
+			xf->mul[i] = true;
+			xf->fo[i][0] = pow2(et);
+			xf->fo[i][1] = pow2(el);
+			xf->fo[i][2] = pow2(-ev);
+			xf->fo[i][3] = pow2(-ea);
+			xf->fo[i][4] = pow2(-ej);
 		}
 		/* reach bounds: velocity of the jerk-limited motion, then the
 		 * acceleration a velocity range allows */
@@ -373,15 +389,11 @@ static bool dof_finite(const otg_dof_traj_t *d)
 /* DOF i's trajectory in the input's units; returns dof_finite() of it. */
 static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
 {
-	const int et = xf->t;
-	const double ft = exp_ok(et) ? pow2(et) : 0.0;
-	const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
-	const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
-	const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
-	const double off = xf->off[i];
-	if (exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && off == 0.0) {
+	if (xf->mul[i]) {
 		/* the common case: scale2() is the multiplication throughout,
 		 * and dof_finite()'s sum in the same pass */
+		const double *f = xf->fo[i];
+		const double ft = f[0], fp = f[1], fv = f[2], fa = f[3], fj = f[4];
 		double z = 0.0;
 		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 			otg_segment_t *s = &d->seg[k];
@@ -400,6 +412,12 @@ static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
 		d->a_end = ae;
 		return z + (te - te) + (pe - pe) + (ve - ve) + (ae - ae) == 0.0;
 	}
+	const int et = xf->t;
+	const double ft = exp_ok(et) ? pow2(et) : 0.0;
+	const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
+	const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
+	const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
+	const double off = xf->off[i];
 	for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 		otg_segment_t *s = &d->seg[k];
 		s->t0_s = scale2(s->t0_s, et, ft);
@@ -579,13 +597,13 @@ static void traj_from_prof(const otg_prof_t *pf, otg_dof_traj_t *d)
  * the end in the scaled units. Returns dof_finite() of the result. */
 static bool traj_out(const otg_prof_t *pf, const otg_scale_t *xf, int i, otg_dof_traj_t *d, double *te)
 {
-	const int et = xf->t, el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
-	if (!(exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && xf->off[i] == 0.0)) {
+	if (!xf->mul[i]) {
 		traj_from_prof(pf, d);
 		*te = d->end_s;
 		return dof_unscale(xf, i, d);
 	}
-	const double ft = pow2(et), fp = pow2(el), fv = pow2(ev), fa = pow2(ea), fj = pow2(ej);
+	const double *f = xf->fo[i];
+	const double ft = f[0], fp = f[1], fv = f[2], fa = f[3], fj = f[4];
 	double p = pf->p0, v = pf->v0, a = pf->a0, t = 0.0, z = 0.0;
 	const uint8_t n = pf->n < OTG_MAX_SEGMENTS ? pf->n : OTG_MAX_SEGMENTS;
 	d->nseg = n;
