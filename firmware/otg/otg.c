@@ -846,7 +846,9 @@ static bool phase_sync_one(const otg_input_t *in, const otg_work_t *w, int i)
 	const double u = x[kb] / sqrt(best);
 	if (u == 0.0)
 		return false;
-	for (int k = 0; k < nv; k++) {
+	/* (u = +-1, as where x[kb]^2 neither underflows nor overflows: every
+	 * x[k] * u * u is x[k], its residual 0) */
+	for (int k = 0; k < nv && u != 1.0 && u != -1.0; k++) {
 		const double e = x[k] - x[k] * u * u;
 		if (e * e > 1e-24 * (x[k] * x[k]))
 			return false;
