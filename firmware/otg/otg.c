@@ -557,7 +557,9 @@ static inline double seg_end_time(double t0, double a0, double j, double t_end, 
 	double t = t_end;
 	for (int k = 0; k < 2 && j != 0.0; k++) {
 		const double ax = a0 + j * (t - t0);
-		if (!((ax - a_end) * j > 0.0) || !(t > t0))
+		/* (t0 >= 0: the segments start at 0 and follow each other, so
+		 * t > t0 is t > 0, which lets next_down() take the bits) */
+		if (!((ax - a_end) * j > 0.0) || !(t > t0) || !(t > 0.0))
 			break;
 		t = next_down(t);
 	}
