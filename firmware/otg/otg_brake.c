@@ -151,8 +151,11 @@ int otg_brk_points(const otg_dof_problem_t *pr, double *x)
 	c[5] = pr->vt - at * fabs(at) / (2.0 * j);
 	c[6] = pr->vt - (2.0 * l->amax * l->amax - at * at) / (2.0 * j);
 	c[7] = pr->vt + (2.0 * l->amin * l->amin - at * at) / (2.0 * j);
-	/* sorted: vmin first, the switches within the limits by insertion,
-	 * vmax last (the ends of every other one) */
+	/* sorted and distinct: vmin first, the switches within the limits
+	 * by insertion, vmax last (the ends of every other one); a value
+	 * equal to one before it is left out (the first of equal ones stays,
+	 * as a pass over the sorted values keeping each one above the last
+	 * kept would have it) */
 	int n = 0;
 	x[n++] = c[0];
 #pragma GCC unroll 6
@@ -164,15 +167,18 @@ int otg_brk_points(const otg_dof_problem_t *pr, double *x)
 			x[k] = x[k - 1];
 			k--;
 		}
+		if (k > 0 && x[k - 1] == c[i]) {
+			/* (rare) the values moved up go back */
+			for (int m = k; m < n; m++)
+				x[m] = x[m + 1];
+			continue;
+		}
 		x[k] = c[i];
 		n++;
 	}
-	x[n++] = c[1];
-	int m = 0;
-	for (int i = 0; i < n; i++)
-		if (m == 0 || x[i] > x[m - 1])
-			x[m++] = x[i];
-	return m;
+	if (c[1] > x[n - 1])
+		x[n++] = c[1];
+	return n;
 }
 
 /* Sample points on [vmin, vmax], refined between the breakpoints. */
