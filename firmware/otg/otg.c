@@ -722,7 +722,7 @@ static double soft_tol(double T)
 }
 
 /* Is T in a blocked interval of DOF i (step 2 asked near a lower edge)? */
-static bool in_block(otg_work_t *w, int i, double T)
+static inline bool in_block(otg_work_t *w, int i, double T)
 {
 	const otg_step1_t *s1 = &w->s1[i];
 	const double tol = snap_tol(T);
