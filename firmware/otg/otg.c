@@ -141,11 +141,11 @@ typedef struct otg_scale {
 	double off[OTG_MAX_DOF]; /* DOF i's position origin (0, or p0 where
 	                            the positions are beyond 2^64 there) */
 	/* the common case of a selected DOF i: its time, position, velocity,
-	 * acceleration and jerk units within 2^+-960 and off[i] 0, so its
-	 * output is the scaled one times fo[i] = 2^t, 2^l[i], 2^(l[i] - t),
-	 * 2^(l[i] - 2t), 2^(l[i] - 3t) */
-	bool mul[OTG_MAX_DOF];
-	double fo[OTG_MAX_DOF][5];
+	 * acceleration and jerk units within 2^+-960 and off[i] 0, where its
+	 * output is the scaled one times the powers of two fp[i] = 2^l[i]
+	 * (0 otherwise) and ft = 2^t, itf = 2^-t (see out_factors()) */
+	double ft, itf;
+	double fp[OTG_MAX_DOF];
 } otg_scale_t;
 
 /* ilogb(x) (x finite), from the IEEE 754 bits where x is normal: no
@@ -264,7 +264,7 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	for (int i = 0; i < in->ndof; i++) {
 		xf->l[i] = 0;
 		xf->off[i] = 0.0;
-		xf->mul[i] = false;
+		xf->fp[i] = 0.0;
 		sc->selected[i] = in->selected[i];
 		if (!in->selected[i]) {
 			/* kept as given (hold_still(), traj_hold() read them) */
@@ -325,12 +325,9 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			pt = pos ? scale2(in->pt[i] - in->p0[i], -el, exp_ok(el) ? pow2(-el) : 0.0) : 0.0;
 		}
 		if (mul && xf->off[i] == 0.0) {
-			xf->mul[i] = true;
-			xf->fo[i][0] = pow2(et);
-			xf->fo[i][1] = pow2(el);
-			xf->fo[i][2] = pow2(-ev);
-			xf->fo[i][3] = pow2(-ea);
-			xf->fo[i][4] = pow2(-ej);
+			xf->ft = pow2(et);
+			xf->itf = pow2(-et);
+			xf->fp[i] = pow2(el);
 		}
 		/* reach bounds: velocity of the jerk-limited motion, then the
 		 * acceleration a velocity range allows */
@@ -386,14 +383,27 @@ static bool dof_finite(const otg_dof_traj_t *d)
 	return z == 0.0;
 }
 
+/* The output factors of DOF i where xf->fp[i] != 0: 2^t, 2^l[i],
+ * 2^(l[i] - t), 2^(l[i] - 2t), 2^(l[i] - 3t), exact products of powers of
+ * two within 2^+-960. */
+static void out_factors(const otg_scale_t *xf, int i, double *ft, double *fp, double *fv, double *fa,
+			double *fj)
+{
+	*ft = xf->ft;
+	*fp = xf->fp[i];
+	*fv = *fp * xf->itf;
+	*fa = *fv * xf->itf;
+	*fj = *fa * xf->itf;
+}
+
 /* DOF i's trajectory in the input's units; returns dof_finite() of it. */
 static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
 {
-	if (xf->mul[i]) {
+	if (xf->fp[i] != 0.0) {
 		/* the common case: scale2() is the multiplication throughout,
 		 * and dof_finite()'s sum in the same pass */
-		const double *f = xf->fo[i];
-		const double ft = f[0], fp = f[1], fv = f[2], fa = f[3], fj = f[4];
+		double ft, fp, fv, fa, fj;
+		out_factors(xf, i, &ft, &fp, &fv, &fa, &fj);
 		double z = 0.0;
 		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 			otg_segment_t *s = &d->seg[k];
@@ -599,13 +609,13 @@ static void traj_from_prof(const otg_prof_t *pf, otg_dof_traj_t *d)
  * the end in the scaled units. Returns dof_finite() of the result. */
 static bool traj_out(const otg_prof_t *pf, const otg_scale_t *xf, int i, otg_dof_traj_t *d, double *te)
 {
-	if (!xf->mul[i]) {
+	if (xf->fp[i] == 0.0) {
 		traj_from_prof(pf, d);
 		*te = d->end_s;
 		return dof_unscale(xf, i, d);
 	}
-	const double *f = xf->fo[i];
-	const double ft = f[0], fp = f[1], fv = f[2], fa = f[3], fj = f[4];
+	double ft, fp, fv, fa, fj;
+	out_factors(xf, i, &ft, &fp, &fv, &fa, &fj);
 	double p = pf->p0, v = pf->v0, a = pf->a0, t = 0.0, z = 0.0;
 	const uint8_t n = pf->n < OTG_MAX_SEGMENTS ? pf->n : OTG_MAX_SEGMENTS;
 	d->nseg = n;
