@@ -13,6 +13,9 @@ typedef struct otg_work {
 	otg_dof_problem_t pr[OTG_MAX_DOF];
 	otg_step1_t s1[OTG_MAX_DOF];
 	otg_prof_t prof[OTG_MAX_DOF];
+	/* DOF i's profile: a step-1 candidate (s1[i].prof[c]) or prof[i] (a
+	 * step-2 or phase-synchronized one); no copies of the candidates */
+	const otg_prof_t *pp[OTG_MAX_DOF];
 	/* DOFs whose output calculate() wrote in the input's units already
 	 * (traj_out()), and those of them that held a value not finite */
 	uint32_t made, nonfin;
@@ -833,7 +836,7 @@ static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF], doub
  * limits. Returns false (time synchronization stays) otherwise.
  */
 /* phase_sync() of the one selected DOF i: its own scaled copy (ratio 1)
- * is its profile, which stays in w->prof[i]; the same arithmetic as
+ * is its profile, which stays in w->pp[i]; the same arithmetic as
  * phase_sync() on the one coordinate (the direction, collinearity and
  * jerk checks) decides */
 static bool phase_sync_one(const otg_input_t *in, const otg_work_t *w, int i)
@@ -865,7 +868,7 @@ static bool phase_sync_one(const otg_input_t *in, const otg_work_t *w, int i)
 		if (e * e > 1e-24 * (x[k] * x[k]))
 			return false;
 	}
-	const otg_prof_t *pf = &w->prof[i];
+	const otg_prof_t *pf = w->pp[i];
 	for (uint8_t k = 0; k < pf->n; k++)
 		if (fabs(pf->j[k]) > w->pr[i].lim.jmax * (1.0 + 1e-12))
 			return false;
@@ -930,7 +933,7 @@ static bool phase_sync(const otg_input_t *in, otg_work_t *w, uint32_t flags)
 	/* every DOF's copy of the reference's profile scaled by its share
 	 * (its own start, the jerks times r) must keep its limits: checked
 	 * first on one scratch copy, then written (only where all pass) */
-	const otg_prof_t *rp = &w->prof[ref];
+	const otg_prof_t *rp = w->pp[ref];
 	const uint8_t np = rp->n <= OTG_MAX_SEGMENTS ? rp->n : OTG_MAX_SEGMENTS;
 	otg_prof_t pf;
 	pf.n = np;
@@ -969,11 +972,17 @@ static bool phase_sync(const otg_input_t *in, otg_work_t *w, uint32_t flags)
 			q->t[k] = rp->t[k];
 			q->j[k] = rp->j[k] * r;
 		}
+		w->pp[i] = q;
 	}
-	/* (r = 1 exactly for the reference: its own profile, from its start) */
-	w->prof[ref].p0 = in->p0[ref];
-	w->prof[ref].v0 = in->v0[ref];
-	w->prof[ref].a0 = in->a0[ref];
+	/* (r = 1 exactly for the reference: its own profile, from its start,
+	 * which calculate() gave it: pr->p0 = in->p0 and so on, no brake) */
+	if (rp->p0 != in->p0[ref] || rp->v0 != in->v0[ref] || rp->a0 != in->a0[ref]) {
+		w->prof[ref] = *rp;
+		w->prof[ref].p0 = in->p0[ref];
+		w->prof[ref].v0 = in->v0[ref];
+		w->prof[ref].a0 = in->a0[ref];
+		w->pp[ref] = &w->prof[ref];
+	}
 	return true;
 }
 
@@ -988,7 +997,7 @@ static int nearest_cand(const otg_step1_t *s1, double T)
 
 static bool synced_ok(const otg_work_t *w, int i, double T)
 {
-	return fabs(w->prof[i].T - T) <= 1e-9 * max1(T);
+	return fabs(w->pp[i]->T - T) <= 1e-9 * max1(T);
 }
 
 /*
@@ -1008,9 +1017,11 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 		const double gap = fabs(s1->T[c] - T);
 		if (gap <= snap_tol(T)) {
 			if (!fresh || c != 0)
-				w->prof[i] = s1->prof[c];
-		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) != 0) {
-			w->prof[i] = s1->prof[c];
+				w->pp[i] = &s1->prof[c];
+		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) == 0) {
+			w->pp[i] = &w->prof[i];
+		} else {
+			w->pp[i] = &s1->prof[c];
 			if (gap > 1e-8 * max1(T) && bad < 0)
 				bad = i;
 		}
@@ -1057,7 +1068,7 @@ static int calculate(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *o
 		if ((min_only ? otg_dof_step1_min(pr, &w->s1[i]) : otg_dof_step1(pr, &w->s1[i])) != 0)
 			return PRIMO_EINTERNAL;
 		out->dof_min_duration_s[i] = w->s1[i].T[0];
-		w->prof[i] = w->s1[i].prof[0];
+		w->pp[i] = &w->s1[i].prof[0];
 		if (w->s1[i].T[0] > lower)
 			lower = w->s1[i].T[0];
 	}
@@ -1091,13 +1102,13 @@ static int calculate(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *o
 	if (in->sync == OTG_SYNC_PHASE && phase_sync(in, w, out->flags)) {
 		phased = true;
 		for (int i = 0; i < n && phased; i++)
-			phased = !in->selected[i] || fabs(w->prof[i].T - T) <= snap_tol(T);
+			phased = !in->selected[i] || fabs(w->pp[i]->T - T) <= snap_tol(T);
 		if (!phased)
 			for (int i = 0; i < n; i++)
 				if (in->selected[i])
-					w->prof[i] = w->s1[i].prof[0];
+					w->pp[i] = &w->s1[i].prof[0];
 	}
-	/* (w->prof holds the step-1 minima here: phase_sync() writes only
+	/* (w->pp holds the step-1 minima here: phase_sync() writes only
 	 * where it succeeds, and they are restored where it was not used) */
 	int bad = phased || min_only ? -1 : sync_all(in, w, T, true);
 	if (bad >= 0) {
@@ -1106,6 +1117,11 @@ static int calculate(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *o
 		 * duration above that works: bracket it, then bisect. */
 		double lo = T, hi = T;
 		bool found = false;
+		/* (step 2 below writes DOF bad's profile in place) */
+		if (w->pp[bad] != &w->prof[bad]) {
+			w->prof[bad] = *w->pp[bad];
+			w->pp[bad] = &w->prof[bad];
+		}
 		for (int k = 0; k < 24 && !found; k++) {
 			hi = hi * 1.5 + 1e-3;
 			if (hi > tmax)
@@ -1131,7 +1147,7 @@ static int calculate(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *o
 		/* every DOF at its own nearest extremal profile, flagged */
 		for (int i = 0; i < n; i++)
 			if (in->selected[i] && dof_synced(in, i) && !synced_ok(w, i, T))
-				w->prof[i] = w->s1[i].prof[nearest_cand(&w->s1[i], T)];
+				w->pp[i] = &w->s1[i].prof[nearest_cand(&w->s1[i], T)];
 		out->flags |= OTG_FLAG_FALLBACK;
 		rc = PRIMO_EINTERNAL;
 	}
@@ -1145,7 +1161,7 @@ static int calculate(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *o
 		if (!in->selected[i])
 			continue;
 		double te;
-		if (!traj_out(&w->prof[i], xf, i, &out->dof[i], &te))
+		if (!traj_out(w->pp[i], xf, i, &out->dof[i], &te))
 			w->nonfin |= 1u << i;
 		w->made |= 1u << i;
 		if (te > T)
