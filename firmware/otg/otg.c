@@ -284,7 +284,7 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			sc->amin[i] = in->amin[i];
 			continue;
 		}
-		const otg_lim_t l = lims[i];
+		const otg_lim_t *l = &lims[i];
 		const int el = ejs[i] + 3 * et;
 		xf->l[i] = el;
 		const int ev = et - el, ea = 2 * et - el, ej = 3 * et - el;
@@ -301,11 +301,11 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			vt = in->vt[i] * fv;
 			a0 = in->a0[i] * fa;
 			at = in->at[i] * fa;
-			j = l.jmax * pow2(ej);
-			vmax = l.vmax * fv;
-			vmin = l.vmin * fv;
-			amax = l.amax * fa;
-			amin = l.amin * fa;
+			j = l->jmax * pow2(ej);
+			vmax = l->vmax * fv;
+			vmin = l->vmin * fv;
+			amax = l->amax * fa;
+			amin = l->amin * fa;
 		} else {
 			p0 = ldexp(in->p0[i], -el);
 			pt = pos ? ldexp(in->pt[i], -el) : 0.0;
@@ -313,11 +313,11 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			vt = ldexp(in->vt[i], ev);
 			a0 = ldexp(in->a0[i], ea);
 			at = ldexp(in->at[i], ea);
-			j = ldexp(l.jmax, ej);
-			vmax = ldexp(l.vmax, ev);
-			vmin = ldexp(l.vmin, ev);
-			amax = ldexp(l.amax, ea);
-			amin = ldexp(l.amin, ea);
+			j = ldexp(l->jmax, ej);
+			vmax = ldexp(l->vmax, ev);
+			vmin = ldexp(l->vmin, ev);
+			amax = ldexp(l->amax, ea);
+			amin = ldexp(l->amin, ea);
 		}
 		/* positions far beyond the motion's scale (a DOF almost at rest
 		 * far from 0, or the velocity interface): relative to p0 */
