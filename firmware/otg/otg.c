@@ -90,9 +90,10 @@ static int check_dof(const otg_input_t *in, int i)
 		z += in->amin[i] - in->amin[i];
 	if (z != 0.0)
 		return PRIMO_ENONFINITE;
-	otg_lim_t l;
-	dof_limits(in, i, &l);
-	if (!(l.vmax > 0.0) || !(l.amax > 0.0) || !(l.jmax > 0.0) || !(l.vmin < 0.0) || !(l.amin < 0.0))
+	/* dof_limits()' vmin, amin: -vmax, -amax (< 0 where vmax, amax > 0)
+	 * or the given ones */
+	if (!(in->vmax[i] > 0.0) || !(in->amax[i] > 0.0) || !(in->jmax[i] > 0.0) ||
+	    (in->has_vmin && !(in->vmin[i] < 0.0)) || (in->has_amin && !(in->amin[i] < 0.0)))
 		return PRIMO_ELIMITS;
 	return 0;
 }
