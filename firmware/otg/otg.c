@@ -13,6 +13,12 @@ typedef struct otg_work {
 	otg_dof_problem_t pr[OTG_MAX_DOF];
 	otg_step1_t s1[OTG_MAX_DOF];
 	otg_prof_t prof[OTG_MAX_DOF];
+	/* DOF i's profile: a step-1 candidate (s1[i].prof[c]) or prof[i] (a
+	 * step-2 or phase-synchronized one); no copies of the candidates */
+	const otg_prof_t *pp[OTG_MAX_DOF];
+	/* DOFs whose output calculate() wrote in the input's units already
+	 * (traj_out()), and those of them that held a value not finite */
+	uint32_t made, nonfin;
 } otg_work_t;
 
 void otg_input_init(otg_input_t *in, uint8_t ndof)
@@ -84,31 +90,28 @@ static int check_dof(const otg_input_t *in, int i)
 		z += in->amin[i] - in->amin[i];
 	if (z != 0.0)
 		return PRIMO_ENONFINITE;
-	otg_lim_t l;
-	dof_limits(in, i, &l);
-	if (!(l.vmax > 0.0) || !(l.amax > 0.0) || !(l.jmax > 0.0) || !(l.vmin < 0.0) || !(l.amin < 0.0))
+	/* dof_limits()' vmin, amin: -vmax, -amax (< 0 where vmax, amax > 0)
+	 * or the given ones */
+	if (!(in->vmax[i] > 0.0) || !(in->amax[i] > 0.0) || !(in->jmax[i] > 0.0) ||
+	    (in->has_vmin && !(in->vmin[i] < 0.0)) || (in->has_amin && !(in->amin[i] < 0.0)))
 		return PRIMO_ELIMITS;
 	return 0;
 }
 
-/* The target's feasibility, on the scaled input (see scale_input()): its
- * squares stay representable there. */
-static int check_target(const otg_input_t *in, int i)
+/* The feasibility of a selected DOF's target (vt, at) within its limits
+ * l, on the scaled input (see scale_input()): its squares stay
+ * representable there. pos: the position interface. */
+static int check_target(const otg_lim_t *l, double vt, double at, bool pos)
 {
-	if (!in->selected[i])
-		return 0;
-	otg_lim_t l;
-	dof_limits(in, i, &l);
-	const double vt = in->vt[i], at = in->at[i];
-	if (at > l.amax || at < l.amin)
+	if (at > l->amax || at < l->amin)
 		return PRIMO_EINFEASIBLE;
-	if (in->iface == OTG_IFACE_POSITION) {
-		if (vt > l.vmax || vt < l.vmin)
+	if (pos) {
+		if (vt > l->vmax || vt < l->vmin)
 			return PRIMO_EINFEASIBLE;
 		/* arriving with at < 0 means the velocity was higher just before */
-		if (at < 0.0 && vt + at * at / (2.0 * l.jmax) > l.vmax * (1.0 + 1e-12))
+		if (at < 0.0 && vt + at * at / (2.0 * l->jmax) > l->vmax * (1.0 + 1e-12))
 			return PRIMO_EINFEASIBLE;
-		if (at > 0.0 && vt - at * at / (2.0 * l.jmax) < l.vmin * (1.0 + 1e-12))
+		if (at > 0.0 && vt - at * at / (2.0 * l->jmax) < l->vmin * (1.0 + 1e-12))
 			return PRIMO_EINFEASIBLE;
 	}
 	return 0;
@@ -141,6 +144,12 @@ typedef struct otg_scale {
 	int l[OTG_MAX_DOF];    /* DOF i's position unit 2^l[i] */
 	double off[OTG_MAX_DOF]; /* DOF i's position origin (0, or p0 where
 	                            the positions are beyond 2^64 there) */
+	/* the common case of a selected DOF i: its time, position, velocity,
+	 * acceleration and jerk units within 2^+-960 and off[i] 0, where its
+	 * output is the scaled one times the powers of two fp[i] = 2^l[i]
+	 * (0 otherwise) and ft = 2^t, itf = 2^-t (see out_factors()) */
+	double ft, itf;
+	double fp[OTG_MAX_DOF];
 } otg_scale_t;
 
 /* ilogb(x) (x finite), from the IEEE 754 bits where x is normal: no
@@ -158,21 +167,21 @@ static int exp2_of(double x)
 	return x != 0.0 ? ilogb(x) : INT32_MIN / 4;
 }
 
-/* log2 of DOF i's natural time (rounded), from its limits and motion. */
-static int dof_time_exp(const otg_input_t *in, int i)
+/* log2 of DOF i's natural time (rounded), from its limits l and motion;
+ * ej = exp2_of(l->jmax). */
+static int dof_time_exp(const otg_input_t *in, int i, const otg_lim_t *l, int ej)
 {
-	otg_lim_t l;
-	dof_limits(in, i, &l);
-	const int ej = exp2_of(l.jmax);
-	const int etj = exp2_of(dmax_(l.amax, -l.amin)) - ej;
+	const int etj = exp2_of(dmax_(l->amax, -l->amin)) - ej;
 	int em = INT32_MIN / 4;
-	const double sq[2] = {in->v0[i], in->vt[i]}, li[2] = {in->a0[i], in->at[i]};
-	for (int k = 0; k < 2; k++) {
-		if (sq[k] != 0.0)
-			em = imax_(em, (exp2_of(sq[k]) - ej) / 2);
-		if (li[k] != 0.0)
-			em = imax_(em, exp2_of(li[k]) - ej);
-	}
+	const double v0 = in->v0[i], vt = in->vt[i], a0 = in->a0[i], at = in->at[i];
+	if (v0 != 0.0)
+		em = imax_(em, (exp2_of(v0) - ej) / 2);
+	if (a0 != 0.0)
+		em = imax_(em, exp2_of(a0) - ej);
+	if (vt != 0.0)
+		em = imax_(em, (exp2_of(vt) - ej) / 2);
+	if (at != 0.0)
+		em = imax_(em, exp2_of(at) - ej);
 	if (in->iface == OTG_IFACE_POSITION && in->pt[i] != in->p0[i]) {
 		const double d = in->pt[i] - in->p0[i];
 		/* pt - p0 may overflow: the larger exponent then */
@@ -240,9 +249,15 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	sc->sync = in->sync;
 	int err = 0;
 	int et = INT32_MIN / 4;
+	/* each selected DOF's limits and exp2_of(jmax), for both passes */
+	otg_lim_t lims[OTG_MAX_DOF];
+	int ejs[OTG_MAX_DOF];
 	for (int i = 0; i < in->ndof; i++)
-		if (in->selected[i])
-			et = imax_(et, dof_time_exp(in, i));
+		if (in->selected[i]) {
+			dof_limits(in, i, &lims[i]);
+			ejs[i] = exp2_of(lims[i].jmax);
+			et = imax_(et, dof_time_exp(in, i, &lims[i], ejs[i]));
+		}
 	if (et == INT32_MIN / 4)
 		et = 0;
 	xf->t = et;
@@ -253,6 +268,7 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 	for (int i = 0; i < in->ndof; i++) {
 		xf->l[i] = 0;
 		xf->off[i] = 0.0;
+		xf->fp[i] = 0.0;
 		sc->selected[i] = in->selected[i];
 		if (!in->selected[i]) {
 			/* kept as given (hold_still(), traj_hold() read them) */
@@ -269,13 +285,13 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			sc->amin[i] = in->amin[i];
 			continue;
 		}
-		otg_lim_t l;
-		dof_limits(in, i, &l);
-		const int el = exp2_of(l.jmax) + 3 * et;
+		const otg_lim_t *l = &lims[i];
+		const int el = ejs[i] + 3 * et;
 		xf->l[i] = el;
 		const int ev = et - el, ea = 2 * et - el, ej = 3 * et - el;
 		double p0, pt, v0, vt, a0, at, j, vmax, vmin, amax, amin;
-		if (exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && exp_ok(et)) {
+		const bool mul = exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && exp_ok(et);
+		if (mul) {
 			/* products of normal numbers with powers of two within
 			 * 2^+-960 and results checked below: exact unless they
 			 * leave the range, which the checks refuse */
@@ -286,11 +302,11 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			vt = in->vt[i] * fv;
 			a0 = in->a0[i] * fa;
 			at = in->at[i] * fa;
-			j = l.jmax * pow2(ej);
-			vmax = l.vmax * fv;
-			vmin = l.vmin * fv;
-			amax = l.amax * fa;
-			amin = l.amin * fa;
+			j = l->jmax * pow2(ej);
+			vmax = l->vmax * fv;
+			vmin = l->vmin * fv;
+			amax = l->amax * fa;
+			amin = l->amin * fa;
 		} else {
 			p0 = ldexp(in->p0[i], -el);
 			pt = pos ? ldexp(in->pt[i], -el) : 0.0;
@@ -298,11 +314,11 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			vt = ldexp(in->vt[i], ev);
 			a0 = ldexp(in->a0[i], ea);
 			at = ldexp(in->at[i], ea);
-			j = ldexp(l.jmax, ej);
-			vmax = ldexp(l.vmax, ev);
-			vmin = ldexp(l.vmin, ev);
-			amax = ldexp(l.amax, ea);
-			amin = ldexp(l.amin, ea);
+			j = ldexp(l->jmax, ej);
+			vmax = ldexp(l->vmax, ev);
+			vmin = ldexp(l->vmin, ev);
+			amax = ldexp(l->amax, ea);
+			amin = ldexp(l->amin, ea);
 		}
 		/* positions far beyond the motion's scale (a DOF almost at rest
 		 * far from 0, or the velocity interface): relative to p0 */
@@ -311,6 +327,11 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 			xf->off[i] = in->p0[i];
 			p0 = 0.0;
 			pt = pos ? scale2(in->pt[i] - in->p0[i], -el, exp_ok(el) ? pow2(-el) : 0.0) : 0.0;
+		}
+		if (mul && xf->off[i] == 0.0) {
+			xf->ft = pow2(et);
+			xf->itf = pow2(-et);
+			xf->fp[i] = pow2(el);
 		}
 		/* reach bounds: velocity of the jerk-limited motion, then the
 		 * acceleration a velocity range allows */
@@ -342,7 +363,8 @@ static int scale_input(const otg_input_t *in, otg_input_t *sc, otg_scale_t *xf, 
 		const bool ok = in_range(dp) && in_range(v0) && in_range(vt) &&
 				in_range(a0) && in_range(at) && lim_in_range(amax) && lim_in_range(amin) &&
 				(!pos || (lim_in_range(vmax) && lim_in_range(vmin)));
-		const int rc = ok ? check_target(sc, i) : PRIMO_ERANGE;
+		const otg_lim_t ls = {vmax, vmin, amax, amin, j};
+		const int rc = ok ? check_target(&ls, vt, at, pos) : PRIMO_ERANGE;
 		if (rc != 0 && err == 0) {
 			*dof = i;
 			err = rc;
@@ -365,18 +387,27 @@ static bool dof_finite(const otg_dof_traj_t *d)
 	return z == 0.0;
 }
 
+/* The output factors of DOF i where xf->fp[i] != 0: 2^t, 2^l[i],
+ * 2^(l[i] - t), 2^(l[i] - 2t), 2^(l[i] - 3t), exact products of powers of
+ * two within 2^+-960. */
+static void out_factors(const otg_scale_t *xf, int i, double *ft, double *fp, double *fv, double *fa,
+			double *fj)
+{
+	*ft = xf->ft;
+	*fp = xf->fp[i];
+	*fv = *fp * xf->itf;
+	*fa = *fv * xf->itf;
+	*fj = *fa * xf->itf;
+}
+
 /* DOF i's trajectory in the input's units; returns dof_finite() of it. */
 static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
 {
-	const int et = xf->t;
-	const double ft = exp_ok(et) ? pow2(et) : 0.0;
-	const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
-	const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
-	const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
-	const double off = xf->off[i];
-	if (exp_ok(et) && exp_ok(el) && exp_ok(ev) && exp_ok(ea) && exp_ok(ej) && off == 0.0) {
+	if (xf->fp[i] != 0.0) {
 		/* the common case: scale2() is the multiplication throughout,
 		 * and dof_finite()'s sum in the same pass */
+		double ft, fp, fv, fa, fj;
+		out_factors(xf, i, &ft, &fp, &fv, &fa, &fj);
 		double z = 0.0;
 		for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 			otg_segment_t *s = &d->seg[k];
@@ -395,6 +426,12 @@ static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
 		d->a_end = ae;
 		return z + (te - te) + (pe - pe) + (ve - ve) + (ae - ae) == 0.0;
 	}
+	const int et = xf->t;
+	const double ft = exp_ok(et) ? pow2(et) : 0.0;
+	const int el = xf->l[i], ev = el - et, ea = el - 2 * et, ej = el - 3 * et;
+	const double fp = exp_ok(el) ? pow2(el) : 0.0, fv = exp_ok(ev) ? pow2(ev) : 0.0;
+	const double fa = exp_ok(ea) ? pow2(ea) : 0.0, fj = exp_ok(ej) ? pow2(ej) : 0.0;
+	const double off = xf->off[i];
 	for (int k = 0; k < d->nseg && k < OTG_MAX_SEGMENTS; k++) {
 		otg_segment_t *s = &d->seg[k];
 		s->t0_s = scale2(s->t0_s, et, ft);
@@ -412,8 +449,11 @@ static bool dof_unscale(const otg_scale_t *xf, int i, otg_dof_traj_t *d)
 
 /* The trajectory of the scaled problem in the input's units; unselected
  * DOFs as the input holds them. Sanitized as traj_sanitize() does it, in
- * the same pass; returns false where a value was not finite. */
-static bool traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr)
+ * the same pass; returns false where a value was not finite. The DOFs in
+ * the mask made are in the input's units already (those in nonfin were
+ * not finite). */
+static bool traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *tr, uint32_t made,
+			 uint32_t nonfin)
 {
 	const int et = xf->t;
 	const double ft = exp_ok(et) ? pow2(et) : 0.0;
@@ -432,6 +472,8 @@ static bool traj_unscale(const otg_input_t *in, const otg_scale_t *xf, otg_traj_
 		if (!in->selected[i]) {
 			traj_hold(in->p0[i], in->v0[i], in->a0[i], d);
 			f = dof_finite(d);
+		} else if (made & (1u << i)) {
+			f = !(nonfin & (1u << i));
 		} else {
 			f = dof_unscale(xf, i, d);
 		}
@@ -524,12 +566,14 @@ static double next_down(double t)
 	return u.x;
 }
 
-static double seg_end_time(const otg_segment_t *s, double t_end, double a_end)
+static inline double seg_end_time(double t0, double a0, double j, double t_end, double a_end)
 {
 	double t = t_end;
-	for (int k = 0; k < 2 && s->j != 0.0; k++) {
-		const double ax = s->a + s->j * (t - s->t0_s);
-		if (!((ax - a_end) * s->j > 0.0) || !(t > s->t0_s))
+	for (int k = 0; k < 2 && j != 0.0; k++) {
+		const double ax = a0 + j * (t - t0);
+		/* (t0 >= 0: the segments start at 0 and follow each other, so
+		 * t > t0 is t > 0, which lets next_down() take the bits) */
+		if (!((ax - a_end) * j > 0.0) || !(t > t0) || !(t > 0.0))
 			break;
 		t = next_down(t);
 	}
@@ -555,12 +599,56 @@ static void traj_from_prof(const otg_prof_t *pf, otg_dof_traj_t *d)
 		 * would make a long cruise drift */
 		if (fabs(a) <= 1e-12 * fabs(dt * s->j))
 			a = 0.0;
-		t = seg_end_time(s, t + dt, a);
+		t = seg_end_time(s->t0_s, s->a, s->j, t + dt, a);
 	}
 	d->end_s = t;
 	d->p_end = p;
 	d->v_end = v;
 	d->a_end = a;
+}
+
+/* traj_from_prof() of selected DOF i's scaled profile, written in the
+ * input's units as dof_unscale() makes them, in the same pass where the
+ * scaling is the multiplication (the products of the same values); *te:
+ * the end in the scaled units. Returns dof_finite() of the result. */
+static bool traj_out(const otg_prof_t *pf, const otg_scale_t *xf, int i, otg_dof_traj_t *d, double *te)
+{
+	if (xf->fp[i] == 0.0) {
+		traj_from_prof(pf, d);
+		*te = d->end_s;
+		return dof_unscale(xf, i, d);
+	}
+	double ft, fp, fv, fa, fj;
+	out_factors(xf, i, &ft, &fp, &fv, &fa, &fj);
+	double p = pf->p0, v = pf->v0, a = pf->a0, t = 0.0, z = 0.0;
+	const uint8_t n = pf->n < OTG_MAX_SEGMENTS ? pf->n : OTG_MAX_SEGMENTS;
+	d->nseg = n;
+	for (uint8_t k = 0; k < n; k++) {
+		otg_segment_t *s = &d->seg[k];
+		const double J = pf->j[k], dt = pf->t[k];
+		const double t0 = t * ft, ps = p * fp, vs = v * fv, as = a * fa, js = J * fj;
+		s->t0_s = t0;
+		s->p = ps;
+		s->v = vs;
+		s->a = as;
+		s->j = js;
+		z += (t0 - t0) + (ps - ps) + (vs - vs) + (as - as) + (js - js);
+		const double ts = t, a_s = a;
+		p += dt * (v + dt * (a * 0.5 + dt * J / 6.0));
+		v += dt * (a + dt * J * 0.5);
+		a += dt * J;
+		/* (see traj_from_prof()) */
+		if (fabs(a) <= 1e-12 * fabs(dt * J))
+			a = 0.0;
+		t = seg_end_time(ts, a_s, J, t + dt, a);
+	}
+	*te = t;
+	const double tu = t * ft, pe = p * fp, ve = v * fv, ae = a * fa;
+	d->end_s = tu;
+	d->p_end = pe;
+	d->v_end = ve;
+	d->a_end = ae;
+	return z + (tu - tu) + (pe - pe) + (ve - ve) + (ae - ae) == 0.0;
 }
 
 static void traj_hold(double p, double v, double a, otg_dof_traj_t *d)
@@ -648,7 +736,7 @@ static double soft_tol(double T)
 }
 
 /* Is T in a blocked interval of DOF i (step 2 asked near a lower edge)? */
-static bool in_block(otg_work_t *w, int i, double T)
+static inline bool in_block(otg_work_t *w, int i, double T)
 {
 	const otg_step1_t *s1 = &w->s1[i];
 	const double tol = snap_tol(T);
@@ -705,21 +793,38 @@ static bool dof_synced(const otg_input_t *in, int i)
 }
 
 /* The vectors over the selected DOFs that must be collinear: pt - p0
- * (position interface), v0, a0, vt, at. */
-static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF])
+ * (position interface), v0, a0, vt, at; with each one's sum of squares
+ * (s2) and whether it has a non-zero element (nz). */
+static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF], double s2[5], bool nz[5])
 {
 	const int n = in->ndof;
 	int nv = 0;
 	if (in->iface == OTG_IFACE_POSITION) {
-		for (int i = 0; i < n; i++)
-			vec[nv][i] = in->selected[i] ? in->pt[i] - in->p0[i] : 0.0;
+		double q = 0.0;
+		bool z = false;
+		for (int i = 0; i < n; i++) {
+			const double x = in->selected[i] ? in->pt[i] - in->p0[i] : 0.0;
+			vec[nv][i] = x;
+			q += x * x;
+			z = z || x != 0.0;
+		}
+		s2[nv] = q;
+		nz[nv] = z;
 		nv++;
 	}
 	const double *const src[4] = {in->v0, in->a0, in->vt, in->at};
 	for (int k = 0; k < 4; k++) {
-		const double *x = src[k];
-		for (int i = 0; i < n; i++)
-			vec[nv][i] = in->selected[i] ? x[i] : 0.0;
+		const double *xs = src[k];
+		double q = 0.0;
+		bool z = false;
+		for (int i = 0; i < n; i++) {
+			const double x = in->selected[i] ? xs[i] : 0.0;
+			vec[nv][i] = x;
+			q += x * x;
+			z = z || x != 0.0;
+		}
+		s2[nv] = q;
+		nz[nv] = z;
 		nv++;
 	}
 	return nv;
@@ -732,7 +837,7 @@ static int phase_vectors(const otg_input_t *in, double vec[5][OTG_MAX_DOF])
  * limits. Returns false (time synchronization stays) otherwise.
  */
 /* phase_sync() of the one selected DOF i: its own scaled copy (ratio 1)
- * is its profile, which stays in w->prof[i]; the same arithmetic as
+ * is its profile, which stays in w->pp[i]; the same arithmetic as
  * phase_sync() on the one coordinate (the direction, collinearity and
  * jerk checks) decides */
 static bool phase_sync_one(const otg_input_t *in, const otg_work_t *w, int i)
@@ -757,12 +862,14 @@ static bool phase_sync_one(const otg_input_t *in, const otg_work_t *w, int i)
 	const double u = x[kb] / sqrt(best);
 	if (u == 0.0)
 		return false;
-	for (int k = 0; k < nv; k++) {
+	/* (u = +-1, as where x[kb]^2 neither underflows nor overflows: every
+	 * x[k] * u * u is x[k], its residual 0) */
+	for (int k = 0; k < nv && u != 1.0 && u != -1.0; k++) {
 		const double e = x[k] - x[k] * u * u;
 		if (e * e > 1e-24 * (x[k] * x[k]))
 			return false;
 	}
-	const otg_prof_t *pf = &w->prof[i];
+	const otg_prof_t *pf = w->pp[i];
 	for (uint8_t k = 0; k < pf->n; k++)
 		if (fabs(pf->j[k]) > w->pr[i].lim.jmax * (1.0 + 1e-12))
 			return false;
@@ -782,38 +889,36 @@ static bool phase_sync(const otg_input_t *in, otg_work_t *w, uint32_t flags)
 		}
 	if (nsel == 1)
 		return phase_sync_one(in, w, one);
-	double vec[5][OTG_MAX_DOF];
-	const int nv = phase_vectors(in, vec);
+	double vec[5][OTG_MAX_DOF], s2v[5];
+	bool nz[5];
+	const int nv = phase_vectors(in, vec, s2v, nz);
 	/* the direction: the vector of largest norm */
 	double best = 0.0;
 	int kb = -1;
-	for (int k = 0; k < nv; k++) {
-		double s2 = 0.0;
-		for (int i = 0; i < n; i++)
-			s2 += vec[k][i] * vec[k][i];
-		if (s2 > best) {
-			best = s2;
+	for (int k = 0; k < nv; k++)
+		if (s2v[k] > best) {
+			best = s2v[k];
 			kb = k;
 		}
-	}
 	if (kb < 0)
 		return false;
 	double u[OTG_MAX_DOF];
 	const double nrm = sqrt(best);
 	for (int i = 0; i < n; i++)
 		u[i] = vec[kb][i] / nrm;
+	/* (a vector of zeros has dot 0 and residual 0: collinear) */
 	for (int k = 0; k < nv; k++) {
-		double dot = 0.0, s2 = 0.0;
-		for (int i = 0; i < n; i++) {
+		if (!nz[k])
+			continue;
+		double dot = 0.0;
+		for (int i = 0; i < n; i++)
 			dot += vec[k][i] * u[i];
-			s2 += vec[k][i] * vec[k][i];
-		}
 		double r2 = 0.0;
 		for (int i = 0; i < n; i++) {
 			const double e = vec[k][i] - dot * u[i];
 			r2 += e * e;
 		}
-		if (r2 > 1e-24 * s2)
+		if (r2 > 1e-24 * s2v[k])
 			return false;
 	}
 	/* reference: the selected DOF with the longest own minimum that moves */
@@ -826,27 +931,59 @@ static bool phase_sync(const otg_input_t *in, otg_work_t *w, uint32_t flags)
 	}
 	if (ref < 0)
 		return false;
-	otg_prof_t scaled[OTG_MAX_DOF];
+	/* every DOF's copy of the reference's profile scaled by its share
+	 * (its own start, the jerks times r) must keep its limits: checked
+	 * first on one scratch copy, then written (only where all pass) */
+	const otg_prof_t *rp = w->pp[ref];
+	const uint8_t np = rp->n <= OTG_MAX_SEGMENTS ? rp->n : OTG_MAX_SEGMENTS;
+	otg_prof_t pf;
+	pf.n = np;
+	pf.T = rp->T;
+	for (uint8_t k = 0; k < np; k++)
+		pf.t[k] = rp->t[k];
 	for (int i = 0; i < n; i++) {
 		if (!in->selected[i])
 			continue;
 		const double r = u[i] / u[ref];
-		otg_prof_t *pf = &scaled[i];
-		*pf = w->prof[ref];
-		pf->p0 = in->p0[i];
-		pf->v0 = in->v0[i];
-		pf->a0 = in->a0[i];
-		for (uint8_t k = 0; k < pf->n; k++) {
-			pf->j[k] *= r;
-			if (fabs(pf->j[k]) > w->pr[i].lim.jmax * (1.0 + 1e-12))
+		const double jl = w->pr[i].lim.jmax * (1.0 + 1e-12);
+		for (uint8_t k = 0; k < np; k++) {
+			pf.j[k] = rp->j[k] * r;
+			if (fabs(pf.j[k]) > jl)
 				return false;
 		}
-		if (i != ref && !otg_prof_valid(pf, 0, &w->pr[i].lim))
+		if (i == ref)
+			continue;
+		pf.p0 = in->p0[i];
+		pf.v0 = in->v0[i];
+		pf.a0 = in->a0[i];
+		if (!otg_prof_valid(&pf, 0, &w->pr[i].lim))
 			return false;
 	}
-	for (int i = 0; i < n; i++)
-		if (in->selected[i])
-			w->prof[i] = scaled[i];
+	for (int i = 0; i < n; i++) {
+		if (!in->selected[i] || i == ref)
+			continue;
+		const double r = u[i] / u[ref];
+		otg_prof_t *q = &w->prof[i];
+		q->n = np;
+		q->T = rp->T;
+		q->p0 = in->p0[i];
+		q->v0 = in->v0[i];
+		q->a0 = in->a0[i];
+		for (uint8_t k = 0; k < np; k++) {
+			q->t[k] = rp->t[k];
+			q->j[k] = rp->j[k] * r;
+		}
+		w->pp[i] = q;
+	}
+	/* (r = 1 exactly for the reference: its own profile, from its start,
+	 * which calculate() gave it: pr->p0 = in->p0 and so on, no brake) */
+	if (rp->p0 != in->p0[ref] || rp->v0 != in->v0[ref] || rp->a0 != in->a0[ref]) {
+		w->prof[ref] = *rp;
+		w->prof[ref].p0 = in->p0[ref];
+		w->prof[ref].v0 = in->v0[ref];
+		w->prof[ref].a0 = in->a0[ref];
+		w->pp[ref] = &w->prof[ref];
+	}
 	return true;
 }
 
@@ -861,7 +998,7 @@ static int nearest_cand(const otg_step1_t *s1, double T)
 
 static bool synced_ok(const otg_work_t *w, int i, double T)
 {
-	return fabs(w->prof[i].T - T) <= 1e-9 * max1(T);
+	return fabs(w->pp[i]->T - T) <= 1e-9 * max1(T);
 }
 
 /*
@@ -893,12 +1030,16 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 			 * and the last period then failed, seeds 1936660424
 			 * #197 (18.06 s planned) and 1936660444 #2088) */
 			if (gap > 1e-11 * max1(T) && otg_dof_step2_exact(&w->pr[i], T, &w->prof[i]) == 0 &&
-			    fabs(w->prof[i].T - T) < gap)
+			    fabs(w->prof[i].T - T) < gap) {
+				w->pp[i] = &w->prof[i];
 				continue;
-			if (!fresh || c != 0 || gap > 1e-11 * max1(T))
-				w->prof[i] = s1->prof[c];
-		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) != 0) {
-			w->prof[i] = s1->prof[c];
+			}
+			if (!fresh || c != 0)
+				w->pp[i] = &s1->prof[c];
+		} else if (otg_dof_step2(&w->pr[i], T, &w->prof[i]) == 0) {
+			w->pp[i] = &w->prof[i];
+		} else {
+			w->pp[i] = &s1->prof[c];
 			if (gap > 1e-8 * max1(T) && bad < 0)
 				bad = i;
 		}
@@ -906,8 +1047,9 @@ static int sync_all(const otg_input_t *in, otg_work_t *w, double T, bool fresh)
 	return bad;
 }
 
-static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, double tmax)
+static int calculate(const otg_input_t *in, const otg_scale_t *xf, otg_traj_t *out, otg_work_t *w, double tmax)
 {
+	w->made = w->nonfin = 0;
 	const uint8_t n = in->ndof;
 	traj_clear(out, n);
 	double lower = in->min_duration_s;
@@ -944,7 +1086,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 		if ((min_only ? otg_dof_step1_min(pr, &w->s1[i]) : otg_dof_step1(pr, &w->s1[i])) != 0)
 			return PRIMO_EINTERNAL;
 		out->dof_min_duration_s[i] = w->s1[i].T[0];
-		w->prof[i] = w->s1[i].prof[0];
+		w->pp[i] = &w->s1[i].prof[0];
 		if (w->s1[i].T[0] > lower)
 			lower = w->s1[i].T[0];
 	}
@@ -959,8 +1101,11 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 	bool any_sync = false;
 	for (int i = 0; i < n; i++)
 		any_sync = any_sync || dof_synced(in, i);
+	/* min_only: the DOF's minimum T[0] is the duration (step 1 left it no
+	 * blocked interval, and its other candidates lie above T[0]), which
+	 * sync_duration() and sync_all() would find and keep */
 	if (any_sync) {
-		T = sync_duration(in, w, lower);
+		T = min_only ? lower : sync_duration(in, w, lower);
 		if (!(T <= tmax))
 			return PRIMO_EINFEASIBLE;
 	}
@@ -975,21 +1120,26 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 	if (in->sync == OTG_SYNC_PHASE && phase_sync(in, w, out->flags)) {
 		phased = true;
 		for (int i = 0; i < n && phased; i++)
-			phased = !in->selected[i] || fabs(w->prof[i].T - T) <= snap_tol(T);
+			phased = !in->selected[i] || fabs(w->pp[i]->T - T) <= snap_tol(T);
 		if (!phased)
 			for (int i = 0; i < n; i++)
 				if (in->selected[i])
-					w->prof[i] = w->s1[i].prof[0];
+					w->pp[i] = &w->s1[i].prof[0];
 	}
-	/* (w->prof holds the step-1 minima here: phase_sync() writes only
+	/* (w->pp holds the step-1 minima here: phase_sync() writes only
 	 * where it succeeds, and they are restored where it was not used) */
-	int bad = phased ? -1 : sync_all(in, w, T, true);
+	int bad = phased || min_only ? -1 : sync_all(in, w, T, true);
 	if (bad >= 0) {
 		/* a duration infeasible for DOF bad: most likely a blocked
 		 * interval that step 1 missed. Its end is the smallest
 		 * duration above that works: bracket it, then bisect. */
 		double lo = T, hi = T;
 		bool found = false;
+		/* (step 2 below writes DOF bad's profile in place) */
+		if (w->pp[bad] != &w->prof[bad]) {
+			w->prof[bad] = *w->pp[bad];
+			w->pp[bad] = &w->prof[bad];
+		}
 		for (int k = 0; k < 24 && !found; k++) {
 			hi = hi * 1.5 + 1e-3;
 			if (hi > tmax)
@@ -1015,7 +1165,7 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 		/* every DOF at its own nearest extremal profile, flagged */
 		for (int i = 0; i < n; i++)
 			if (in->selected[i] && dof_synced(in, i) && !synced_ok(w, i, T))
-				w->prof[i] = w->s1[i].prof[nearest_cand(&w->s1[i], T)];
+				w->pp[i] = &w->s1[i].prof[nearest_cand(&w->s1[i], T)];
 		out->flags |= OTG_FLAG_FALLBACK;
 		rc = PRIMO_EINTERNAL;
 	}
@@ -1028,9 +1178,12 @@ static int calculate(const otg_input_t *in, otg_traj_t *out, otg_work_t *w, doub
 	for (int i = 0; i < n; i++) {
 		if (!in->selected[i])
 			continue;
-		traj_from_prof(&w->prof[i], &out->dof[i]);
-		if (out->dof[i].end_s > T)
-			T = out->dof[i].end_s;
+		double te;
+		if (!traj_out(w->pp[i], xf, i, &out->dof[i], &te))
+			w->nonfin |= 1u << i;
+		w->made |= 1u << i;
+		if (te > T)
+			T = te;
 	}
 	/* min_duration also where no DOF is synchronized (as ruckig) */
 	out->duration_s = fmax(T, in->min_duration_s);
@@ -1051,21 +1204,23 @@ int otg_calculate(const otg_input_t *in, otg_traj_t *out)
 	rc = scale_input(in, &sc, &xf, &dof);
 	if (rc != 0) {
 		hold_still(&sc, out);
-		(void)traj_unscale(in, &xf, out);
+		(void)traj_unscale(in, &xf, out, 0, 0);
 		return rc;
 	}
 	otg_work_t w;
-	rc = calculate(&sc, out, &w, scale2(OTG_MAX_DURATION_S, -xf.t, exp_ok(-xf.t) ? pow2(-xf.t) : 0.0));
+	rc = calculate(&sc, &xf, out, &w, scale2(OTG_MAX_DURATION_S, -xf.t, exp_ok(-xf.t) ? pow2(-xf.t) : 0.0));
 	if (rc == PRIMO_EINFEASIBLE) {
 		hold_still(&sc, out);
+		w.made = 0;
 	} else if (rc != 0 && !(out->flags & OTG_FLAG_FALLBACK)) {
 		/* nothing usable: every selected DOF brakes to rest */
 		const uint32_t fl = out->flags;
 		hold_still(&sc, out);
+		w.made = 0;
 		out->flags = fl | OTG_FLAG_FALLBACK;
 		out->sync_used = OTG_SYNC_NONE;
 	}
-	if (!traj_unscale(in, &xf, out)) {
+	if (!traj_unscale(in, &xf, out, w.made, w.nonfin)) {
 		out->flags |= OTG_FLAG_FALLBACK;
 		rc = PRIMO_EINTERNAL;
 	}
