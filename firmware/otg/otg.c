@@ -580,46 +580,16 @@ static inline double seg_end_time(double t0, double a0, double j, double t_end, 
 	return t;
 }
 
-static void traj_from_prof(const otg_prof_t *pf, otg_dof_traj_t *d)
+/*
+ * The segments of profile pf from t = 0, every value written times its
+ * unit's factor (time ft, position fp, velocity fv, acceleration fa, jerk
+ * fj: powers of two, so the products are exact; 1 in the profile's own
+ * units); the motion is integrated in the profile's units. *te: the end
+ * there. Returns whether every value written is finite.
+ */
+static inline bool traj_build(const otg_prof_t *pf, double ft, double fp, double fv, double fa, double fj,
+			      otg_dof_traj_t *d, double *te)
 {
-	double p = pf->p0, v = pf->v0, a = pf->a0, t = 0.0;
-	d->nseg = 0;
-	for (uint8_t i = 0; i < pf->n && i < OTG_MAX_SEGMENTS; i++) {
-		otg_segment_t *s = &d->seg[d->nseg++];
-		s->t0_s = t;
-		s->p = p;
-		s->v = v;
-		s->a = a;
-		s->j = pf->j[i];
-		const double dt = pf->t[i];
-		p += dt * (v + dt * (a * 0.5 + dt * s->j / 6.0));
-		v += dt * (a + dt * s->j * 0.5);
-		a += dt * s->j;
-		/* phases end at a = 0 or at a limit; a rounding residue of a
-		 * would make a long cruise drift */
-		if (fabs(a) <= 1e-12 * fabs(dt * s->j))
-			a = 0.0;
-		t = seg_end_time(s->t0_s, s->a, s->j, t + dt, a);
-	}
-	d->end_s = t;
-	d->p_end = p;
-	d->v_end = v;
-	d->a_end = a;
-}
-
-/* traj_from_prof() of selected DOF i's scaled profile, written in the
- * input's units as dof_unscale() makes them, in the same pass where the
- * scaling is the multiplication (the products of the same values); *te:
- * the end in the scaled units. Returns dof_finite() of the result. */
-static bool traj_out(const otg_prof_t *pf, const otg_scale_t *xf, int i, otg_dof_traj_t *d, double *te)
-{
-	if (xf->fp[i] == 0.0) {
-		traj_from_prof(pf, d);
-		*te = d->end_s;
-		return dof_unscale(xf, i, d);
-	}
-	double ft, fp, fv, fa, fj;
-	out_factors(xf, i, &ft, &fp, &fv, &fa, &fj);
 	double p = pf->p0, v = pf->v0, a = pf->a0, t = 0.0, z = 0.0;
 	const uint8_t n = pf->n < OTG_MAX_SEGMENTS ? pf->n : OTG_MAX_SEGMENTS;
 	d->nseg = n;
@@ -637,7 +607,8 @@ static bool traj_out(const otg_prof_t *pf, const otg_scale_t *xf, int i, otg_dof
 		p += dt * (v + dt * (a * 0.5 + dt * J / 6.0));
 		v += dt * (a + dt * J * 0.5);
 		a += dt * J;
-		/* (see traj_from_prof()) */
+		/* phases end at a = 0 or at a limit; a rounding residue of a
+		 * would make a long cruise drift */
 		if (fabs(a) <= 1e-12 * fabs(dt * J))
 			a = 0.0;
 		t = seg_end_time(ts, a_s, J, t + dt, a);
@@ -649,6 +620,28 @@ static bool traj_out(const otg_prof_t *pf, const otg_scale_t *xf, int i, otg_dof
 	d->v_end = ve;
 	d->a_end = ae;
 	return z + (tu - tu) + (pe - pe) + (ve - ve) + (ae - ae) == 0.0;
+}
+
+static void traj_from_prof(const otg_prof_t *pf, otg_dof_traj_t *d)
+{
+	double te;
+	(void)traj_build(pf, 1.0, 1.0, 1.0, 1.0, 1.0, d, &te);
+}
+
+/* traj_from_prof() of selected DOF i's scaled profile, written in the
+ * input's units as dof_unscale() makes them, in the same pass where the
+ * scaling is the multiplication (the products of the same values); *te:
+ * the end in the scaled units. Returns dof_finite() of the result. */
+static bool traj_out(const otg_prof_t *pf, const otg_scale_t *xf, int i, otg_dof_traj_t *d, double *te)
+{
+	if (xf->fp[i] == 0.0) {
+		traj_from_prof(pf, d);
+		*te = d->end_s;
+		return dof_unscale(xf, i, d);
+	}
+	double ft, fp, fv, fa, fj;
+	out_factors(xf, i, &ft, &fp, &fv, &fa, &fj);
+	return traj_build(pf, ft, fp, fv, fa, fj, d, te);
 }
 
 static void traj_hold(double p, double v, double a, otg_dof_traj_t *d)
