@@ -103,6 +103,16 @@ static inline double otg_dist_tol(const otg_dof_problem_t *pr)
 {
 	return pr->dist_tol;
 }
+
+/* Do an end velocity miss dv and an end acceleration miss da lie within
+ * rel of the DOF's velocity scale (|vb| + |vt| + the velocity range) and
+ * acceleration scale (|ab| + |at| + the acceleration range)? */
+static inline bool otg_end_va_within(const otg_dof_problem_t *pr, double dv, double da, double rel)
+{
+	const otg_lim_t *l = &pr->lim;
+	return fabs(dv) <= rel * (fabs(pr->vb) + fabs(pr->vt) + l->vmax - l->vmin) &&
+	       fabs(da) <= rel * (fabs(pr->ab) + fabs(pr->at) + l->amax - l->amin);
+}
 bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
 bool otg_prof_reaches_end(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first, double end[3]);
 bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);

@@ -287,12 +287,9 @@ static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step
 		/* (the whole end state: the polish trades velocity and
 		 * acceleration for position, seed 3518129075 #1630 took a
 		 * first arc of 3.7e-7 s that ended 8.4e-10 off vt) */
-		const otg_dof_problem_t *pr = c->pr;
-		const otg_lim_t *l = &pr->lim;
 		double res[3];
-		(void)arc_resid(pr, rn.t, rn.j, 5, res);
-		if (!(fabs(res[0]) <= tol && fabs(res[1]) <= 1e-13 * (fabs(pr->vb) + fabs(pr->vt) + l->vmax - l->vmin) &&
-		      fabs(res[2]) <= 1e-13 * (fabs(pr->ab) + fabs(pr->at) + l->amax - l->amin)))
+		(void)arc_resid(c->pr, rn.t, rn.j, 5, res);
+		if (!(fabs(res[0]) <= tol && otg_end_va_within(c->pr, res[1], res[2], 1e-13)))
 			return false;
 	}
 	for (int pass = polish ? 0 : 1; pass < (near ? 2 : 1); pass++) {

@@ -841,12 +841,9 @@ static bool arcs5_cb(const fctx_t *c, double x, void *user)
 	if (!arcs_accept(c, arcs_residual(c, t, jj, 5), t, jj, 5, u->out))
 		return false;
 	const otg_dof_problem_t *pr = c->pr;
-	const otg_lim_t *l = &pr->lim;
 	double pe, ve, ae, je;
 	otg_prof_at(u->out, u->out->T, &pe, &ve, &ae, &je);
-	const double vs = fabs(pr->vb) + fabs(pr->vt) + l->vmax - l->vmin;
-	const double as = fabs(pr->ab) + fabs(pr->at) + l->amax - l->amin;
-	if (fabs(ve - pr->vt) <= 1e-14 * vs && fabs(ae - pr->at) <= 1e-14 * as)
+	if (otg_end_va_within(pr, ve - pr->vt, ae - pr->at, 1e-14))
 		return true;
 	const double miss = step2_miss(pr, u->out);
 	if (miss < u->alt_miss) {
