@@ -104,6 +104,14 @@ def start_hub(extra_args: list[str] | None = None) -> tuple[Hub, str]:
     return hub, d
 
 
+def sigint_default() -> None:
+    """preexec_fn for a child the test stops with SIGINT: a run in the
+    background (nohup make test &) hands its children SIGINT ignored, and
+    Python then installs no KeyboardInterrupt handler, so the child would
+    never stop on it"""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def stop_process(proc: subprocess.Popen, sig: int = signal.SIGTERM, timeout: float = 10.0) -> None:
     if proc.poll() is None:
         try:

@@ -12,7 +12,7 @@ import time
 import can
 import pytest
 
-from conftest import ROOT, stop_process
+from conftest import ROOT, sigint_default, stop_process
 
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 RECV_TIMEOUT = 10.0  # generous: only a failure waits this long
@@ -360,10 +360,7 @@ def test_can_logger_captures_frames(hub, bus_factory, tmp_path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "can.logger", "-i", "primo", "-c", hub.path, "-f", str(out)],
         stdout=subprocess.PIPE, stderr=errf, stdin=subprocess.DEVNULL, env=_env(), cwd=ROOT,
-        # a run in the background (nohup make test &) ignores SIGINT, and
-        # Python then installs no KeyboardInterrupt handler: the logger
-        # would never stop on the SIGINT below
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        preexec_fn=sigint_default,  # it stops on the SIGINT below
     )
     try:
         # the logger prints "Connected to ..." once its bus is open

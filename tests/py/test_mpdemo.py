@@ -5,12 +5,15 @@ behind the conveyor and a net that ends in error each fail theirs; the summary
 files and plots are written; bad input gets a clear error."""
 import csv
 import math
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from conftest import sigint_default
 from primo_tools import mpdemo, runlog
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -488,12 +491,10 @@ def test_ctrl_stats_reads_primo_ctrls_last_line():
 def test_ctrl_c_ends_with_one_line_not_a_traceback(tmp_path):
     """Ctrl-C while mpdemo draws (its first report line is out, the plots take
     seconds): exit status 130 and 'mpdemo: interrupted', no traceback"""
-    import os
-    import signal
     a = make_trace(tmp_path / "runs" / "three_switches")
     p = subprocess.Popen([sys.executable, "-u", "-m", "primo_tools.mpdemo", "--out", str(tmp_path / "out"), str(a)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+                         preexec_fn=sigint_default)
     first = ""
     while not first.startswith("=="):
         first = p.stdout.readline()
