@@ -82,8 +82,18 @@ typedef struct junc_user {
 
 typedef bool (*root_cb)(const fctx_t *c, double x, void *user);
 
+/* One phase of constant jerk J for t from (p, v, a). Inline: every
+ * family's residual and check integrates its phases, and a call kept p, v
+ * and a in memory around each (the same operations in the same order:
+ * the results are the same). */
+static inline void otg_integ(double t, double J, double *p, double *v, double *a)
+{
+	*p += t * (*v + t * (*a * 0.5 + t * J / 6.0));
+	*v += t * (*a + t * J * 0.5);
+	*a += t * J;
+}
+
 /* otg_dof_util.c */
-void otg_integ(double t, double J, double *p, double *v, double *a);
 double otg_pulse_time(const pulse_t *pl);
 double otg_pulse_disp(const pulse_t *pl, double v, double a);
 bool otg_pulse_make(double as, double ae, double dv, const otg_lim_t *l, pulse_t *out);

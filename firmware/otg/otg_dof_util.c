@@ -7,13 +7,6 @@
  */
 #include "otg_dof_impl.h"
 
-void otg_integ(double t, double J, double *p, double *v, double *a)
-{
-	*p += t * (*v + t * (*a * 0.5 + t * J / 6.0));
-	*v += t * (*a + t * J * 0.5);
-	*a += t * J;
-}
-
 /* One whole phase of a profile, as the output trajectory holds it
  * (otg.c, traj_from_prof()): phases end at a = 0 or at a limit, and an
  * acceleration within rounding of 0 is 0 there (over a long cruise after
