@@ -94,8 +94,26 @@ static inline void otg_integ(double t, double J, double *p, double *v, double *a
 }
 
 /* otg_dof_util.c */
-double otg_pulse_time(const pulse_t *pl);
-double otg_pulse_disp(const pulse_t *pl, double v, double a);
+/* the small helpers every family calls, inline (the same operations) */
+static inline double otg_pulse_time(const pulse_t *pl)
+{
+	return pl->t1 + pl->t2 + pl->t3;
+}
+
+/* Displacement of a pulse that starts at velocity v, acceleration a.
+ * Without a plateau (t2 = 0) its phase adds only zeros: p, which starts
+ * at +0, keeps its value (a signed zero of v or a only reaches p through
+ * a zero product), so the phase is left out. */
+static inline double otg_pulse_disp(const pulse_t *pl, double v, double a)
+{
+	double p = 0.0;
+	otg_integ(pl->t1, pl->J, &p, &v, &a);
+	if (pl->t2 != 0.0)
+		otg_integ(pl->t2, 0.0, &p, &v, &a);
+	otg_integ(pl->t3, pl->J3, &p, &v, &a);
+	return p;
+}
+
 bool otg_pulse_make(double as, double ae, double dv, const otg_lim_t *l, pulse_t *out);
 /* otg_pulse_make(0, 0, dv, ...) by the one jerk sign that can give the
  * pulse: the same pulse (see otg_eval_vp()) */
@@ -105,7 +123,11 @@ bool otg_pulse_variant(double as, double ae, double dv, const otg_lim_t *l, int 
 int otg_pulse_all(double as, double ae, double dv, const otg_lim_t *l, double dvtol, pulse_t *out);
 bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_lim_t *l,
 			  pulse_t *out);
-double otg_vel_tol(const otg_lim_t *l);
+static inline double otg_vel_tol(const otg_lim_t *l)
+{
+	return 2e-13 * dmax(l->vmax, -l->vmin);
+}
+
 double otg_dist_tol_of(const otg_dof_problem_t *pr);
 /* otg_dist_tol_of() of the problem, as otg_dof_prepare_tol() left it (the
  * first thing steps 1 and 2 do where they need it) */
@@ -127,9 +149,38 @@ bool otg_prof_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t
 bool otg_prof_reaches_end(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first, double end[3]);
 bool otg_prof_valid_reaches(const otg_dof_problem_t *pr, const otg_prof_t *pf, uint8_t first);
 bool otg_eval_vp(const otg_dof_problem_t *pr, double vp, vpeval_t *e);
-void otg_prof_start(const otg_dof_problem_t *pr, otg_prof_t *pf);
-void otg_prof_add(otg_prof_t *pf, double t, double j);
-void otg_prof_pulse(otg_prof_t *pf, const pulse_t *pl);
+static inline void otg_prof_start(const otg_dof_problem_t *pr, otg_prof_t *pf)
+{
+	pf->n = 0;
+	pf->p0 = pr->p0;
+	pf->v0 = pr->v0;
+	pf->a0 = pr->a0;
+	pf->T = 0.0;
+	for (uint8_t i = 0; i < pr->nbrake; i++) {
+		pf->t[pf->n] = pr->tb[i];
+		pf->j[pf->n] = pr->jb[i];
+		pf->n++;
+		pf->T += pr->tb[i];
+	}
+}
+
+static inline void otg_prof_add(otg_prof_t *pf, double t, double j)
+{
+	if (!(t > 0.0) || pf->n >= OTG_MAX_SEGMENTS)
+		return;
+	pf->t[pf->n] = t;
+	pf->j[pf->n] = j;
+	pf->n++;
+	pf->T += t;
+}
+
+static inline void otg_prof_pulse(otg_prof_t *pf, const pulse_t *pl)
+{
+	otg_prof_add(pf, pl->t1, pl->J);
+	otg_prof_add(pf, pl->t2, 0.0);
+	otg_prof_add(pf, pl->t3, pl->J3);
+}
+
 bool otg_build(const otg_dof_problem_t *pr, const pulse_t *p1, double vp, double tc,
 		  const pulse_t *p2, otg_prof_t *pf);
 double otg_root_bracket(vp_fn f, const fctx_t *c, double x0, double f0, double x1, double f1);

@@ -18,25 +18,6 @@ static void integ_phase(double t, double J, double *p, double *v, double *a)
 		*a = 0.0;
 }
 
-double otg_pulse_time(const pulse_t *pl)
-{
-	return pl->t1 + pl->t2 + pl->t3;
-}
-
-/* Displacement of a pulse that starts at velocity v, acceleration a.
- * Without a plateau (t2 = 0) its phase adds only zeros: p, which starts
- * at +0, keeps its value (a signed zero of v or a only reaches p through
- * a zero product), so the phase is left out. */
-double otg_pulse_disp(const pulse_t *pl, double v, double a)
-{
-	double p = 0.0;
-	otg_integ(pl->t1, pl->J, &p, &v, &a);
-	if (pl->t2 != 0.0)
-		otg_integ(pl->t2, 0.0, &p, &v, &a);
-	otg_integ(pl->t3, pl->J3, &p, &v, &a);
-	return p;
-}
-
 /*
  * Ramp times t1 = (ap - as) / J, t3 = (ap - ae) / J of a pulse, within
  * tolerance of 0 but negative: the peak is that end (ap = as or ae), and
@@ -309,11 +290,6 @@ static bool pulse_vel_ok(const pulse_t *pl, double v, double as, double ae, cons
 	return true;
 }
 
-double otg_vel_tol(const otg_lim_t *l)
-{
-	return 2e-13 * dmax(l->vmax, -l->vmin);
-}
-
 /* A displacement error that counts as zero: relative to the distance and
  * to the rounding of the positions themselves (otg_dof_brake() keeps it in
  * pr->dist_tol for otg_dist_tol()). */
@@ -415,38 +391,6 @@ bool otg_eval_vp(const otg_dof_problem_t *pr, double vp, vpeval_t *e)
 	e->D = otg_pulse_disp(&e->p1, pr->vb, pr->ab) + otg_pulse_disp(&e->p2, vp, 0.0);
 	e->Tp = otg_pulse_time(&e->p1) + otg_pulse_time(&e->p2);
 	return true;
-}
-
-void otg_prof_start(const otg_dof_problem_t *pr, otg_prof_t *pf)
-{
-	pf->n = 0;
-	pf->p0 = pr->p0;
-	pf->v0 = pr->v0;
-	pf->a0 = pr->a0;
-	pf->T = 0.0;
-	for (uint8_t i = 0; i < pr->nbrake; i++) {
-		pf->t[pf->n] = pr->tb[i];
-		pf->j[pf->n] = pr->jb[i];
-		pf->n++;
-		pf->T += pr->tb[i];
-	}
-}
-
-void otg_prof_add(otg_prof_t *pf, double t, double j)
-{
-	if (!(t > 0.0) || pf->n >= OTG_MAX_SEGMENTS)
-		return;
-	pf->t[pf->n] = t;
-	pf->j[pf->n] = j;
-	pf->n++;
-	pf->T += t;
-}
-
-void otg_prof_pulse(otg_prof_t *pf, const pulse_t *pl)
-{
-	otg_prof_add(pf, pl->t1, pl->J);
-	otg_prof_add(pf, pl->t2, 0.0);
-	otg_prof_add(pf, pl->t3, pl->J3);
 }
 
 /* Builds pulse1 + cruise + pulse2 and checks the velocity limits. */

@@ -539,7 +539,7 @@ static double fast_polish(const double *c, int deg, double x)
 }
 
 /* Roots of y^2 + B y + C (a near-double one once): 0..2 */
-static int fast_quad(double B, double C, double *y)
+static inline int fast_quad(double B, double C, double *y)
 {
 	const double disc = B * B - 4.0 * C;
 	if (disc < 0.0) {

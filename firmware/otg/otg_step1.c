@@ -501,7 +501,7 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 /* Is the quartic q at x within 1e-6 of the size of the terms its
  * coefficients were summed from (m[k] for q[k]): a root of a residual
  * that the quartic's rounding may have moved off [lo, hi]? */
-static bool poly_near_zero(const double *q, const double *m, double x)
+static inline bool poly_near_zero(const double *q, const double *m, double x)
 {
 	const double ax = fabs(x);
 	const double v = q[0] + x * (q[1] + x * (q[2] + x * (q[3] + x * q[4])));
