@@ -177,10 +177,24 @@ static double arc_resid(const otg_dof_problem_t *pr, const double *t, const doub
  * state by phase i's duration is its end rate (v, a, j) carried over the
  * remaining time tau: (v + a tau + j tau^2 / 2, a + j tau, j).
  */
-static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r)
+static void arc3_newton(const otg_dof_problem_t *pr, arc3_t *r, double f, const double *va)
 {
 	double res[3];
-	double e = arc_resid(pr, r->t, r->j, 5, res);
+	double e;
+	if (va) {
+		/* arc_resid() of the end state known: f = p - (pt - pb) and va
+		 * = (v, a) from the same integration, T the same sum */
+		double T = 0.0;
+#pragma GCC unroll 5
+		for (int k = 0; k < 5; k++)
+			T += r->t[k];
+		res[0] = f;
+		res[1] = va[0] - pr->vt;
+		res[2] = va[1] - pr->at;
+		e = fabs(res[0]) + T * (fabs(res[1]) + 0.5 * T * fabs(res[2]));
+	} else {
+		e = arc_resid(pr, r->t, r->j, 5, res);
+	}
 	if (e <= 4e-15 * (fabs(pr->pt) + fabs(pr->pb)))
 		return;
 	for (int it = 0; it < ARC_NEWTON_ITERS; it++) {
@@ -261,8 +275,9 @@ static bool arc3_far(const otg_dof_problem_t *pr, const arc3_t *r, double T0)
 
 /* One variant of the 3-arc root x (c: snapped peak or not) checked and,
  * if valid and on target, added to s1. */
-/* arc3_accept() of profile r0 whose residual f = arc3_f(c, r0) is known */
-static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step1_t *s1)
+/* arc3_accept() of profile r0 whose residual f = arc3_f(c, r0) is known
+ * (and its end velocity and acceleration, va[0..1], where va is not NULL) */
+static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, const double *va, otg_step1_t *s1)
 {
 	const arc3_t r = *r0;
 	const double tol = 1e-9 * (fabs(c->arg) + c->pr->lim.vmax * (r.t[0] + r.t[1] + r.t[2] + r.t[3] + r.t[4])) +
@@ -282,7 +297,7 @@ static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step
 		return false;
 	arc3_t rn = r;
 	if (polish)
-		arc3_newton(c->pr, &rn);
+		arc3_newton(c->pr, &rn, f, va);
 	if (!near) {
 		/* (the whole end state: the polish trades velocity and
 		 * acceleration for position, seed 3518129075 #1630 took a
@@ -311,7 +326,7 @@ static bool arc3_accept_rf(const fctx_t *c, const arc3_t *r0, double f, otg_step
 static bool arc3_accept(const fctx_t *c, double x, otg_step1_t *s1)
 {
 	arc3_t r;
-	return arc3_make(c, x, &r) && arc3_accept_rf(c, &r, arc3_f(c, &r), s1);
+	return arc3_make(c, x, &r) && arc3_accept_rf(c, &r, arc3_f(c, &r), NULL, s1);
 }
 
 /* The root x with its peak snapped to a ramp (c.vm1 = 1), accepted when
@@ -327,11 +342,11 @@ static bool arc3_try_snapped(const fctx_t *c0, double x, otg_step1_t *s1)
 
 /* arc3_try() of a root x whose profile r0 (arc3_make(c0, x)) and its
  * residual f0 are known. */
-static void arc3_try_r(const fctx_t *c0, double x, const arc3_t *r0, double f0, otg_step1_t *s1)
+static void arc3_try_r(const fctx_t *c0, double x, const arc3_t *r0, double f0, const double *va, otg_step1_t *s1)
 {
 	/* (not snappable: snapping changes nothing, the same profile both ways) */
 	if (!r0->snappable || !arc3_try_snapped(c0, x, s1))
-		(void)arc3_accept_rf(c0, r0, f0, s1);
+		(void)arc3_accept_rf(c0, r0, f0, va, s1);
 }
 
 static void arc3_try(const fctx_t *c0, double x, otg_step1_t *s1)
@@ -468,7 +483,8 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 		return;
 	if (s1->min_only && s1->ncand > 0 && arc3_far(pr, &r, s1->T[0]))
 		return;
-	double f;
+	double f, va[2];
+	const double *vap = NULL; /* the end v, a where integrated here */
 	if (pr->vb <= l->vmax && pr->vb >= l->vmin) {
 		const double tolv = 1e-6 * (l->vmax - l->vmin);
 		double p = 0.0, v = pr->vb, a = pr->ab;
@@ -488,12 +504,15 @@ static void arc3_root(const otg_dof_problem_t *pr, double dp, double ftol, int f
 				return;
 		}
 		f = p - c.arg; /* arc3_f(): the same integration */
+		va[0] = v;
+		va[1] = a;
+		vap = va;
 	} else {
 		f = arc3_f(&c, &r);
 	}
 	const double xp = otg_root_polish(f_arc3, &c, x, f, lo, hi);
 	if (xp == x)
-		arc3_try_r(&c, x, &r, f, s1);
+		arc3_try_r(&c, x, &r, f, vap, s1);
 	else
 		arc3_try(&c, xp, s1);
 }
