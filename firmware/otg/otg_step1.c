@@ -756,6 +756,41 @@ static int rest_direction(const otg_dof_problem_t *pr)
 	return d > 0.0 ? 1 : 2;
 }
 
+/*
+ * Does the motion to the velocity limit k and back to rest provably cover
+ * more than dp, so that the cruise at that limit cannot be reached (tc <
+ * 0 by far)? Toward a target at rest only (vt = at = 0), from a start
+ * whose pulse to the limit is one of acceleration (jerk j, [plateau at
+ * amax], -j; in the limit's frame): both pulses in closed form, compared
+ * with a margin of 1e-3 of the motion, far above their rounding, so the
+ * answer is the one otg_eval_vp()'s pulses give. Spares the pulses where
+ * step 1 does not need them (step 2 prepares them itself).
+ */
+static bool cruise_beyond(const otg_dof_problem_t *pr, int k, double dp)
+{
+	const otg_lim_t *l = &pr->lim;
+	if (pr->vt != 0.0 || pr->at != 0.0)
+		return false;
+	const double sg = k == 0 ? 1.0 : -1.0, j = l->jmax;
+	const double v0 = sg * pr->vb, a0 = sg * pr->ab, d = sg * dp;
+	const double vl = k == 0 ? l->vmax : -l->vmin;
+	const double amax = k == 0 ? l->amax : -l->amin, amin = k == 0 ? l->amin : -l->amax;
+	const double dv = vl - v0;
+	/* the pulse up to vl: jerk j first, the other sign far from valid */
+	if (!(a0 <= amax && a0 >= amin && dv > 0.0 && j * dv >= 0.5 * a0 * a0 * (1.0 + 1e-6) + 1e-300))
+		return false;
+	const double ij = 1.0 / j, ap = dmin(sqrt(j * dv + 0.5 * a0 * a0), amax);
+	const double t1 = (ap - a0) * ij, v1 = v0 + 0.5 * (ap * ap - a0 * a0) * ij;
+	const double tpa = dmax((vl - v1) / ap - 0.5 * ap * ij, 0.0), t3 = ap * ij;
+	const double v2 = v1 + ap * tpa;
+	const double D1 = t1 * (v0 + t1 * (0.5 * a0 + t1 * j * (1.0 / 6.0))) + tpa * (v1 + 0.5 * ap * tpa) +
+			  t3 * (v2 + ap * ap * ij * (1.0 / 3.0));
+	/* the pulse down to rest, symmetric: vl over half its duration */
+	const double an = dmin(sqrt(j * vl), -amin), T2 = an * ij + vl / an;
+	const double D2 = 0.5 * vl * T2;
+	return D1 + D2 > d + 1e-3 * (fabs(d) + fabs(D1) + D2 + (t1 + tpa + t3 + T2) * vl);
+}
+
 /* The cruise at a velocity limit between the time-optimal pulses, in the
  * directions dirs. */
 static void step1_cruise(otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
@@ -765,6 +800,8 @@ static void step1_cruise(otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t
 	for (int k = 0; k < 2 && !pr->velocity; k++) {
 		const double vl = k == 0 ? l->vmax : l->vmin;
 		if (!(dirs & (1 << k)))
+			continue;
+		if (!(pr->prep & (1u << k)) && cruise_beyond(pr, k, dp))
 			continue;
 		vpeval_t e;
 		/* the pulses at the limit: evaluated once when not prepared yet */
