@@ -188,6 +188,11 @@ double otg_root_polish(vp_fn f, const fctx_t *c, double x, double fx, double lo,
 int otg_ins_sorted(double *x, int n, double v, double lo, double hi);
 bool otg_scan_roots(vp_fn f, const fctx_t *c, const double *xs, int n, root_cb cb, void *user);
 
+/* otg_step1.c: the 3-arc families that cannot hold the minimum toward a
+ * target at rest (an out-of-line call: inlined, its registers cost the
+ * families' polynomials more than it saves) */
+int otg_arc3_skip(double j, double a0, double v0, double d, double amax, double amin, double vlim);
+
 /* otg_brake.c */
 int otg_brk_points(const otg_dof_problem_t *pr, double *x);
 void otg_dof_prepare(otg_dof_problem_t *pr, int k);

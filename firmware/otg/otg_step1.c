@@ -541,6 +541,73 @@ static bool poly_degenerate(const double *q, const double *m, int n)
 	return true;
 }
 
+/* Where the peak acceleration and the trough reach their limits (the
+ * peak velocity vp1 of the first pulse's plateau at amax, vp2 of the
+ * second's at amin), the displacement of the motion v0, a0 -> vp, 0 ->
+ * 0, 0 in the frame of arc3_closed(); false where the first pulse is not
+ * one of acceleration up to vp. */
+static inline bool arc3_disp_at(double j, double a0, double v0, double amax, double amin, double vp, double *D)
+{
+	const double ap2 = j * (vp - v0) + 0.5 * a0 * a0, a0p = dmax(a0, 0.0);
+	if (!(ap2 >= a0p * a0p) || !(vp > 0.0))
+		return false;
+	const double ij = 1.0 / j, ap = dmin(sqrt(ap2), amax);
+	/* up to ap (jerk j), the plateau, down to 0 (jerk -j), in closed form */
+	const double t1 = (ap - a0) * ij, v1 = v0 + 0.5 * (ap * ap - a0 * a0) * ij;
+	const double tpa = dmax((vp - v1) / ap - 0.5 * ap * ij, 0.0);
+	const double v2 = v1 + ap * tpa;
+	const double p = t1 * (v0 + t1 * (0.5 * a0 + t1 * j * (1.0 / 6.0))) + tpa * (v1 + 0.5 * ap * tpa) +
+			 ap * ij * (v2 + ap * ap * ij * (1.0 / 3.0));
+	/* the second pulse, symmetric: vp over half its duration */
+	const double an = dmin(sqrt(j * vp), -amin);
+	*D = p + 0.5 * vp * (an * ij + vp / an);
+	return true;
+}
+
+/*
+ * The 3-arc families that cannot hold the minimum toward a target at rest
+ * in one direction (vt = at = 0, the frame of arc3_closed(); bit 0: no
+ * plateau, 1: plateau at amax, 2: at amin). The motion goes up to a peak
+ * velocity vp and back to rest, its displacement growing with vp: the
+ * first pulse has its amax plateau from vp1 = v0 + (2 amax^2 - a0^2) / 2j
+ * on, the second its amin plateau from vp2 = amin^2 / j on, so d beyond
+ * the displacement at min(vp1, vp2) rules out the family without a
+ * plateau, beyond the one at max(vp1, vp2) every family but the one with
+ * both, and short of it (or max(vp1, vp2) beyond vlim) the plateau
+ * family whose limit lies higher. Only by a margin of 1e-3 of the motion,
+ * far above the rounding; 0 where the first pulse is not one of
+ * acceleration or the start lies beyond a limit. The first valid profile
+ * is the minimum there, so the families left out would have given none.
+ */
+int otg_arc3_skip(double j, double a0, double v0, double d, double amax, double amin, double vlim)
+{
+	if (!(a0 <= amax && a0 >= amin && v0 <= vlim))
+		return 0;
+	const double vp1 = v0 + (2.0 * amax * amax - a0 * a0) / (2.0 * j), vp2 = amin * amin / j;
+	const double vA = dmin(vp1, vp2), vB = dmax(vp1, vp2);
+	/* (a bound first, without a root: the second pulse at vA <= vp2 is a
+	 * triangle of vA sqrt(vA / j), the first lasts (2 ap - a0) / j <= (2
+	 * amax - a0) / j and its velocity stays above v0 - a0^2 / 2j where
+	 * a0 < 0, above v0 otherwise) */
+	const double vm = a0 < 0.0 ? v0 - 0.5 * a0 * a0 / j : v0;
+	const double e = d - dmin(vm, 0.0) * (2.0 * amax - a0) / j;
+	if (vA > vlim || e <= 0.0 || e * e * j < vA * vA * vA)
+		return 0;
+	double D;
+	if (!arc3_disp_at(j, a0, v0, amax, amin, vA, &D) || !(d > D + 1e-3 * (fabs(d) + fabs(D))))
+		return 0;
+	int skip = 1;
+	if (vB <= vlim && arc3_disp_at(j, a0, v0, amax, amin, vB, &D)) {
+		if (d > D + 1e-3 * (fabs(d) + fabs(D)))
+			return 1 | 2 | 4;
+		if (d < D - 1e-3 * (fabs(d) + fabs(D)) && vp2 < vp1)
+			skip |= 2;
+	} else if (vB > vlim && vp2 < vp1) {
+		skip |= 2;
+	}
+	return skip;
+}
+
 static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool first, otg_step1_t *s1)
 {
 	const otg_lim_t *l = &pr->lim;
@@ -621,8 +688,13 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		/* no plateau: quartic in a2 on [amin, at] */
 		if (first && s1->ncand > 0)
 			return good;
+		/* (one direction to a target at rest: the families that
+		 * cannot hold the minimum left out, otg_arc3_skip()) */
+		const int skip = first && !(fam_n && poly_degenerate(qn, mn, 5))
+					 ? otg_arc3_skip(j, a0, v0, d, amax, amin, mir ? -l->vmin : l->vmax)
+					 : 0;
 		{
-			if (!fam_n) {
+			if (!fam_n || (skip & 1)) {
 				/* no such profile */
 			} else if (poly_degenerate(qn, mn, 5)) {
 				good = false;
@@ -672,7 +744,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		const double atp = dmax(at, 0.0), a0n = dmin(a0, 0.0);
 		const bool over_p1 = vin && v0 + (2.0 * amx2 - a02 - atp * atp) / (2.0 * j) > vlim + vmarg;
 		const bool over_p2 = vin && vt + (2.0 * amin * amin - at2 - a0n * a0n) / (2.0 * j) > vlim + vmarg;
-		if (fam_p1 && !over_p1) {
+		if (fam_p1 && !over_p1 && !(skip & 2)) {
 			const double ja = j * amax;
 			const double lo = amin, hi = at, sl = ARC3_ROOT_SLACK * (hi - lo);
 			n = otg_poly_roots_fast(qp, 4, lo - sl, hi + sl, r);
@@ -687,7 +759,7 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 		/* plateau at amin: quartic in a1, tp2 >= 0 */
 		if (first && s1->ncand > 0)
 			return good;
-		if (fam_p2 && !over_p2) {
+		if (fam_p2 && !over_p2 && !(skip & 4)) {
 			const double ja = j * amin;
 			q[4] = -12.0;
 			q[3] = 24.0 * amin;
