@@ -814,14 +814,22 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
  * lies from the point the start stops at when it brakes time-optimally:
  * one direction, unless the target is within rounding of that point.
  */
-static int rest_direction(const otg_dof_problem_t *pr)
+static int rest_direction(const otg_dof_problem_t *pr, int made1, double ds1)
 {
 	if (pr->velocity || pr->vt != 0.0 || pr->at != 0.0 || pr->nbrake > 0)
 		return 3;
-	pulse_t pl;
-	if (!otg_pulse_make(pr->ab, 0.0, -pr->vb, &pr->lim, &pl))
+	/* made1 >= 0: the braking pulse's otg_pulse_make() answer and ds1 its
+	 * displacement, known from step1()'s one-pulse test of the same
+	 * arguments */
+	double ds = ds1;
+	if (made1 < 0) {
+		pulse_t pl;
+		if (!otg_pulse_make(pr->ab, 0.0, -pr->vb, &pr->lim, &pl))
+			return 3;
+		ds = otg_pulse_disp(&pl, pr->vb, pr->ab);
+	} else if (made1 == 0) {
 		return 3;
-	const double ds = otg_pulse_disp(&pl, pr->vb, pr->ab);
+	}
 	const double d = pr->pt - pr->pb - ds;
 	if (fabs(d) <= 1e-6 * (fabs(ds) + fabs(pr->pt - pr->pb)) + 1e3 * otg_dist_tol(pr))
 		return 3;
@@ -1069,13 +1077,23 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	 * 8.2e-8 off at p = 556 refused, 8.18 s instead; not more: from
 	 * v0 = -0.432 to vt = 0.432 at p0 = pt the pulse's own 1.9e-7, 1e-7
 	 * of its motion, is a miss, seed 3516878396 #112750) */
+	int made1 = -1;
+	double ds1 = 0.0;
 	if (!pr->velocity) {
 		pulse_t pl;
 		/* (a coarse test of its end first: 1e-6 of a bound of its
 		 * motion, tp (|vb| + tp (|ab| + tp j))) */
-		const bool made = otg_pulse_make(pr->ab, pr->at, pr->vt - pr->vb, l, &pl);
+		const double dvp = pr->vt - pr->vb;
+		const bool made = otg_pulse_make(pr->ab, pr->at, dvp, l, &pl);
 		const double tp = made ? otg_pulse_time(&pl) : 0.0;
-		if (made && fabs(otg_pulse_disp(&pl, pr->vb, pr->ab) - dp) <=
+		const double dsp = made ? otg_pulse_disp(&pl, pr->vb, pr->ab) : 0.0;
+		/* toward rest (at = +0, dvp = -vb to the sign of a zero): the
+		 * braking pulse rest_direction() asks for */
+		if (pr->at == 0.0 && !signbit(pr->at) && dvp == -pr->vb && !signbit(dvp) == !signbit(-pr->vb)) {
+			made1 = made ? 1 : 0;
+			ds1 = dsp;
+		}
+		if (made && fabs(dsp - dp) <=
 				    1e-6 * tp * (fabs(pr->vb) + tp * (fabs(pr->ab) + tp * l->jmax)) +
 					    1e-13 * (fabs(pr->pt) + fabs(pr->pb))) {
 			otg_prof_start(pr, &pf);
@@ -1092,7 +1110,7 @@ static int step1(otg_dof_problem_t *pr, otg_step1_t *s1, bool all)
 	 * interval, so the first valid profile is the minimum; the cruise at
 	 * the limit first (cheap: its pulses are needed anyway), then
 	 * the closed forms up to the first profile */
-	const int dirs = all ? 3 : rest_direction(pr);
+	const int dirs = all ? 3 : rest_direction(pr, made1, ds1);
 	const bool first = dirs != 3;
 	/* (only the minimum wanted: the cruise first as well, a bound that
 	 * spares the longer 3-arc roots) */
