@@ -192,6 +192,9 @@ bool otg_scan_roots(vp_fn f, const fctx_t *c, const double *xs, int n, root_cb c
  * target at rest (an out-of-line call: inlined, its registers cost the
  * families' polynomials more than it saves) */
 int otg_arc3_skip(double j, double a0, double v0, double d, double amax, double amin, double vlim);
+/* otg_step1.c: is the cruise at the velocity limit k out of reach (a minimum
+ * alone, any target state)? */
+bool otg_cruise_beyond_to(const otg_dof_problem_t *pr, int k, double dp);
 
 /* otg_brake.c */
 int otg_brk_points(const otg_dof_problem_t *pr, double *x);

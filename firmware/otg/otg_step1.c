@@ -871,6 +871,43 @@ static bool cruise_beyond(const otg_dof_problem_t *pr, int k, double dp)
 	return D1 + D2 > d + 1e-3 * (fabs(d) + fabs(D1) + D2 + (t1 + tpa + t3 + T2) * vl);
 }
 
+/*
+ * cruise_beyond() toward a moving target (vt, at), for a minimum alone
+ * (otg_dof_step1_min(): no step 2 follows that needs the pulses anyway):
+ * the pulse down from the limit to vt, at one of deceleration (-j,
+ * [plateau at amin], j), the other jerk sign far from valid, in closed
+ * form as well. Out of line, so that the path toward rest keeps its code.
+ */
+bool otg_cruise_beyond_to(const otg_dof_problem_t *pr, int k, double dp)
+{
+	const otg_lim_t *l = &pr->lim;
+	const double sg = k == 0 ? 1.0 : -1.0, j = l->jmax;
+	const double v0 = sg * pr->vb, a0 = sg * pr->ab, vt = sg * pr->vt, at = sg * pr->at, d = sg * dp;
+	const double vl = k == 0 ? l->vmax : -l->vmin;
+	const double amax = k == 0 ? l->amax : -l->amin, amin = k == 0 ? l->amin : -l->amax;
+	const double dv = vl - v0, dw = vl - vt;
+	if (!(a0 <= amax && a0 >= amin && at <= amax && at >= amin && dv > 0.0 && dw > 0.0 &&
+	      j * dv >= 0.5 * a0 * a0 * (1.0 + 1e-6) + 1e-300 && j * dw >= 0.5 * at * at * (1.0 + 1e-6) + 1e-300))
+		return false;
+	const double ij = 1.0 / j;
+	/* up: a0 -> ap (j), plateau, ap -> 0 (-j) */
+	const double ap = dmin(sqrt(j * dv + 0.5 * a0 * a0), amax);
+	const double t1 = (ap - a0) * ij, v1 = v0 + 0.5 * (ap * ap - a0 * a0) * ij;
+	const double tpa = dmax((vl - v1) / ap - 0.5 * ap * ij, 0.0), t3 = ap * ij;
+	const double v2 = v1 + ap * tpa;
+	const double D1 = t1 * (v0 + t1 * (0.5 * a0 + t1 * j * (1.0 / 6.0))) + tpa * (v1 + 0.5 * ap * tpa) +
+			  t3 * (v2 + ap * ap * ij * (1.0 / 3.0));
+	/* down: 0 -> an (-j), plateau, an -> at (j) */
+	const double an = dmax(-sqrt(j * dw + 0.5 * at * at), amin);
+	const double u1 = -an * ij, w1 = vl - 0.5 * an * an * ij, u3 = (at - an) * ij;
+	const double upl = dmax((vt - w1 - 0.5 * (at * at - an * an) * ij) / an, 0.0);
+	const double w2 = w1 + an * upl;
+	const double D2 = u1 * (vl - j * u1 * u1 * (1.0 / 6.0)) + upl * (w1 + 0.5 * an * upl) +
+			  u3 * (w2 + u3 * (0.5 * an + u3 * j * (1.0 / 6.0)));
+	const double T = t1 + tpa + t3 + u1 + upl + u3;
+	return D1 + D2 > d + 1e-3 * (fabs(d) + fabs(D1) + fabs(D2) + T * (vl + fabs(v0) + fabs(vt)));
+}
+
 /* The cruise at a velocity limit between the time-optimal pulses, in the
  * directions dirs. */
 static void step1_cruise(otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t *s1)
@@ -881,7 +918,9 @@ static void step1_cruise(otg_dof_problem_t *pr, double dp, int dirs, otg_step1_t
 		const double vl = k == 0 ? l->vmax : l->vmin;
 		if (!(dirs & (1 << k)))
 			continue;
-		if (!(pr->prep & (1u << k)) && cruise_beyond(pr, k, dp))
+		if (!(pr->prep & (1u << k)) &&
+		    (s1->min_only && (pr->vt != 0.0 || pr->at != 0.0) ? otg_cruise_beyond_to(pr, k, dp)
+								       : cruise_beyond(pr, k, dp)))
 			continue;
 		vpeval_t e;
 		/* the pulses at the limit: evaluated once when not prepared yet */
