@@ -541,11 +541,10 @@ static bool poly_degenerate(const double *q, const double *m, int n)
 	return true;
 }
 
-/* Where the peak acceleration and the trough reach their limits (the
- * peak velocity vp1 of the first pulse's plateau at amax, vp2 of the
- * second's at amin), the displacement of the motion v0, a0 -> vp, 0 ->
- * 0, 0 in the frame of arc3_closed(); false where the first pulse is not
- * one of acceleration up to vp. */
+/* The displacement of the motion v0, a0 -> vp, 0 -> 0, 0 (the
+ * time-optimal pulse up to the peak velocity vp, then the symmetric one
+ * down to rest) in the frame of arc3_closed(); false where the first
+ * pulse is not one of acceleration up to vp. */
 static inline bool arc3_disp_at(double j, double a0, double v0, double amax, double amin, double vp, double *D)
 {
 	const double ap2 = j * (vp - v0) + 0.5 * a0 * a0, a0p = dmax(a0, 0.0);
