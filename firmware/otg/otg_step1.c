@@ -622,10 +622,20 @@ static bool arc3_closed(const otg_dof_problem_t *pr, double dp, int dirs, bool f
 					 * double root the quartic's root holds sqrt(rounding)
 					 * only and -A / B any sign (seed 3612163252 #1197:
 					 * A -1.7e-7, B -2.7e-7, sqrt(X) 1.66 gave a1 = -0.65
-					 * for the root's +1.66); then both branches, each
-					 * checked and polished on the unsquared residual */
+					 * for the root's +1.66); or B = 12 j v1 (v1 the
+					 * velocity at the peak) within 1e-3 of the terms it
+					 * is summed from: a peak at v1 ~ 0 is where A and B
+					 * vanish together, a double root of the quartic,
+					 * whose root's error flips the sign of B (seed
+					 * 1936660386 #2237: v1 = -7.5e-12, the root 1e-6
+					 * off gave A -3.5e-5, B -2.2e-5, |A| = sqrt(X) |B|
+					 * to 3e-5, a1 = -1.58 for +1.58); then both
+					 * branches, each checked and polished on the
+					 * unsquared residual */
 					const double sX = sqrt(dmax(X, 0.0)), aA = fabs(A), bX = fabs(B) * sX;
-					if (bX <= 1e-9 * (aA + fabs(B) * as) || fabs(aA - bX) > 1e-3 * (aA + bX)) {
+					const double mB = 3.0 * (2.0 * j * (fabs(v0) + fabs(vt)) + a02 + at2) + 6.0 * a2 * a2;
+					if (bX <= 1e-9 * (aA + fabs(B) * as) || fabs(aA - bX) > 1e-3 * (aA + bX) ||
+					    fabs(B) <= 1e-3 * mB) {
 						arc3_root(pr, dp, ftol, fam0, 0, a2, lo, hi, s1);
 						arc3_root(pr, dp, ftol, fam0, 1, a2, lo, hi, s1);
 						continue;
