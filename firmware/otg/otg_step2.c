@@ -1111,6 +1111,25 @@ static bool step2_arc4(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
 					n = otg_ins_sorted(xs, n, sg * m, l->amin, l->amax);
 				}
 		}
+		/* the edges where the first or the last arc vanishes (p1 = a0:
+		 * 2 c1 m = j dv + (at^2 - a0^2) / 2 - c1^2 with c1 = (j tau - a0
+		 * + at) / 2; p2 = at likewise), and 1e-9 of the range inside
+		 * either way: a root between the last sample and such an edge
+		 * has no sign change, and the trend test of otg_scan_roots()
+		 * misses it where f bends (seed 1936660487 #1870: the root 0.016
+		 * of the range below the t0 = 0 edge, 0.1 beyond the last sample,
+		 * was lost, and the DOF took its blocked interval's upper edge,
+		 * 7.16 s instead of 1.25 s). (41 + 31 + 10 + 6 samples, within
+		 * SCAN_MAX) */
+		const double c1 = 0.5 * (j * tau - a0 + at), c2 = 0.5 * (j * tau + a0 - at);
+		const double ce[2][2] = {{c1, j * dv + 0.5 * (at * at - a0 * a0)}, {c2, j * dv + 0.5 * (a0 * a0 - at * at)}};
+		for (int q = 0; q < 2; q++) {
+			if (!(fabs(ce[q][0]) > 0.0))
+				continue;
+			const double m = (ce[q][1] - ce[q][0] * ce[q][0]) / (2.0 * ce[q][0]);
+			for (int k = -1; k <= 1; k++)
+				n = otg_ins_sorted(xs, n, sg * (m + (double)k * 1e-9 * (l->amax - l->amin)), l->amin, l->amax);
+		}
 		const fctx_t c = {pr, tau, fam, 0, otg_dist_tol(pr), 0.0, 0.0, true, false};
 		if (otg_scan_roots(f_arc4, &c, xs, n, arc4_cb, &u))
 			return true;

@@ -1358,6 +1358,11 @@ static const struct {
 	 * duration jumped from 6.87 s to 8.23 s (a 3-arc root at a peak of
 	 * v ~ 0 given the wrong peak sign, see arc3_closed()) */
 	{ 1936660386u ^ 0xC1C1Eu, 2237u, false },
+	/* soak of a2e4979, seed 1936660487 #1870 (-m32 and native): at step
+	 * 110 the duration jumped from 1.27 s to 7.16 s (a step-2 4-arc root
+	 * next to the edge where an arc vanishes, lost between the samples,
+	 * see step2_arc4()) */
+	{ 1936660487u ^ 0xC1C1Eu, 1870u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
@@ -1568,6 +1573,16 @@ static const struct {
 	 * alone */
 	{ "{\"p0\":[1.0001337408327355,-1.6508960116337519],\"v0\":[0.08100672033230583,-0.13977191548492732],\"a0\":[0,0.14311697740562354],\"pt\":[1.5502672500120132,-0.5385481027930455],\"vt\":[0.08035512331072495,0],\"at\":[-0.015548498647005443,-0.19719203802973637],\"vmax\":[0.24286398076085816,1.0281488323560335],\"amax\":[0.08466148342031557,0.7588231030438383],\"jmax\":[0.5461666483749515,0.06612685502130244],\"amin\":[-0.1270593328024307,-1.4133457436969559],\"selected\":[true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", 6.791358226765225 },
 	{ "{\"p0\":[-1.6508960116337519],\"v0\":[-0.13977191548492732],\"a0\":[0.14311697740562354],\"pt\":[-0.5385481027930455],\"vt\":[0],\"at\":[-0.19719203802973637],\"vmax\":[1.0281488323560335],\"amax\":[0.7588231030438383],\"jmax\":[0.06612685502130244],\"amin\":[-1.4133457436969559],\"selected\":[true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", 6.791358226765225 },
+	/* soak of a2e4979, seed 1936660487 #1870 (-m32 and native; main
+	 * too), closed loop step 110: 7.16 s instead of 1.25 s; DOF 2 (DOF 1
+	 * deselected) has no profile for 1.2473 s in its valid range (its
+	 * minimum 1.1969 s, a blocked interval from 1.2561 s to 7.1578 s):
+	 * the 4-arc root lay 0.016 of the acceleration range below the edge
+	 * where the first arc vanishes, beyond the last sample (see
+	 * step2_arc4()); the step input (Ruckig's duration), and DOF 2 alone
+	 * with min_duration 1.2473 s */
+	{ "{\"p0\":[0.06166315313429257,-0.019350203310749953,0.06705551535844259],\"v0\":[0.006852284502446966,-0.025035561796876653,0.0032781992527885894],\"a0\":[0,-0.009123908165571695,0.0012832358679169648],\"pt\":[0.06259633368639747,0.1025769363199639,0.071740181042342],\"vt\":[-0.0011774249549733884,-0.12903124547840097,0.004087355873204378],\"at\":[0.029030573251840226,-8.052498870769753e-05,0],\"vmax\":[0.006852284502446967,0.14634509288669778,0.033936072905191406],\"amax\":[0.03740012017080486,0.02864526111712468,0.0997444981429227],\"jmax\":[0.09786013907693787,0.011169794716130997,0.002479810336545101],\"selected\":[true,false,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", 1.247250696768683 },
+	{ "{\"p0\":[0.06705551535844259],\"v0\":[0.0032781992527885894],\"a0\":[0.0012832358679169648],\"pt\":[0.071740181042342],\"vt\":[0.004087355873204378],\"at\":[0],\"vmax\":[0.033936072905191406],\"amax\":[0.0997444981429227],\"jmax\":[0.002479810336545101],\"selected\":[true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":1.2473}", 1.2473 },
 };
 
 /* Every edge case passes the property checks (and, where known, has the exact duration). */
