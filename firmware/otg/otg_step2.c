@@ -858,8 +858,8 @@ static double f_arcp(const fctx_t *c, double x, bool *ok)
 	return arcs5_f(c, x, ok, arcp_make);
 }
 
-/* Samples of an acceleration parameter: uniform over the limits and dense
- * around a0, at and 0. */
+/* Samples of an acceleration parameter: uniform over the limits, dense
+ * around a0, at and 0, and a0 and at. */
 static int acc_samples(const otg_dof_problem_t *pr, double *xs)
 {
 	const otg_lim_t *l = &pr->lim;
@@ -874,6 +874,13 @@ static int acc_samples(const otg_dof_problem_t *pr, double *xs)
 	const double lo = dmin(dmin(pr->ab, pr->at), 0.0) - rg, hi = dmax(dmax(pr->ab, pr->at), 0.0) + rg;
 	for (int k = 0; k <= 30; k++)
 		n = otg_ins_sorted(xs, n, lo + (hi - lo) * (double)k / 30.0, l->amin, l->amax);
+	/* a0 and at themselves: a plateau at a0 (at) is the edge where the
+	 * first (last) arc vanishes, a state fed back along a plateau-pulse
+	 * profile past its first arc; a root found between samples lies a
+	 * rounding beyond it, its clamped arc then leaves the end off (seed
+	 * 265692569 #615: 1e-11 s long, 3.4e-13 off vt, see arcs5_cb()) */
+	n = otg_ins_sorted(xs, n, pr->ab, l->amin, l->amax);
+	n = otg_ins_sorted(xs, n, pr->at, l->amin, l->amax);
 	return n;
 }
 

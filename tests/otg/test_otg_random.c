@@ -1363,6 +1363,13 @@ static const struct {
 	 * next to the edge where an arc vanishes, lost between the samples,
 	 * see step2_arc4()) */
 	{ 1936660487u ^ 0xC1C1Eu, 1870u, false },
+	/* soak of ead9424, seed 265692569 #615 (-m32 and native): at step
+	 * 158 the duration jumped from 0.52 s to 64.6 s (Ruckig's own closed
+	 * loop breaks at step 128, 5.57 s to 48.96 s): at step 102 a step-2
+	 * plateau at a0 taken a rounding beyond its edge, 3.4e-13 off vt,
+	 * which a later pulse peaking near 0 made a miss of 1.6e-10 that the
+	 * end of the motion refused (see acc_samples()) */
+	{ 265692569u ^ 0xC1C1Eu, 615u, false },
 };
 
 static void test_cycle_closed_loop(void **state)

@@ -969,6 +969,37 @@ static void test_step1_limits_far_beyond_reach(void **state)
 	assert_valid(0.0);
 }
 
+/*
+ * A step-2 profile whose rest is a plateau at the current acceleration a0,
+ * then a pulse to at (the state one period along a plateau-pulse profile
+ * whose first arc was shorter than the period): the family's parameter,
+ * the plateau acceleration, is a0 itself, the edge where the first arc
+ * vanishes. The scan's root lay a rounding beyond it, the clamped arc of
+ * 2.5e-12 s (scaled) left the duration 1e-11 s long and the end 3.4e-13
+ * off vt; a later pulse with a peak near 0 amplified that into a position
+ * miss the end of the motion refused (closed loop seed 265692569 #615,
+ * DOF 2 at step 102; the duration jumped from 0.52 s to 64.6 s at step
+ * 158). With a0 among the samples the profile is exact.
+ */
+static void test_step2_plateau_at_a0(void **state)
+{
+	(void)state;
+	setup1(1, 0.16848587543927374, 0.01857713337036664, 0.00219310560746893);
+	in.p0[0] = 0.6256396101174262;
+	in.v0[0] = -0.022429450324707608;
+	in.a0[0] = -0.01104215403878614;
+	in.pt[0] = -0.11572962026227941;
+	in.vt[0] = -0.10540555494573846;
+	in.min_duration_s = 10.101814534484;
+	assert_int_equal(otg_calculate(&in, &tr), 0);
+	assert_close(tr.duration_s, in.min_duration_s, 1e-14);
+	otg_state_t s;
+	otg_traj_at(&tr, tr.duration_s, &s);
+	if (!(fabs(s.p[0] - in.pt[0]) <= 1e-12 && fabs(s.v[0] - in.vt[0]) <= 1e-15 && fabs(s.a[0]) <= 1e-16))
+		fail_msg("end misses by p %.3g v %.3g a %.3g", s.p[0] - in.pt[0], s.v[0] - in.vt[0], s.a[0]);
+	assert_valid(0.0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -1007,6 +1038,7 @@ int main(void)
 		cmocka_unit_test(test_step1_near_double_quartic_roots),
 		cmocka_unit_test(test_step1_single_ramp_rest),
 		cmocka_unit_test(test_step1_limits_far_beyond_reach),
+		cmocka_unit_test(test_step2_plateau_at_a0),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
