@@ -1370,6 +1370,12 @@ static const struct {
 	 * which a later pulse peaking near 0 made a miss of 1.6e-10 that the
 	 * end of the motion refused (see acc_samples()) */
 	{ 265692569u ^ 0xC1C1Eu, 615u, false },
+	/* soak of 3487dca, seed 2251913111 #644 (native; main too): the last
+	 * period planned 34.54 s instead of 0.137 s; at step 33 DOF 7's rest
+	 * was a plateau at its current acceleration, then a pulse, which the
+	 * scan missed (see acc_samples()): it took another valid profile, 4
+	 * arcs 9.6e-13 off pt, whose later states its last period refused */
+	{ 2251913111u ^ 0xC1C1Eu, 644u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
