@@ -1354,6 +1354,28 @@ static const struct {
 	{ 1936660424u ^ 0xC1C1Eu, 197u, false },
 	{ 1936660444u ^ 0xC1C1Eu, 2088u, false },
 	{ 1936660511u ^ 0xC1C1Eu, 1096u, false },
+	/* soak of a2e4979, seed 1936660386 #2237 (native): at step 69 the
+	 * duration jumped from 6.87 s to 8.23 s (a 3-arc root at a peak of
+	 * v ~ 0 given the wrong peak sign, see arc3_closed()) */
+	{ 1936660386u ^ 0xC1C1Eu, 2237u, false },
+	/* soak of a2e4979, seed 1936660487 #1870 (-m32 and native): at step
+	 * 110 the duration jumped from 1.27 s to 7.16 s (a step-2 4-arc root
+	 * next to the edge where an arc vanishes, lost between the samples,
+	 * see step2_arc4()) */
+	{ 1936660487u ^ 0xC1C1Eu, 1870u, false },
+	/* soak of ead9424, seed 265692569 #615 (-m32 and native): at step
+	 * 158 the duration jumped from 0.52 s to 64.6 s (Ruckig's own closed
+	 * loop breaks at step 128, 5.57 s to 48.96 s): at step 102 a step-2
+	 * plateau at a0 taken a rounding beyond its edge, 3.4e-13 off vt,
+	 * which a later pulse peaking near 0 made a miss of 1.6e-10 that the
+	 * end of the motion refused (see acc_samples()) */
+	{ 265692569u ^ 0xC1C1Eu, 615u, false },
+	/* soak of 3487dca, seed 2251913111 #644 (native; main too): the last
+	 * period planned 34.54 s instead of 0.137 s; at step 33 DOF 7's rest
+	 * was a plateau at its current acceleration, then a pulse, which the
+	 * scan missed (see acc_samples()): it took another valid profile, 4
+	 * arcs 9.6e-13 off pt, whose later states its last period refused */
+	{ 2251913111u ^ 0xC1C1Eu, 644u, false },
 };
 
 static void test_cycle_closed_loop(void **state)
@@ -1556,7 +1578,24 @@ static const struct {
 	 * rest on pt with at = -1.6e-5 (jmax 1159, vmax 442), took the one
 	 * jerk ramp that ends 1.06e-13 off vt = 0, its whole velocity change
 	 * (see step1(); the duration: DOF 5's, Ruckig's) */
-	{ "{\"p0\":[161.62475669743185,-2255.6179768215193,944.0089072435036,-3593.60212711966,-14885.855875612697,2145.575614504353],\"v0\":[0,0,-2223.1314737439047,0,0,0],\"a0\":[0,0,543.7264255776045,0,0,-223.31226028277806],\"pt\":[161.62475669743185,-6030.411400795499,-13339.375973995913,-7880.118090112857,-14885.855875612697,3568.001352962941],\"vt\":[0,0,1529.6174996498926,0,0,-163.59824375721502],\"at\":[-1.5702178068011108e-05,0,392.2081029262836,-1467.654363031882,-309.54835599231313,0],\"vmax\":[441.8052978175258,2223.926027553879,1769.0470417239464,405.0655403032138,517.2226861445905,678.5277295325441],\"amax\":[13.336458959322902,4420.72577177039,5890.138710211347,5706.730955284771,635.6682359754319,4855.805614193163],\"jmax\":[1159.4725616408502,14717.28911696351,3460.147213742635,3262.382807924405,24925.614038534204,160.77685190750046],\"vmin\":[-783.5645579713618,-1376.7174415821958,-2805.5116716150865,-739.7687832596938,-726.5526287516826,-219.8284138179624],\"selected\":[true,true,true,true,true,true],\"sync\":\"none\",\"interface\":\"position\",\"min_duration\":0}", 9.706863695763118 },
+	{ "{\"p0\":[161.62475669743185,-2255.6179768215193,944.0089072435036,-3593.60212711966,-14885.855875612697,2145.575614504353],\"v0\":[0,0,-2223.1314737439047,0,0,0],\"a0\":[0,0,543.7264255776045,0,0,-223.31226028277806],\"pt\":[161.62475669743185,-6030.411400795499,-13339.375973995913,-7880.118090112857,-14885.855875612697,3568.001352962941],\"vt\":[0,0,1529.6174996498926,0,0,-163.59824375721502],\"at\":[-1.5702178068011108e-05,0,392.2081029262836,-1467.654363031882,-309.54835599231313,0],\"vmax\":[441.8052978175258,2223.926027553879,1769.0470417239464,405.0655403032138,517.2226861445905,678.5277295325441],\"amax\":[13.336458959322902,4420.72577177039,5890.138710211347,5706.730955284771,635.6682359754319,4855.805614193163],\"jmax\":[1159.4725616408502,14717.28911696351,3460.147213742635,3262.382807924405,24925.614038534204,160.77685190750046],\"vmin\":[-783.5645579713618,-1376.7174415821958,-2805.5116716150865,-739.7687832596938,-726.5526287516826,-219.8284138179624],\"selected\":[true,true,true,true,true,true],\"sync\":\"none\",\"interface\":\"position\",\"min_duration\":0}", 9.706863695763118 },	/* soak of a2e4979, seed 1936660386 #2237 (native; main too), closed
+	 * loop step 69: 8.23 s instead of 6.79 s; DOF 1's 3-arc minimum
+	 * (+j, -j, +j of 6.7914 s, Ruckig's) peaks at v1 = -7.5e-12, a double
+	 * root of the no-plateau quartic whose root's error gave the peak
+	 * the wrong sign (see arc3_closed()); the step input, and DOF 1
+	 * alone */
+	{ "{\"p0\":[1.0001337408327355,-1.6508960116337519],\"v0\":[0.08100672033230583,-0.13977191548492732],\"a0\":[0,0.14311697740562354],\"pt\":[1.5502672500120132,-0.5385481027930455],\"vt\":[0.08035512331072495,0],\"at\":[-0.015548498647005443,-0.19719203802973637],\"vmax\":[0.24286398076085816,1.0281488323560335],\"amax\":[0.08466148342031557,0.7588231030438383],\"jmax\":[0.5461666483749515,0.06612685502130244],\"amin\":[-0.1270593328024307,-1.4133457436969559],\"selected\":[true,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", 6.791358226765225 },
+	{ "{\"p0\":[-1.6508960116337519],\"v0\":[-0.13977191548492732],\"a0\":[0.14311697740562354],\"pt\":[-0.5385481027930455],\"vt\":[0],\"at\":[-0.19719203802973637],\"vmax\":[1.0281488323560335],\"amax\":[0.7588231030438383],\"jmax\":[0.06612685502130244],\"amin\":[-1.4133457436969559],\"selected\":[true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", 6.791358226765225 },
+	/* soak of a2e4979, seed 1936660487 #1870 (-m32 and native; main
+	 * too), closed loop step 110: 7.16 s instead of 1.25 s; DOF 2 (DOF 1
+	 * deselected) has no profile for 1.2473 s in its valid range (its
+	 * minimum 1.1969 s, a blocked interval from 1.2561 s to 7.1578 s):
+	 * the 4-arc root lay 0.016 of the acceleration range below the edge
+	 * where the first arc vanishes, beyond the last sample (see
+	 * step2_arc4()); the step input (Ruckig's duration), and DOF 2 alone
+	 * with min_duration 1.2473 s */
+	{ "{\"p0\":[0.06166315313429257,-0.019350203310749953,0.06705551535844259],\"v0\":[0.006852284502446966,-0.025035561796876653,0.0032781992527885894],\"a0\":[0,-0.009123908165571695,0.0012832358679169648],\"pt\":[0.06259633368639747,0.1025769363199639,0.071740181042342],\"vt\":[-0.0011774249549733884,-0.12903124547840097,0.004087355873204378],\"at\":[0.029030573251840226,-8.052498870769753e-05,0],\"vmax\":[0.006852284502446967,0.14634509288669778,0.033936072905191406],\"amax\":[0.03740012017080486,0.02864526111712468,0.0997444981429227],\"jmax\":[0.09786013907693787,0.011169794716130997,0.002479810336545101],\"selected\":[true,false,true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":0}", 1.247250696768683 },
+	{ "{\"p0\":[0.06705551535844259],\"v0\":[0.0032781992527885894],\"a0\":[0.0012832358679169648],\"pt\":[0.071740181042342],\"vt\":[0.004087355873204378],\"at\":[0],\"vmax\":[0.033936072905191406],\"amax\":[0.0997444981429227],\"jmax\":[0.002479810336545101],\"selected\":[true],\"sync\":\"time\",\"interface\":\"position\",\"min_duration\":1.2473}", 1.2473 },
 };
 
 /* Every edge case passes the property checks (and, where known, has the exact duration). */
