@@ -19,6 +19,9 @@
 #
 # OTG_BENCH_INPUTS (default 1000), OTG_BENCH_REPEAT (21), OTG_BENCH_CALLS
 # (callgrind calls per row, 200), OTG_BENCH_CLASSES, OTG_BENCH_DOFS override.
+# OTG_BENCH_WORST=W (default 0: none): per row also primo's W slowest inputs,
+# each with its instructions per call for primo and Ruckig (callgrind on that
+# input alone: the harness's --pick) and its otg-solve line.
 set -u
 BUILD=${BUILD:-build}
 inputs=${OTG_BENCH_INPUTS:-1000}
@@ -87,10 +90,20 @@ echo "pinned to one CPU: $inputs inputs per row, median of $repeat calls each; Â
 echo "instructions per call: callgrind over $calls calls (the stable figure on a shared machine)"
 printf '%-9s %4s | %-22s | %-22s | %-17s | %-16s | %s\n' class dofs "primo mean/p99/max" "ruckig mean/p99/max" \
 	"ratio mean/p99/max" "instr primo/ruckig" "T: primo shorter/longer, fails"
+nworst=${OTG_BENCH_WORST:-0}
+pick_instr() { # class dofs impl input
+	command -v valgrind >/dev/null || { echo "n/a"; return; }
+	local out="$rdir/cg.out" ir
+	valgrind --tool=callgrind --toggle-collect="loop_$3" --callgrind-out-file="$out" \
+		"$exe" --class "$1" --dofs "$2" --count 5 --impl "$3" --pick "$4" >/dev/null 2>&1 || { echo "error"; return; }
+	ir=$(sed -n 's/^summary: *\([0-9]*\).*/\1/p' "$out" | head -1)
+	[ -n "$ir" ] && echo $((ir / 5)) || echo "error"
+}
 worst7=""
 for c in $classes; do
 	for d in $dofs_list; do
-		line=$("$exe" --class "$c" --dofs "$d" --inputs "$inputs" --repeat "$repeat") || { rc=1; continue; }
+		all=$("$exe" --class "$c" --dofs "$d" --inputs "$inputs" --repeat "$repeat" --worst "$nworst") || { rc=1; continue; }
+		line=$(printf '%s\n' "$all" | head -1)
 		pm=$(field "$line" primo_mean) pp=$(field "$line" primo_p99) px=$(field "$line" primo_max)
 		rm_=$(field "$line" ruckig_mean) rp=$(field "$line" ruckig_p99) rx=$(field "$line" ruckig_max)
 		ip=$(instr "$c" "$d" primo) ir=$(instr "$c" "$d" ruckig)
@@ -101,6 +114,12 @@ for c in $classes; do
 		[ "$d" = 7 ] && worst7="$worst7$c: $(field "$line" worst)
 "
 		[ "$(field "$line" primo_longer)" = 0 ] || rc=1
+		printf '%s\n' "$all" | sed -n 's/^worst_input //p' | while read -r wl; do
+			q=$(field "$wl" input)
+			printf '    slow input=%s us primo/ruckig %s/%s instr primo/ruckig %s/%s %s\n' "$q" \
+				"$(field "$wl" primo_us)" "$(field "$wl" ruckig_us)" "$(pick_instr "$c" "$d" primo "$q")" \
+				"$(pick_instr "$c" "$d" ruckig "$q")" "$(printf '%s\n' "$wl" | sed -n 's/.* line=//p')"
+		done
 	done
 done
 echo "goal (issue 11): mean ratio <= 0.8, p99 and max ratios <= 1 on every row"

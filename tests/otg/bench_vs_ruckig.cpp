@@ -12,10 +12,14 @@
  *       primo_fail=.. ruckig_fail=.. primo_shorter=.. primo_longer=..
  *       (durations more than 1e-8 max(1, T) apart; BENCH_SHOW_DIFF=1 prints
  *       them to stderr) worst=<otg-solve line of primo's slowest input>"
- *   otg_vs_ruckig --class C --dofs D --count N --impl primo|ruckig
+ *       With --worst W: then W lines "worst_input rank=.. input=Q
+ *       primo_us=.. ruckig_us=.. ratio=.. line=<otg-solve line>", primo's
+ *       W slowest inputs, slowest first (Q: the input's index, for --pick)
+ *   otg_vs_ruckig --class C --dofs D --count N --impl primo|ruckig [--pick Q]
  *       N calls of one of them on N inputs, no timing: for callgrind
  *       (--toggle-collect=loop_primo or loop_ruckig; instructions per
- *       call = Ir / N)
+ *       call = Ir / N); with --pick Q, the N calls all on input Q of the
+ *       timed run's sequence (the same seed): one input's instructions
  *
  * Classes (random limits vmax, amax in [0.5, 5], jmax in [0.5, 10] per DOF):
  *   rest      rest to rest
@@ -262,17 +266,25 @@ template<size_t D> __attribute__((noinline)) int loop_ruckig_t(RuckigCase<D> *rc
 extern "C" __attribute__((noinline)) int loop_ruckig(void *rc, size_t n, int dofs);
 
 template<size_t D> int run(Klass k, unsigned long inputs, unsigned long repeat, uint64_t seed, unsigned long count,
-			   const char *impl)
+			   const char *impl, long pick, unsigned long nworst)
 {
 	Rng r{ seed * 0x100000001B3ull + (uint64_t)k * 7919u + D };
 	if (count > 0) {
 		std::vector<otg_input_t> ins(count);
 		std::vector<RuckigCase<D>> rcs(std::strcmp(impl, "ruckig") == 0 ? count : 0);
-		for (unsigned long q = 0; q < count; q++) {
-			gen(r, k, (uint8_t)D, &ins[q]);
-			if (!rcs.empty())
-				rcs[q].set(&ins[q]);
+		if (pick >= 0) {
+			/* input pick of the sequence, count times */
+			otg_input_t one;
+			for (long q = 0; q <= pick; q++)
+				gen(r, k, (uint8_t)D, &one);
+			for (unsigned long q = 0; q < count; q++)
+				ins[q] = one;
+		} else {
+			for (unsigned long q = 0; q < count; q++)
+				gen(r, k, (uint8_t)D, &ins[q]);
 		}
+		for (unsigned long q = 0; q < rcs.size(); q++)
+			rcs[q].set(&ins[q]);
 		const int bad = rcs.empty() ? loop_primo(ins.data(), count) : loop_ruckig(rcs.data(), count, (int)D);
 		printf("calls=%lu failed=%d\n", count, bad);
 		return 0;
@@ -283,6 +295,12 @@ template<size_t D> int run(Klass k, unsigned long inputs, unsigned long repeat, 
 	unsigned long pf = 0, rf = 0, shorter = 0, longer = 0;
 	double worst = -1.0;
 	std::string worst_line;
+	struct Slow {
+		double p, r;
+		unsigned long q;
+		std::string line;
+	};
+	std::vector<Slow> slow; /* the nworst slowest, slowest first */
 	RuckigCase<D> rc;
 	std::vector<double> sp(repeat), sr(repeat);
 	for (unsigned long q = 0; q < inputs; q++) {
@@ -322,11 +340,22 @@ template<size_t D> int run(Klass k, unsigned long inputs, unsigned long repeat, 
 			worst_line.clear();
 			put_line(worst_line, &in);
 		}
+		if (nworst > 0 && (slow.size() < nworst || mp > slow.back().p)) {
+			Slow s{mp, mr, q, std::string()};
+			put_line(s.line, &in);
+			auto at = std::find_if(slow.begin(), slow.end(), [mp](const Slow &x) { return x.p < mp; });
+			slow.insert(at, s);
+			if (slow.size() > nworst)
+				slow.pop_back();
+		}
 	}
 	printf("class=%s dofs=%zu inputs=%lu primo_mean=%.3f primo_p99=%.3f primo_max=%.3f ruckig_mean=%.3f "
 	       "ruckig_p99=%.3f ruckig_max=%.3f primo_fail=%lu ruckig_fail=%lu primo_shorter=%lu primo_longer=%lu worst=%s\n",
 	       klass_names[k], D, inputs, mean(tp), pct(tp, 0.99), pct(tp, 1.0), mean(trk), pct(trk, 0.99),
 	       pct(trk, 1.0), pf, rf, shorter, longer, worst_line.c_str());
+	for (size_t i = 0; i < slow.size(); i++)
+		printf("worst_input rank=%zu input=%lu primo_us=%.3f ruckig_us=%.3f ratio=%.2f line=%s\n", i + 1, slow[i].q,
+		       slow[i].p, slow[i].r, slow[i].r > 0.0 ? slow[i].p / slow[i].r : 0.0, slow[i].line.c_str());
 	return 0;
 }
 
@@ -342,7 +371,8 @@ extern "C" __attribute__((noinline)) int loop_ruckig(void *rc, size_t n, int dof
 
 int main(int argc, char **argv)
 {
-	unsigned long dofs = 7, inputs = 2000, repeat = 21, count = 0, seed = 42;
+	unsigned long dofs = 7, inputs = 2000, repeat = 21, count = 0, seed = 42, nworst = 0;
+	long pick = -1;
 	const char *impl = "primo";
 	int k = -1;
 	for (int i = 1; i + 1 < argc; i += 2) {
@@ -365,11 +395,15 @@ int main(int argc, char **argv)
 				count = x;
 			else if (!std::strcmp(a, "--seed"))
 				seed = x;
+			else if (!std::strcmp(a, "--worst"))
+				nworst = x;
+			else if (!std::strcmp(a, "--pick"))
+				pick = (long)x;
 		}
 	}
 	if (k < 0 || (dofs != 1 && dofs != 3 && dofs != 6 && dofs != 7) || inputs < 1 || repeat < 1) {
 		fprintf(stderr, "usage: otg_vs_ruckig --class rest|to_rest|moving|beyond|phase|velocity|cycle "
-				"--dofs 1|3|6|7 [--inputs N] [--repeat R] [--seed S] [--count N --impl primo|ruckig]\n");
+				"--dofs 1|3|6|7 [--inputs N] [--repeat R] [--seed S] [--worst W] [--count N --impl primo|ruckig [--pick Q]]\n");
 		return 2;
 	}
 	cpu_set_t set;
@@ -378,9 +412,9 @@ int main(int argc, char **argv)
 	(void)sched_setaffinity(0, sizeof set, &set);
 	const Klass kk = (Klass)k;
 	switch (dofs) {
-	case 1: return run<1>(kk, inputs, repeat, seed, count, impl);
-	case 3: return run<3>(kk, inputs, repeat, seed, count, impl);
-	case 6: return run<6>(kk, inputs, repeat, seed, count, impl);
-	default: return run<7>(kk, inputs, repeat, seed, count, impl);
+	case 1: return run<1>(kk, inputs, repeat, seed, count, impl, pick, nworst);
+	case 3: return run<3>(kk, inputs, repeat, seed, count, impl, pick, nworst);
+	case 6: return run<6>(kk, inputs, repeat, seed, count, impl, pick, nworst);
+	default: return run<7>(kk, inputs, repeat, seed, count, impl, pick, nworst);
 	}
 }
