@@ -886,30 +886,198 @@ static int acc_samples(const otg_dof_problem_t *pr, double *xs)
 
 /* The scan of a five-phase family over the acceleration samples, in its
  * four orientations (fam) */
-static bool step2_arcs5(const otg_dof_problem_t *pr, double tau, otg_prof_t *out,
-			vp_fn f, arcs5_make_t make)
+/* the scan of the orientations fam whose bit is set in mask */
+static bool arcs5_scan(const otg_dof_problem_t *pr, double tau, vp_fn f, arcs5_user_t *u, unsigned mask)
 {
 	double xs[SCAN_MAX];
-	const int n = acc_samples(pr, xs);
-	arcs5_user_t u;
-	u.out = out;
-	u.make = make;
-	u.alt_miss = HUGE_VAL;
+	const int n = mask != 0u ? acc_samples(pr, xs) : 0;
 	for (int fam = 0; fam < 4; fam++) {
+		if (!(mask & (1u << fam)))
+			continue;
 		const fctx_t c = {pr, tau, fam, 0, otg_dist_tol(pr), 0.0, 0.0, true, false};
-		if (otg_scan_roots(f, &c, xs, n, arcs5_cb, &u))
+		if (otg_scan_roots(f, &c, xs, n, arcs5_cb, u))
 			return true;
 	}
-	if (u.alt_miss < HUGE_VAL) {
-		*out = u.alt;
+	if (u->alt_miss < HUGE_VAL) {
+		*u->out = u->alt;
 		return true;
 	}
 	return false;
 }
 
+static bool step2_arcs5(const otg_dof_problem_t *pr, double tau, otg_prof_t *out,
+			vp_fn f, arcs5_make_t make)
+{
+	arcs5_user_t u;
+	u.out = out;
+	u.make = make;
+	u.alt_miss = HUGE_VAL;
+	return arcs5_scan(pr, tau, f, &u, 0xfu);
+}
+
+/* ---- the plateau family in closed form: a polynomial in the drop u ---- */
+
+/* The plateau family in its frame (see arcp_closed()), as a function of
+ * the drop u: the position residual, no checks. */
+typedef struct arcp_u {
+	double a0, at, v0, dp, j, T, K1, c0;
+	bool peak;
+} arcp_u_t;
+
+static void arcp_u_acc(const arcp_u_t *F, double u, double *a1, double *a2)
+{
+	if (F->peak) {
+		*a1 = (u * u - F->c0) / F->K1;
+		*a2 = *a1 - u;
+	} else {
+		*a2 = -(u * u + F->c0) / F->K1;
+		*a1 = *a2 + u;
+	}
+}
+
+static double arcp_u_res(const arcp_u_t *F, double u)
+{
+	double a1, a2;
+	arcp_u_acc(F, u, &a1, &a2);
+	const double j = F->j, tp = F->T - (2.0 * u - F->a0 + F->at) / j;
+	double p = 0.0, v = F->v0, a = F->a0;
+	otg_integ((a1 - F->a0) / j, j, &p, &v, &a);
+	if (F->peak)
+		otg_integ(tp, 0.0, &p, &v, &a);
+	otg_integ(u / j, -j, &p, &v, &a);
+	if (!F->peak)
+		otg_integ(tp, 0.0, &p, &v, &a);
+	otg_integ((F->at - a2) / j, j, &p, &v, &a);
+	return p - F->dp;
+}
+
+#define ARCP_FOUND 0 /* arcs5_cb() took a root */
+#define ARCP_NONE 1  /* none taken: the scan of that orientation follows */
+#define ARCP_EMPTY 2 /* make() refuses every x: nothing to scan */
+
+/*
+ * The plateau family of orientation fam (see arcp_make()) without the
+ * scan. In its frame, with the drop u = a1 - a2 >= 0 between the peak a1
+ * and the trough a2: the duration and the velocity give the plateau
+ * T - (2 u - a0 + at) / j >= 0 (so u <= K1 / 2, K1 = j T + a0 - at) and
+ * make the free acceleration linear in u^2: a1 = (u^2 - c0) / K1 with the
+ * plateau at the peak, a2 = -(u^2 + c0) / K1 at the trough, c0 =
+ * (at^2 - a0^2) / 2 - j dv. Every phase time is then a polynomial of degree
+ * <= 2 in u and the position one of degree <= 6: its roots on the range of
+ * u where the phases can be valid (otg_poly_roots()) are the family's
+ * profiles, in the scan's order of x, each polished on f_arcp() and
+ * accepted by arcs5_cb(). Returns ARCP_FOUND, ARCP_NONE or ARCP_EMPTY.
+ */
+static int arcp_closed(const fctx_t *c, arcs5_user_t *u)
+{
+	const otg_dof_problem_t *pr = c->pr;
+	const otg_lim_t *l = &pr->lim;
+	const bool mir = (c->fam & 2) != 0, peak = (c->fam & 1) != 0;
+	const double sg = mir ? -1.0 : 1.0, j = l->jmax, T = c->arg;
+	const double a0 = sg * pr->ab, at = sg * pr->at, dv = sg * (pr->vt - pr->vb);
+	const double amax = mir ? -l->amin : l->amax, amin = mir ? -l->amax : l->amin;
+	const double K1 = j * T + a0 - at, c0 = 0.5 * (at * at - a0 * a0) - j * dv;
+	/* make()'s tolerances: an arc time 1e-12 max(1, T) below 0 (in u: half
+	 * j that; in the accelerations: j that), an acceleration 1e-12 of the
+	 * range beyond its limit, a square root's argument 1e-12 of a^2 below
+	 * 0; widened here to 1e-6 of the scales, so that an empty range is a
+	 * proof that make() refuses every x */
+	const double aS = amax - amin + fabs(a0) + fabs(at);
+	const double jt = j * 1e-12 * dmax(1.0, T), w = 1e-6 * aS + jt;
+	if (!(K1 > 0.0))
+		return K1 < -2.0 * w ? ARCP_EMPTY : ARCP_NONE;
+	/* the range of u where the accelerations stay within [a0, amax]
+	 * (peak; [amin, at] the trough) by the free one's bounds on u^2, and
+	 * the other within (-inf, at] ([a0, +inf)) by a quadratic
+	 * u^2 - K1 u + e <= 0, symmetric about K1 / 2; and u <= K1 / 2 (the
+	 * plateau's time) */
+	const double ts = 1e-6 * (fabs(c0) + K1 * (K1 + aS) + aS * aS) + 2.0 * jt * K1;
+	const double s_lo = (peak ? c0 + a0 * K1 : -c0 - at * K1) - ts, s_hi = (peak ? c0 + amax * K1 : -c0 - amin * K1) + ts;
+	const double e = peak ? -(c0 + at * K1) : c0 + a0 * K1;
+	const double disc = K1 * K1 - 4.0 * e + 4.0 * ts;
+	if (!(disc >= 0.0) || !(s_hi >= 0.0))
+		return ARCP_EMPTY;
+	const double ulo = dmax(dmax(sqrt(dmax(s_lo, 0.0)), 0.5 * (K1 - sqrt(disc))) - w, 0.0);
+	const double uhi = dmin(sqrt(s_hi), 0.5 * K1) + w;
+	if (!(ulo <= uhi))
+		return ARCP_EMPTY;
+	/* the residual is a polynomial of degree 6 in u: interpolated at the
+	 * Chebyshev points of [ulo, uhi] (in s, u = um + uh s), its roots in
+	 * s on [-1, 1] */
+	const arcp_u_t F = {a0, at, sg * pr->vb, sg * (pr->pt - pr->pb), j, T, K1, c0, peak};
+	const double um = 0.5 * (ulo + uhi), uh = 0.5 * (uhi - ulo);
+	/* cos((2k + 1) pi / 14), k = 0..6 */
+	static const double cheb[7] = {0.9749279121818236, 0.7818314824680298, 0.4338837391175581, 0.0,
+				       -0.4338837391175581, -0.7818314824680298, -0.9749279121818236};
+	double dd[7], P[7];
+	for (int k = 0; k < 7; k++)
+		dd[k] = arcp_u_res(&F, um + uh * cheb[k]);
+	for (int l2 = 1; l2 < 7; l2++)
+		for (int k = 6; k >= l2; k--)
+			dd[k] = (dd[k] - dd[k - 1]) / (cheb[k] - cheb[k - l2]);
+	/* Newton form to monomials */
+	for (int k = 0; k < 7; k++)
+		P[k] = 0.0;
+	P[0] = dd[6];
+	for (int k = 5; k >= 0; k--) {
+		/* P = P (s - cheb[k]) + dd[k] */
+		for (int q = 6; q >= 1; q--)
+			P[q] = P[q - 1] - cheb[k] * P[q];
+		P[0] = dd[k] - cheb[k] * P[0];
+	}
+	/* |P(s)| >= |P0| - sum |Pk| on [-1, 1]: no root where that is > 0 */
+	double bound = fabs(P[0]);
+	for (int k = 1; k < 7; k++)
+		bound -= fabs(P[k]);
+	if (bound > 0.0)
+		return ARCP_NONE;
+	double rs[OTG_POLY_MAX_DEG];
+	const int n = otg_poly_roots(P, 6, -1.0, 1.0, rs);
+	double r[OTG_POLY_MAX_DEG];
+	for (int q = 0; q < n; q++)
+		r[q] = um + uh * rs[q];
+	/* x = sg a1 (sg a2) rises with u where sg (-sg) > 0 */
+	const bool up = peak ? !mir : mir;
+	const double rg = amax - amin;
+	for (int q = 0; q < n; q++) {
+		const double uq = r[up ? q : n - 1 - q];
+		double a1, a2;
+		arcp_u_acc(&F, uq, &a1, &a2);
+		const double x = sg * (peak ? a1 : a2);
+		bool ok = true;
+		const double fx = f_arcp(c, x, &ok);
+		if (!ok)
+			continue;
+		const double xp = otg_root_polish(f_arcp, c, x, fx, x - 1e-3 * rg, x + 1e-3 * rg);
+		if (arcs5_cb(c, xp, u))
+			return ARCP_FOUND;
+		if (xp != x && arcs5_cb(c, x, u))
+			return ARCP_FOUND;
+	}
+	return ARCP_NONE;
+}
+
+/* The plateau family: its four orientations in closed form first; where
+ * none of them has a profile that reaches the target exactly, the scan of
+ * step2_arcs5() over the orientations whose range is not empty (a root
+ * kept by arcs5_cb() for its end miss is offered to the scan, which
+ * answers with it if it finds no better one). */
 static bool step2_arcp(const otg_dof_problem_t *pr, double tau, otg_prof_t *out)
 {
-	return step2_arcs5(pr, tau, out, f_arcp, arcp_make);
+	arcs5_user_t u;
+	u.out = out;
+	u.make = arcp_make;
+	u.alt_miss = HUGE_VAL;
+	unsigned mask = 0u;
+	for (int fam = 0; fam < 4; fam++) {
+		const fctx_t c = {pr, tau, fam, 0, otg_dist_tol(pr), 0.0, 0.0, true, false};
+		const int r = arcp_closed(&c, &u);
+		if (r == ARCP_FOUND)
+			return true;
+		if (r == ARCP_NONE)
+			mask |= 1u << fam;
+	}
+	return arcs5_scan(pr, tau, f_arcp, &u, mask);
 }
 
 /* ---- step 2, a pulse, then the ramp back paused at a free acceleration -- */
