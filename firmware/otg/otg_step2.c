@@ -953,7 +953,8 @@ static double arcp_u_res(const arcp_u_t *F, double u)
 
 #define ARCP_FOUND 0 /* arcs5_cb() took a root */
 #define ARCP_NONE 1  /* none taken: the scan of that orientation follows */
-#define ARCP_EMPTY 2 /* make() refuses every x: nothing to scan */
+#define ARCP_EMPTY 2 /* make() refuses every x, or no residual is within
+		      * arcs_accept()'s tolerance: nothing to scan */
 
 /*
  * The plateau family of orientation fam (see arcp_make()) without the
@@ -1025,10 +1026,17 @@ static int arcp_closed(const fctx_t *c, arcs5_user_t *u)
 			P[q] = P[q - 1] - cheb[k] * P[q];
 		P[0] = dd[k] - cheb[k] * P[0];
 	}
-	/* |P(s)| >= |P0| - sum |Pk| on [-1, 1]: no root where that is > 0 */
-	double bound = fabs(P[0]);
+	/* |P(s)| >= |P0| - sum |Pk| on [-1, 1]: no root where that is > 0;
+	 * where it exceeds arcs_accept()'s tolerance (plus 1e-9 of the
+	 * residuals for the interpolation's rounding) the scan can take no
+	 * root either: every x it evaluates lies in the range */
+	double bound = fabs(P[0]), fs = 0.0;
 	for (int k = 1; k < 7; k++)
 		bound -= fabs(P[k]);
+	for (int k = 0; k < 7; k++)
+		fs = dmax(fs, fabs(P[k]));
+	if (bound > 1e-9 * (fabs(pr->pt - pr->pb) + l->vmax * T) + 10.0 * otg_dist_tol(pr) + 1e-9 * fs)
+		return ARCP_EMPTY;
 	if (bound > 0.0)
 		return ARCP_NONE;
 	double rs[OTG_POLY_MAX_DEG];
