@@ -191,8 +191,9 @@ bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_li
 {
 	const double j = l->jmax;
 	const double m = 0.5 * (as * as + ae * ae);
-	bool found = false;
+	bool found = false, have_alt = false;
 	double best = INFINITY;
+	pulse_t alt = {0};
 	for (int k = 0; k < 2; k++) {
 		const double J = k == 0 ? j : -j;
 		const double B = J * tau + as + ae;
@@ -226,6 +227,7 @@ bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_li
 			const double tolt = 1e-12 * (tau + (fabs(ap) + fabs(as) + fabs(ae)) / j);
 			if (t1 < -tolt || t3 < -tolt || t2 < -tolt)
 				continue;
+			const bool snapped = t1 < 0.0 || t3 < 0.0;
 			pulse_snap_ends(as, ae, J, &ap, &t1, &t3);
 			t2 = dmax(tau - t1 - t3, 0.0);
 			/* a ramp within the time tolerance of 0 (1e-12 tau) but
@@ -233,8 +235,22 @@ bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_li
 			 * (|ap| = |dv| / tau): snapped, it would drop dv, an end
 			 * velocity miss a fed-back state never loses */
 			const double dvs = (ap * ap - as * as) / (2.0 * J) + ap * t2 + (ap * ap - ae * ae) / (2.0 * J);
-			if (fabs(dvs - dv) > 1e-9 * fabs(dv) + 1e-12 * tau * (fabs(as) + fabs(ae) + fabs(ap)) + 1e-300)
+			const double dvm = fabs(dvs - dv);
+			if (dvm > 1e-9 * fabs(dv) + 1e-12 * tau * (fabs(as) + fabs(ae) + fabs(ap)) + 1e-300)
 				continue;
+			/* a ramp of up to -1e-12 tau s snapped to 0 moves the
+			 * plateau by j 1e-12 tau, which a long plateau turns into
+			 * up to ~1e-12 of dv (seen: 2e-12 of vmax, ending above
+			 * vt = vmax): where the miss is beyond dv's rounding, the
+			 * monotone shape below (dv exact by construction) is the
+			 * pulse, and this one only where that shape does not fit */
+			if (snapped && dvm > 1e-14 * (fabs(dv) + fabs(ap) * t2 + (ap * ap + as * as + ae * ae) / j)) {
+				if (!have_alt || fabs(ap) < fabs(alt.ap)) {
+					alt = (pulse_t){ .t1 = t1, .t2 = t2, .t3 = t3, .J = J, .J3 = -J, .ap = ap };
+					have_alt = true;
+				}
+				continue;
+			}
 			if (found && fabs(ap) >= best)
 				continue;
 			best = fabs(ap);
@@ -247,18 +263,24 @@ bool otg_pulse_stretch(double as, double ae, double dv, double tau, const otg_li
 			found = true;
 		}
 	}
-	if (found || ae == as)
-		return found;
+	if (found)
+		return true;
+	if (ae == as) {
+		if (have_alt)
+			*out = alt;
+		return have_alt;
+	}
 	/* monotone shape as -> p (hold) -> ae, jerk s, 0, s */
 	const double J = ae > as ? j : -j;
 	const double tr = (ae - as) / J;
 	const double tp = tau - tr;
-	if (!(tp > 0.0))
-		return false;
-	const double pl = (dv - (ae * ae - as * as) / (2.0 * J)) / tp;
+	const double pl = tp > 0.0 ? (dv - (ae * ae - as * as) / (2.0 * J)) / tp : 0.0;
 	const double tolp = 1e-12 * (fabs(as) + fabs(ae));
-	if (pl < dmin(as, ae) - tolp || pl > dmax(as, ae) + tolp)
-		return false;
+	if (!(tp > 0.0) || pl < dmin(as, ae) - tolp || pl > dmax(as, ae) + tolp) {
+		if (have_alt)
+			*out = alt;
+		return have_alt;
+	}
 	const double pc = dmin(dmax(pl, dmin(as, ae)), dmax(as, ae));
 	out->t1 = (pc - as) / J;
 	out->t2 = tp;
