@@ -1000,6 +1000,48 @@ static void test_step2_plateau_at_a0(void **state)
 	assert_valid(0.0);
 }
 
+/*
+ * Step 2 toward vt = vmax: family C's stretched pulse a0 -> 0 over the
+ * rest of the time solved with a first ramp of -5.7e-12 s, within the
+ * time tolerance of 0; snapped to 0, it dropped 1.9e-12 of the pulse's
+ * velocity change, and the DOF ended 1.07e-14 (2e-12 of vmax) above
+ * vmax (closed loop seed 2221010614 #385, DOF 1 at step 88). Such a
+ * snapped root is kept only where the monotone shape does not fit: every
+ * segment holds vmax to rounding and the end is vt to rounding. The
+ * duration is the asked one (Ruckig: 5.060176224655492 s).
+ */
+static void test_step2_stretch_ends_on_vmax(void **state)
+{
+	(void)state;
+	setup1(1, 0.005531601217113922, 0.011470249836764708, 0.000656350343129372);
+	in.has_amin = true;
+	in.amin[0] = -0.01859242509761985;
+	in.p0[0] = -0.026582319564375106;
+	in.v0[0] = -0.0002047452238808886;
+	in.a0[0] = 0.001450263357653095;
+	in.pt[0] = -0.01023118944118644;
+	in.vt[0] = 0.005531601217113922;
+	in.min_duration_s = 5.060176224655492;
+	assert_int_equal(otg_calculate(&in, &tr), 0);
+	assert_close(tr.duration_s, 5.060176224655492, 1e-14);
+	const otg_dof_traj_t *d = &tr.dof[0];
+	for (int k = 0; k < d->nseg; k++) {
+		const otg_segment_t *g = &d->seg[k];
+		const double t1 = k + 1 < d->nseg ? d->seg[k + 1].t0_s : d->end_s, dt = t1 - g->t0_s;
+		const double v1 = g->v + g->a * dt + 0.5 * g->j * dt * dt;
+		double vx = fmax(g->v, v1);
+		if (g->j != 0.0 && -g->a / g->j > 0.0 && -g->a / g->j < dt)
+			vx = fmax(vx, g->v - g->a * g->a / (2.0 * g->j));
+		if (vx > in.vmax[0] * (1.0 + 1e-13))
+			fail_msg("segment %d reaches v = %.17g, %.3g above vmax", k, vx, vx - in.vmax[0]);
+	}
+	otg_state_t s;
+	otg_traj_at(&tr, tr.duration_s, &s);
+	if (!(fabs(s.p[0] - in.pt[0]) <= 1e-15 && fabs(s.v[0] - in.vt[0]) <= 1e-16 && fabs(s.a[0]) <= 1e-16))
+		fail_msg("end misses by p %.3g v %.3g a %.3g", s.p[0] - in.pt[0], s.v[0] - in.vt[0], s.a[0]);
+	assert_valid(0.0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -1039,6 +1081,7 @@ int main(void)
 		cmocka_unit_test(test_step1_single_ramp_rest),
 		cmocka_unit_test(test_step1_limits_far_beyond_reach),
 		cmocka_unit_test(test_step2_plateau_at_a0),
+		cmocka_unit_test(test_step2_stretch_ends_on_vmax),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
