@@ -18,6 +18,14 @@ static double prof_miss(const otg_dof_problem_t *pr, const otg_prof_t *pf)
 	return fabs(p - pr->pt) + (fabs(v - pr->vt) + fabs(a - pr->at) * pf->T) * pf->T;
 }
 
+/* Does a profile end on vt and at to 1e-13 of the DOF's scales? */
+static bool prof_va_ok(const otg_dof_problem_t *pr, const otg_prof_t *pf)
+{
+	double p, v, a, j;
+	otg_prof_at(pf, pf->T, &p, &v, &a, &j);
+	return otg_end_va_within(pr, v - pr->vt, a - pr->at, 1e-13);
+}
+
 /*
  * Adds a step-1 profile, sorted by duration. Two within 1e-11 s are the
  * same extremal profile found twice (two families meet there): the one
@@ -38,6 +46,22 @@ static void cand_add(const otg_dof_problem_t *pr, otg_step1_t *s1, const otg_pro
 		const double gap = fabs(s1->T[i] - T);
 		if (gap > 1e-8 * dmax(1.0, T))
 			continue;
+		/* one that ends on vt and at to 1e-13 of the DOF's scales and
+		 * one that does not: the same, the former stays (seed
+		 * 1577948729 #58, step 138: at the edge a1 = a0 = amin of the
+		 * plateau family, the root's two arcs of -1e-12 s taken as 0
+		 * gave the one-pulse profile with its plateau 1.4e-11 s
+		 * longer, 2.2e-13 off vt; kept, it stood as a blocked
+		 * interval's lower edge, the synchronized plan took it and the
+		 * last period's ramp refused the velocity it carried) */
+		const bool vo = prof_va_ok(pr, pf), vi = prof_va_ok(pr, &s1->prof[i]);
+		if (vo != vi) {
+			if (vo) {
+				s1->T[i] = T; /* within 1e-8: the order stays */
+				s1->prof[i] = *pf;
+			}
+			return;
+		}
 		const double miss = prof_miss(pr, pf), mi = prof_miss(pr, &s1->prof[i]);
 		/* (the velocity interface asks only here: not prepared) */
 		const double dtol = pr->velocity ? otg_dist_tol_of(pr) : otg_dist_tol(pr);
