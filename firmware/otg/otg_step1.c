@@ -565,6 +565,20 @@ static bool poly_degenerate(const double *q, const double *m, int n)
 	return true;
 }
 
+/* The time-optimal pulse from v0, a0 up to the velocity vp, ending at
+ * a = 0 (jerk j, a plateau at amax where it reaches it, -j; ij = 1 / j),
+ * in closed form: its displacement, and its duration in *T. */
+static inline double up_pulse_disp(double j, double ij, double a0, double v0, double amax, double vp, double *T)
+{
+	const double ap = dmin(sqrt(j * (vp - v0) + 0.5 * a0 * a0), amax);
+	const double t1 = (ap - a0) * ij, v1 = v0 + 0.5 * (ap * ap - a0 * a0) * ij;
+	const double tpa = dmax((vp - v1) / ap - 0.5 * ap * ij, 0.0), t3 = ap * ij;
+	const double v2 = v1 + ap * tpa;
+	*T = t1 + tpa + t3;
+	return t1 * (v0 + t1 * (0.5 * a0 + t1 * j * (1.0 / 6.0))) + tpa * (v1 + 0.5 * ap * tpa) +
+	       t3 * (v2 + ap * ap * ij * (1.0 / 3.0));
+}
+
 /* The displacement of the motion v0, a0 -> vp, 0 -> 0, 0 (the
  * time-optimal pulse up to the peak velocity vp, then the symmetric one
  * down to rest) in the frame of arc3_closed(); false where the first
@@ -574,13 +588,9 @@ static inline bool arc3_disp_at(double j, double a0, double v0, double amax, dou
 	const double ap2 = j * (vp - v0) + 0.5 * a0 * a0, a0p = dmax(a0, 0.0);
 	if (!(ap2 >= a0p * a0p) || !(vp > 0.0))
 		return false;
-	const double ij = 1.0 / j, ap = dmin(sqrt(ap2), amax);
-	/* up to ap (jerk j), the plateau, down to 0 (jerk -j), in closed form */
-	const double t1 = (ap - a0) * ij, v1 = v0 + 0.5 * (ap * ap - a0 * a0) * ij;
-	const double tpa = dmax((vp - v1) / ap - 0.5 * ap * ij, 0.0);
-	const double v2 = v1 + ap * tpa;
-	const double p = t1 * (v0 + t1 * (0.5 * a0 + t1 * j * (1.0 / 6.0))) + tpa * (v1 + 0.5 * ap * tpa) +
-			 ap * ij * (v2 + ap * ap * ij * (1.0 / 3.0));
+	const double ij = 1.0 / j;
+	double T1;
+	const double p = up_pulse_disp(j, ij, a0, v0, amax, vp, &T1);
 	/* the second pulse, symmetric: vp over half its duration */
 	const double an = dmin(sqrt(j * vp), -amin);
 	*D = p + 0.5 * vp * (an * ij + vp / an);
@@ -892,16 +902,13 @@ static bool cruise_beyond(const otg_dof_problem_t *pr, int k, double dp)
 	/* the pulse up to vl: jerk j first, the other sign far from valid */
 	if (!(a0 <= amax && a0 >= amin && dv > 0.0 && j * dv >= 0.5 * a0 * a0 * (1.0 + 1e-6) + 1e-300))
 		return false;
-	const double ij = 1.0 / j, ap = dmin(sqrt(j * dv + 0.5 * a0 * a0), amax);
-	const double t1 = (ap - a0) * ij, v1 = v0 + 0.5 * (ap * ap - a0 * a0) * ij;
-	const double tpa = dmax((vl - v1) / ap - 0.5 * ap * ij, 0.0), t3 = ap * ij;
-	const double v2 = v1 + ap * tpa;
-	const double D1 = t1 * (v0 + t1 * (0.5 * a0 + t1 * j * (1.0 / 6.0))) + tpa * (v1 + 0.5 * ap * tpa) +
-			  t3 * (v2 + ap * ap * ij * (1.0 / 3.0));
+	const double ij = 1.0 / j;
+	double T1;
+	const double D1 = up_pulse_disp(j, ij, a0, v0, amax, vl, &T1);
 	/* the pulse down to rest, symmetric: vl over half its duration */
 	const double an = dmin(sqrt(j * vl), -amin), T2 = an * ij + vl / an;
 	const double D2 = 0.5 * vl * T2;
-	return D1 + D2 > d + 1e-3 * (fabs(d) + fabs(D1) + D2 + (t1 + tpa + t3 + T2) * vl);
+	return D1 + D2 > d + 1e-3 * (fabs(d) + fabs(D1) + D2 + (T1 + T2) * vl);
 }
 
 /*
@@ -924,12 +931,8 @@ bool otg_cruise_beyond_to(const otg_dof_problem_t *pr, int k, double dp)
 		return false;
 	const double ij = 1.0 / j;
 	/* up: a0 -> ap (j), plateau, ap -> 0 (-j) */
-	const double ap = dmin(sqrt(j * dv + 0.5 * a0 * a0), amax);
-	const double t1 = (ap - a0) * ij, v1 = v0 + 0.5 * (ap * ap - a0 * a0) * ij;
-	const double tpa = dmax((vl - v1) / ap - 0.5 * ap * ij, 0.0), t3 = ap * ij;
-	const double v2 = v1 + ap * tpa;
-	const double D1 = t1 * (v0 + t1 * (0.5 * a0 + t1 * j * (1.0 / 6.0))) + tpa * (v1 + 0.5 * ap * tpa) +
-			  t3 * (v2 + ap * ap * ij * (1.0 / 3.0));
+	double T1;
+	const double D1 = up_pulse_disp(j, ij, a0, v0, amax, vl, &T1);
 	/* down: 0 -> an (-j), plateau, an -> at (j) */
 	const double an = dmax(-sqrt(j * dw + 0.5 * at * at), amin);
 	const double u1 = -an * ij, w1 = vl - 0.5 * an * an * ij, u3 = (at - an) * ij;
@@ -937,7 +940,7 @@ bool otg_cruise_beyond_to(const otg_dof_problem_t *pr, int k, double dp)
 	const double w2 = w1 + an * upl;
 	const double D2 = u1 * (vl - j * u1 * u1 * (1.0 / 6.0)) + upl * (w1 + 0.5 * an * upl) +
 			  u3 * (w2 + u3 * (0.5 * an + u3 * j * (1.0 / 6.0)));
-	const double T = t1 + tpa + t3 + u1 + upl + u3;
+	const double T = T1 + u1 + upl + u3;
 	return D1 + D2 > d + 1e-3 * (fabs(d) + fabs(D1) + fabs(D2) + T * (vl + fabs(v0) + fabs(vt)));
 }
 
